@@ -1,1 +1,3 @@
 //! System tests: one binary, modules per area.
+
+mod scenario_facts;

@@ -1,1 +1,30 @@
-//! placeholder
+//! ROS 2 parameter files and overrides → validated, typed parameters.
+//!
+//! A file is read in the rcl form (`<node pattern>: ros__parameters:`,
+//! nested keys joined by `.`, `/**` for every node), flattened to the ROS 2
+//! parameter model (scalars and 1-D arrays), and then read into the cores'
+//! SI parameter types by [`Reader`], which checks type, finiteness and range
+//! and remembers what it read, so a typo is an "unknown key" error. Every
+//! error names the file, the line and the key:
+//! `config/iha_machine.yaml:97: machine.circuit.relief_bar = -3: must be in (20, 700]`.
+//!
+//! ```
+//! let text = "/**:\n  ros__parameters:\n    a_s: 0.5\n";
+//! let f = wl_params::ParamFile::parse(text, "demo.yaml").unwrap();
+//! let params = f.for_node("/any_node");
+//! let r = wl_params::Reader::new(&params, "demo.yaml");
+//! assert_eq!(r.f64("a_s", wl_params::Range::positive(1.0)).unwrap(), 0.5);
+//! ```
+#![deny(missing_docs)]
+
+mod error;
+mod file;
+mod machine;
+mod reader;
+mod value;
+
+pub use error::{ParamError, ParamErrorKind};
+pub use file::{node_matches, parse_value, Entry, Origin, ParamFile, Section};
+pub use machine::{read_machine, read_plant, PlantConfig};
+pub use reader::{Range, Reader};
+pub use value::ParamValue;

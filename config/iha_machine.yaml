@@ -1,0 +1,116 @@
+# Parameters of the IHA wheel loader drive, in ROS 2 parameter-file form.
+#
+# One entry per fact. Every value states its unit (in the key name) and its
+# source in a comment:
+#   thesis  - stated in N. Rashvand, "Modelling & cruise control of a mobile
+#             machine with hydrostatic power transmission", MSc thesis, TUT 2012
+#   derived - computed from thesis facts; the calculation is in docs/model.md
+#   assumed - typical for the machine class; the reason is given
+#
+# Units at this edge: bar, rpm, km/h, deg, cm3/rev, L, L/min; everything is
+# converted to SI once, when loaded. Tables are flattened row-major (ROS 2
+# parameters are scalars or 1-D arrays), rows first axis, columns second.
+#
+# `/**` holds the machine itself, shared by every node; each node section
+# holds that node's own settings.
+
+/**:
+  ros__parameters:
+    machine:
+      engine:
+        speed_min_rpm: 1000.0          # thesis: governed range 1000-2200 rpm
+        speed_max_rpm: 2200.0          # thesis
+        torque_curve:                  # full-load curve; assumed shape, 100 kW near 2000 rpm (thesis)
+          speed_rpm: [800.0, 1000.0, 1200.0, 1600.0, 2000.0, 2200.0]
+          torque_nm: [360.0, 420.0, 480.0, 480.0, 477.0, 400.0]
+        inertia_kg_m2: 0.8             # assumed: 4-cylinder 100 kW diesel with flywheel and pump
+        rate_limit_rpm_per_s: 500.0    # derived: thesis fig. 34, 1000 -> 2000 rpm in about 2 s
+        governor_lag_s: 0.15           # assumed: injection/turbo response of a governed diesel
+        droop: 0.04                    # assumed: 4 % speed droop at rated torque (typical 3-8 %)
+        friction_torque_nm: 20.0       # assumed: friction, fan and charge pump drag
+        stall_speed_rpm: 600.0         # assumed: below this the engine dies
+      pump:
+        displacement_cc: 69.0          # derived: 25 km/h at full stroke and 2200 rpm (docs/model.md)
+        swash_time_constant_s: 0.1     # assumed: servo-controlled swash plate (model.md: order 0.1 s)
+        swash_rate_limit_per_s: 2.0    # assumed: full stroke in 0.5 s
+        hydromechanical_efficiency: 0.92  # assumed: not in the thesis; axial-piston pump class
+        volumetric_efficiency:         # thesis Table 2 (measured at 1200 rpm; used at every speed)
+          pressure_bar: [20.0, 100.0, 200.0, 300.0, 400.0]
+          stroke_percent: [0.0, 30.0, 60.0, 100.0]
+          values: [0.40, 0.9000, 0.9500, 0.9700,
+                   0.30, 0.5868, 0.7581, 0.8661,
+                   0.20, 0.3658, 0.6422, 0.8007,
+                   0.10, 0.1689, 0.5001, 0.7304,
+                   0.05, 0.0901, 0.4500, 0.6401]
+        volumetric_efficiency_bands:   # thesis Appendix B; first band includes its lower edge
+          stroke_percent_edges: [0.0, 25.0, 50.0, 100.0]
+          pressure_bar_edges: [-5.0, 100.0, 200.0, 300.0, 100000.0]   # last band open ("above 300")
+          values: [0.4572, 0.5009, 0.4317, 0.4155,
+                   0.6500, 0.7088, 0.5801, 0.5582,
+                   0.8000, 0.8400, 0.7500, 0.7300]
+          outside: 0.98
+      motor:
+        displacement_cc: 350.0         # derived: about 250 bar on a 10 deg ramp at cruise (thesis fig. 35, docs/model.md)
+        volumetric_efficiency:         # thesis Table 1, full displacement
+          pressure_bar: [20.0, 100.0, 200.0, 300.0, 400.0]
+          speed_rpm: [0.0, 25.0, 50.0, 100.0]
+          values: [0.90, 0.9700, 0.9874, 0.9800,
+                   0.85, 0.9489, 0.9744, 0.9872,
+                   0.81, 0.9148, 0.9574, 0.9787,
+                   0.77, 0.8723, 0.9361, 0.9680,
+                   0.75, 0.8297, 0.9148, 0.9581]
+        hydromechanical_efficiency:    # thesis Table 3, full displacement
+          pressure_bar: [20.0, 100.0, 200.0, 300.0, 400.0]
+          speed_rpm: [0.0, 25.0, 50.0, 100.0]
+          values: [0.48, 0.81, 0.85, 0.8600,
+                   0.52, 0.83, 0.89, 0.8850,
+                   0.60, 0.85, 0.90, 0.9207,
+                   0.64, 0.87, 0.92, 0.9238,
+                   0.68, 0.88, 0.91, 0.9200]
+        hydromechanical_efficiency_bands:  # thesis Appendix B
+          speed_rpm_edges: [-5.0, 25.0, 50.0, 100.0]
+          pressure_bar_edges: [0.0, 100.0, 200.0, 300.0, 100000.0]
+          values: [0.6600, 0.7000, 0.7400, 0.7600,
+                   0.8450, 0.8675, 0.8850, 0.8950,
+                   0.8712, 0.8989, 0.9161, 0.9184]
+          outside: 0.66
+      circuit:
+        line_volume_l: 2.0             # assumed: model.md, gives a hydraulic mode of a few rad/s
+        bulk_modulus_mpa: 1200.0       # assumed: mineral oil with hoses and some air
+        charge_bar: 20.0               # thesis: lowest differential pressure seen, 20 bar
+        relief_bar: 350.0              # thesis: highest differential pressure, 350 bar
+        relief_gain_lpm_per_bar: 20.0  # assumed: full pump flow passes at about 7 bar override
+        charge_valve_gain_lpm_per_bar: 50.0  # assumed: stiff charge/flushing circuit
+        volumetric_loss: efficiency_maps     # efficiency_maps (Tables 1-2) | lumped_leakage (Appendix B C_t)
+        map_source: tables                   # tables (bilinear, Tables 1-3) | appendix_b (piecewise bands)
+        leakage_coefficient_bands:     # thesis Appendix B, total leakage coefficient, m3/(s Pa)
+          speed_rpm_edges: [-5.0, 25.0, 50.0, 100.0]
+          pressure_bar_edges: [0.0, 100.0, 200.0, 300.0, 100000.0]
+          values_m3_s_pa: [2.1730e-11, 1.4819e-11, 1.2208e-11, 1.0707e-11,
+                           3.8861e-11, 2.9737e-11, 2.4793e-11, 2.2091e-11,
+                           3.8250e-11, 3.0347e-11, 2.5235e-11, 2.3426e-11]
+          outside_m3_s_pa: 2.1730e-11
+      vehicle:
+        mass_kg: 4000.0                # thesis: "nearly 4 tons"
+        wheel_radius_m: 0.65           # assumed: loader tire class; ~100 rpm motor speed at 25 km/h (thesis range 0-100 rpm)
+        wheel_inertia_kg_m2: 20.0      # assumed: wheel, tire and motor rotor
+        rolling_resistance: 0.02       # thesis: 0.01-0.04
+        rolling_smoothing_speed_mps: 0.05  # assumed: numerical, rolling resistance builds up over 5 cm/s
+        drag_area_m2: 0.0              # thesis 2.11.1: aerodynamic drag negligible at loader speeds
+        air_density_kg_m3: 1.2         # assumed: standard air
+        cog_height_m: 1.0              # assumed: model.md
+        cog_to_front_axle_m: 1.0       # assumed: thesis says the weight is shared equally by the wheels
+        cog_to_rear_axle_m: 1.0        # assumed: as above
+        front_axle_to_joint_m: 1.0     # assumed: joint midway between the axles
+        rear_axle_to_joint_m: 1.0      # assumed: as above
+        track_width_m: 1.6             # assumed: loader class
+        tire:
+          b: 10.0                      # assumed: magic-formula stiffness; with c = 1.9 the peak is at slip 0.11 (thesis fig. 16: about 0.1)
+          c: 1.9                       # assumed: magic-formula shape
+          d: 1.0                       # assumed: peak factor, scales the surface friction
+          slip_speed_floor_mps: 0.5    # assumed: numerical, slip ratio denominator floor near standstill
+
+plant_sim:
+  ros__parameters:
+    model: elaborated                  # elaborated | simplified
+    step_s: 0.001                      # assumed: fixed integration step (docs/model.md: convergence)

@@ -1,0 +1,248 @@
+//! Plant parameters in SI units. Built and range-checked by `wl-params`
+//! from `config/iha_machine.yaml`; [`PlantParams::validate`] holds the
+//! rules that relate several values, so run-time changes use them too.
+
+use crate::map::{BandMap, Curve, Table2};
+use serde::{Deserialize, Serialize};
+
+/// Which vehicle model the plant integrates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VehicleModel {
+    /// One wheel carrying the whole machine, no slip (thesis 2.9).
+    Simplified,
+    /// Four wheels, load transfer, tire slip, articulated steering (thesis 2.10-2.11).
+    Elaborated,
+}
+
+/// How volumetric losses are accounted for. The two describe the same
+/// leakage, so exactly one is used.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VolumetricLoss {
+    /// Pump and motor volumetric efficiency maps (thesis Tables 1-2).
+    EfficiencyMaps,
+    /// One lumped leakage path `Q = C_t·Δp` (thesis Appendix B); the units are then ideal.
+    LumpedLeakage,
+}
+
+/// Which form of the efficiency maps is used.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MapSource {
+    /// Bilinear interpolation in the thesis's Tables 1-3.
+    Tables,
+    /// The piecewise-constant band maps of the thesis's Simulink model (Appendix B).
+    /// Appendix B has no motor volumetric map, so Table 1 stays in use for it.
+    AppendixB,
+}
+
+/// Diesel engine with its speed governor.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EngineParams {
+    /// Lowest governed speed (thesis: 1000 rpm).
+    pub speed_min_rad_s: f64,
+    /// Highest governed speed (thesis: 2200 rpm).
+    pub speed_max_rad_s: f64,
+    /// Full-load torque against speed (assumed shape giving 100 kW near 2000 rpm).
+    pub torque_curve_nm: Curve,
+    /// Engine, flywheel and pump rotating inertia.
+    pub inertia_kg_m2: f64,
+    /// Governor setpoint rate limit (thesis fig. 34: 1000→2000 rpm in about 2 s).
+    pub rate_limit_rad_s2: f64,
+    /// First-order lag of the governor setpoint.
+    pub governor_lag_s: f64,
+    /// Proportional-governor droop: speed lost at rated torque, fraction of max speed.
+    pub droop: f64,
+    /// Friction and auxiliary drag torque.
+    pub friction_torque_nm: f64,
+    /// Below this speed the engine stalls and stays stalled.
+    pub stall_speed_rad_s: f64,
+}
+
+impl EngineParams {
+    /// Governor gain (N·m per rad/s) that gives the configured droop.
+    pub fn governor_gain_nm_s(&self) -> f64 {
+        self.torque_curve_nm.max_y() / (self.droop * self.speed_max_rad_s)
+    }
+}
+
+/// Variable-displacement pump.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PumpParams {
+    /// Full displacement.
+    pub displacement_m3_per_rad: f64,
+    /// Swash-plate first-order time constant.
+    pub swash_time_constant_s: f64,
+    /// Largest swash-plate speed, fraction of full stroke per second.
+    pub swash_rate_limit_per_s: f64,
+    /// Hydro-mechanical efficiency (not in the thesis; constant, assumed).
+    pub hydromechanical_efficiency: f64,
+    /// Table 2: rows differential pressure (Pa), columns stroke (fraction 0..1).
+    pub volumetric_efficiency: Table2,
+    /// Appendix B: bands of stroke (fraction) × pressure (Pa).
+    pub volumetric_efficiency_bands: BandMap,
+}
+
+/// One of the four identical fixed-displacement wheel motors.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MotorParams {
+    /// Full displacement (the half setting is half of it).
+    pub displacement_m3_per_rad: f64,
+    /// Table 1: rows differential pressure (Pa), columns motor speed (rad/s).
+    pub volumetric_efficiency: Table2,
+    /// Table 3: rows differential pressure (Pa), columns motor speed (rad/s).
+    pub hydromechanical_efficiency: Table2,
+    /// Appendix B: bands of motor speed (rad/s) × pressure (Pa).
+    pub hydromechanical_efficiency_bands: BandMap,
+}
+
+/// The closed hydraulic circuit: two lines, charge circuit, cross-port reliefs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CircuitParams {
+    /// Oil volume of each line (pump port to the four motor ports).
+    pub line_volume_m3: f64,
+    /// Effective bulk modulus of oil, hoses and entrained air.
+    pub bulk_modulus_pa: f64,
+    /// Charge pressure that holds the low line (thesis: 20 bar).
+    pub charge_pressure_pa: f64,
+    /// Cross-port relief setting on the differential pressure (thesis: 350 bar).
+    pub relief_pressure_pa: f64,
+    /// Relief flow per pascal above its setting.
+    pub relief_gain_m3_s_pa: f64,
+    /// Charge check and flushing valve flow per pascal off charge pressure.
+    pub charge_valve_gain_m3_s_pa: f64,
+    /// Which volumetric loss model is used.
+    pub volumetric_loss: VolumetricLoss,
+    /// Which efficiency map form is used.
+    pub map_source: MapSource,
+    /// Appendix B lumped leakage coefficient: bands of mean motor speed (rad/s) × pressure (Pa).
+    pub leakage_coefficient_m3_s_pa: BandMap,
+}
+
+impl CircuitParams {
+    /// Hydraulic capacitance of one line, `V/β`.
+    pub fn line_capacitance_m3_pa(&self) -> f64 {
+        self.line_volume_m3 / self.bulk_modulus_pa
+    }
+}
+
+/// Magic-formula tire, `F = F_z μ D sin(C atan(B s))`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TireParams {
+    /// Stiffness factor B.
+    pub b: f64,
+    /// Shape factor C.
+    pub c: f64,
+    /// Peak factor D (scales the surface friction μ).
+    pub d: f64,
+    /// Slip-ratio denominator floor: below this ground speed the slip ratio
+    /// becomes a slip velocity over a constant, so standstill is not singular.
+    pub slip_speed_floor_mps: f64,
+}
+
+/// Machine body, wheels and frame geometry.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VehicleParams {
+    /// Operating mass (thesis: nearly 4 t).
+    pub mass_kg: f64,
+    /// Tire effective rolling radius.
+    pub wheel_radius_m: f64,
+    /// Inertia of one wheel with its motor.
+    pub wheel_inertia_kg_m2: f64,
+    /// Rolling resistance coefficient (thesis: 0.01-0.04).
+    pub rolling_resistance: f64,
+    /// Speed over which rolling resistance builds up from zero (smooth Coulomb).
+    pub rolling_smoothing_speed_mps: f64,
+    /// Aerodynamic drag area C_d·A (thesis: negligible).
+    pub drag_area_m2: f64,
+    /// Air density.
+    pub air_density_kg_m3: f64,
+    /// Centre-of-gravity height above ground.
+    pub cog_height_m: f64,
+    /// CoG to front axle, along the frame.
+    pub cog_to_front_axle_m: f64,
+    /// CoG to rear axle, along the frame.
+    pub cog_to_rear_axle_m: f64,
+    /// Front axle to articulation joint.
+    pub front_axle_to_joint_m: f64,
+    /// Rear axle to articulation joint.
+    pub rear_axle_to_joint_m: f64,
+    /// Wheel track (centre to centre).
+    pub track_width_m: f64,
+    /// Tire curve.
+    pub tire: TireParams,
+}
+
+/// Everything the plant step needs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlantParams {
+    /// Vehicle model to integrate.
+    pub model: VehicleModel,
+    /// Engine.
+    pub engine: EngineParams,
+    /// Pump.
+    pub pump: PumpParams,
+    /// Wheel motor.
+    pub motor: MotorParams,
+    /// Hydraulic circuit.
+    pub circuit: CircuitParams,
+    /// Vehicle.
+    pub vehicle: VehicleParams,
+}
+
+/// A rule that relates several parameters was broken.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Inconsistent {
+    /// Parameter path (as in the YAML) that the rule is reported against.
+    pub key: &'static str,
+    /// What is wrong.
+    pub reason: String,
+}
+
+impl PlantParams {
+    /// Checks the rules between parameters; single-value ranges are checked
+    /// where the value is read.
+    pub fn validate(&self) -> Result<(), Inconsistent> {
+        let e = &self.engine;
+        if e.speed_min_rad_s >= e.speed_max_rad_s {
+            return Err(Inconsistent {
+                key: "engine.speed_min_rpm",
+                reason: "must be below engine.speed_max_rpm".into(),
+            });
+        }
+        if e.stall_speed_rad_s >= e.speed_min_rad_s {
+            return Err(Inconsistent {
+                key: "engine.stall_speed_rpm",
+                reason: "must be below engine.speed_min_rpm".into(),
+            });
+        }
+        if e.torque_curve_nm.y().iter().any(|&t| t <= 0.0) {
+            return Err(Inconsistent {
+                key: "engine.torque_curve.torque_nm",
+                reason: "full-load torque must be positive at every point".into(),
+            });
+        }
+        let c = &self.circuit;
+        if c.relief_pressure_pa <= c.charge_pressure_pa {
+            return Err(Inconsistent {
+                key: "circuit.relief_bar",
+                reason: "must be above circuit.charge_bar".into(),
+            });
+        }
+        let v = &self.vehicle;
+        if v.tire.b * v.tire.c <= 0.0 {
+            return Err(Inconsistent {
+                key: "vehicle.tire.b",
+                reason: "B·C must be positive so traction rises with slip".into(),
+            });
+        }
+        if v.cog_height_m >= v.cog_to_front_axle_m + v.cog_to_rear_axle_m {
+            return Err(Inconsistent {
+                key: "vehicle.cog_height_m",
+                reason: "must be below the wheelbase, or the machine tips at modest grades".into(),
+            });
+        }
+        Ok(())
+    }
+}
