@@ -114,3 +114,58 @@ plant_sim:
   ros__parameters:
     model: elaborated                  # elaborated | simplified
     step_s: 0.001                      # assumed: fixed integration step (docs/model.md: convergence)
+
+power_optimizer:
+  ros__parameters:
+    period_s: 0.01                     # assumed: 100 Hz, the control rate of the node set
+    stroke_max: 0.8                    # thesis 2.12: open-loop stroke saturated below full, feedback supplies up to 0.2
+    pump_volumetric_efficiency: 0.90   # assumed: constant inverse model (thesis 2.12.2); catalogue value near zero pressure
+    pump_efficiency_drop_per_100bar: 0.08  # assumed: linearised fall of Table 2 with pressure near 80 % stroke
+    motor_volumetric_efficiency: 0.95  # assumed: constant inverse model (thesis); catalogue value
+    pump_hydromechanical_efficiency: 0.92  # assumed: as machine.pump.hydromechanical_efficiency
+    power_reserve: 0.85                # assumed: the pump may draw 85 % of the full-load power before rpm is raised
+    filters:
+      enabled: true                    # thesis Appendix C; false feeds raw pressure to both paths (shows the oscillation)
+      sample_time_s: 0.01              # assumed: the thesis does not state it; G1, G2 are re-discretised to period_s
+      pump_num: 0.00554                # thesis Appendix C, G1(z) = 0.00554/(z - 0.9945)
+      pump_pole: 0.9945                # thesis
+      engine_num: 0.2212               # thesis Appendix C, G2(z) = 0.2212/(z - 0.7788)
+      engine_pole: 0.7788              # thesis
+      engine_active_above_bar: 200.0   # thesis: G2 path switched in at 200 bar
+
+cruise_controller:
+  ros__parameters:
+    period_s: 0.01                     # assumed: 100 Hz
+    feedback_authority: 0.2            # thesis: feedback supplies up to 0.2 of stroke
+    stroke_min: 0.0                    # assumed: forward drive only
+    stroke_max: 1.0                    # thesis: pump limit 0..1
+    anti_windup: back_calculation      # back_calculation | conditional | none
+    tracking_time_s: 1.0               # assumed: back-calculation tracking time, about sqrt(Ti*Td)
+    reference_time_constant_s: 1.0     # assumed: speed-reference low-pass (thesis 5.1 proposes one)
+    feed_forward: model_inverse        # model_inverse | region_constants
+    region_hysteresis_rpm: 1.0         # assumed: keeps noise from chattering between gain sets
+    regions:                           # thesis Table 4; scheduling variable: wheel-motor speed
+      low:
+        motor_speed_min_rpm: 0.0
+        motor_speed_max_rpm: 25.0
+        kp_per_mps: 0.7267             # thesis Table 4 (stroke per m/s of speed error)
+        ti_s: 3.0538                   # thesis
+        td_s: 0.3196                   # thesis
+        tf_s: 0.04                     # thesis ("filter coefficient")
+        ff_stroke_per_deg: 0.012       # derived: model inverse at 4 km/h, 1000 rpm, 0 -> 10 deg (docs/control.md)
+      intermediate:
+        motor_speed_min_rpm: 25.0
+        motor_speed_max_rpm: 50.0
+        kp_per_mps: 0.86267            # thesis
+        ti_s: 4.65538                  # thesis
+        td_s: 0.25396                  # thesis
+        tf_s: 0.04                     # thesis
+        ff_stroke_per_deg: 0.020       # derived: as above at 9 km/h
+      high:
+        motor_speed_min_rpm: 50.0
+        motor_speed_max_rpm: 100.0
+        kp_per_mps: 0.97               # thesis
+        ti_s: 4.8505538                # thesis
+        td_s: 0.3096                   # thesis
+        tf_s: 0.04                     # thesis
+        ff_stroke_per_deg: 0.025       # derived: as above at 16 km/h

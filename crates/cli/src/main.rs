@@ -1,1 +1,36 @@
-fn main() {}
+//! `wheel-loader`: the one command of the project. Subcommands only wire the
+//! crates together; exit code 2 means an error (bad file, bad key, I/O).
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+mod plots;
+mod simulate;
+
+/// Simulation and cruise control of a hydrostatic wheel-loader drive.
+#[derive(Parser)]
+#[command(name = "wheel-loader", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run a scenario in the batch simulator (no DDS) and write trace, summary and plots.
+    Simulate(simulate::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.cmd {
+        Cmd::Simulate(a) => simulate::run(&a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -17,12 +17,16 @@
 //! ```
 #![deny(missing_docs)]
 
+mod config;
+mod control;
 mod error;
 mod file;
 mod machine;
 mod reader;
 mod value;
 
+pub use config::{MachineConfig, NODE_NAMES};
+pub use control::{read_cruise, read_optimizer, CruiseConfig, OptimizerConfig, REGION_NAMES};
 pub use error::{ParamError, ParamErrorKind};
 pub use file::{node_matches, parse_value, Entry, Origin, ParamFile, Section};
 pub use machine::{read_machine, read_plant, PlantConfig};

@@ -1,1 +1,27 @@
-//! placeholder
+//! The deterministic batch simulator: scenarios (terrain, setpoints, fixed
+//! commands), the fixed-step runner that steps the pure plant and samples a
+//! driver at its control period, the CSV trace and the run summary.
+//!
+//! No DDS, no clock, no file system: the CLI reads files and writes outputs;
+//! the node set runs the same cores with the same steps, so its traces can
+//! be compared with these.
+//!
+//! ```
+//! let text = "name: demo\nduration_s: 1\ncommands:\n  engine_rpm: [{t_s: 0, value: 1200}]\n  stroke_percent: [{t_s: 0, value: 50}]\n";
+//! let scn = wl_sim::Scenario::parse(text, "demo.yaml").unwrap();
+//! assert_eq!(scn.mode, wl_sim::Mode::Fixed);
+//! ```
+#![deny(missing_docs)]
+
+pub mod control;
+pub mod metrics;
+pub mod runner;
+pub mod scenario;
+pub mod terrain;
+pub mod trace;
+
+pub use control::ControlStack;
+pub use metrics::{summarize, Summary};
+pub use runner::{run, Command, ControlTerms, Driver, FixedDriver, Observation, Sample, Timing, Trace};
+pub use scenario::{Mode, Profile, Scenario, ScenarioError};
+pub use terrain::Terrain;

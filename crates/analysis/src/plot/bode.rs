@@ -94,7 +94,7 @@ impl Bode {
 /// Linear interpolation of `v` at `w` over log10 frequency, on the first
 /// segment of valid samples that brackets `w`.
 fn interp_log(freq: &[f64], v: &[f64], w: f64) -> Option<f64> {
-    if !(w > 0.0) || !w.is_finite() {
+    if !w.is_finite() || w <= 0.0 {
         return None;
     }
     let lw = w.log10();

@@ -291,6 +291,7 @@ impl TickFormat {
                     s
                 }
             }
+            TickFormat::Sci(_) if v == 0.0 => "0".to_string(),
             TickFormat::Sci(d) => format!("{v:.d$e}"),
             TickFormat::Log10 => {
                 let k = v.round() as i32;
@@ -335,7 +336,7 @@ impl TickFormat {
 /// to rounding print as zero. Bounded so absurd inputs cannot loop forever.
 fn multiples(lo: f64, hi: f64, step: f64) -> Vec<f64> {
     let mut out = Vec::new();
-    if !(step > 0.0) || !lo.is_finite() || !hi.is_finite() {
+    if !step.is_finite() || step <= 0.0 || !lo.is_finite() || !hi.is_finite() {
         return out;
     }
     let first = (lo / step - 1e-9).ceil();
@@ -349,26 +350,31 @@ fn multiples(lo: f64, hi: f64, step: f64) -> Vec<f64> {
     out
 }
 
-/// "Nice" ticks (1, 2, 2.5, 5 × 10^k) with at most about `target` labels.
+/// "Nice" ticks (1, 2, 5 × 10^k) with at most `target + 1` labels.
 pub(crate) fn linear_ticks(lo: f64, hi: f64, target: usize) -> Ticks {
     let target = target.max(2) as f64;
     let span = hi - lo;
-    if !(span > 0.0) || !span.is_finite() {
+    if !span.is_finite() || span <= 0.0 {
         return Ticks {
             major: vec![],
             minor: vec![],
             format: TickFormat::Fixed(0),
         };
     }
-    let raw = span / target;
+    // 1-2-5 steps only (no 2.5): time axes then read 0, 5, 10 rather than
+    // 0.0, 2.5, 5.0. One label more than asked is allowed so a 0…1.1 range
+    // gets 0.2 steps instead of 0.5.
+    let raw = span / (target + 1.0);
     let mag = 10f64.powf(raw.log10().floor());
-    let (m, sub) = [(1.0, 5.0), (2.0, 4.0), (2.5, 5.0), (5.0, 5.0), (10.0, 5.0)]
+    let m = [1.0, 2.0, 5.0, 10.0]
         .into_iter()
-        .find(|(m, _)| m * mag >= raw * (1.0 - 1e-9))
-        .unwrap_or((10.0, 5.0));
+        .find(|m| m * mag >= raw * (1.0 - 1e-9))
+        .unwrap_or(10.0);
     let step = m * mag;
     let major = multiples(lo, hi, step);
-    let minor = minor_between(lo, hi, step / sub, &major, step);
+    // One faint line between labelled ones: helps reading values off the
+    // plot without turning it into graph paper.
+    let minor = minor_between(lo, hi, step / 2.0, &major, step);
     let format = TickFormat::for_ticks(&major, step);
     Ticks {
         major,
@@ -393,7 +399,7 @@ pub(crate) fn degree_ticks(lo: f64, hi: f64, target: usize) -> Ticks {
         .into_iter()
         .find(|s| span / s <= target)
         .unwrap_or_else(|| 360.0 * (span / target / 360.0).ceil().max(1.0));
-    if !(span > 0.0) || !span.is_finite() {
+    if !span.is_finite() || span <= 0.0 {
         return linear_ticks(lo, hi, target as usize);
     }
     let major = multiples(lo, hi, step);
@@ -452,6 +458,11 @@ pub(crate) fn text_width(s: &str, px: f64) -> f64 {
         })
         .sum::<f64>()
         * px
+}
+
+/// [`text_width`] for bold text, which DejaVu/Liberation set about 12 % wider.
+pub(crate) fn text_width_bold(s: &str, px: f64) -> f64 {
+    text_width(s, px) * 1.12
 }
 
 /// Number with `sig` significant digits, for frequencies in the margin box.
@@ -556,6 +567,7 @@ mod tests {
             vec!["0", "100", "200", "300", "400", "500", "600"]
         );
         let t = linear_ticks(0.0, 3.5e7, 4);
+        assert_eq!(t.labels()[0], "0");
         assert_eq!(t.labels()[1], "1e7");
         let t = degree_ticks(-200.0, 0.0, 6);
         assert!(t.major.contains(&-180.0));

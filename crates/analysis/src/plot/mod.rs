@@ -88,6 +88,10 @@ pub enum PlotError {
 }
 
 /// How a series is drawn; colour comes from the panel's palette by position.
+///
+/// Within a panel, solid lines are drawn first, then dashed and dotted
+/// references, then markers, so a well-tracking signal never hides its
+/// setpoint. The legend keeps the order of [`Panel::series`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LineStyle {
     /// Continuous line: measured or simulated signals.
@@ -144,7 +148,7 @@ impl Series {
 pub struct Panel {
     /// Heading above the plot ("Pump displacement").
     pub title: String,
-    /// Y axis label with unit ("p [bar]").
+    /// Y axis label with unit, e.g. `p [bar]`.
     pub y_label: String,
     /// Curves, drawn in order (later ones on top).
     pub series: Vec<Series>,
@@ -205,7 +209,7 @@ pub struct Marker {
 pub struct Figure {
     /// Heading of the whole figure.
     pub title: String,
-    /// Label of the shared x axis with unit ("Time [s]").
+    /// Label of the shared x axis with unit, e.g. `Time [s]`.
     pub x_label: String,
     /// Panels, top to bottom.
     pub panels: Vec<Panel>,

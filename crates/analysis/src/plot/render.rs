@@ -183,17 +183,37 @@ fn style(px: f64, color: RGBColor, font_style: FontStyle) -> TextStyle<'static> 
         .color(&color)
 }
 
-/// Shortens `s` with an ellipsis until it fits `max_w` pixels.
-fn fit_text(s: &str, px: f64, max_w: f64) -> String {
-    if data::text_width(s, px) <= max_w {
+/// Shortens `s` with an ellipsis in the middle until it fits `max_w` pixels.
+///
+/// The middle, because labels of one legend tend to share a prefix and
+/// differ at the end ("pressure p_A", "pressure p_B").
+fn fit_text(s: &str, px: f64, max_w: f64, bold: bool) -> String {
+    let width = |t: &str| {
+        if bold {
+            data::text_width_bold(t, px)
+        } else {
+            data::text_width(t, px)
+        }
+    };
+    if width(s) <= max_w {
         return s.to_string();
     }
-    let mut out: String = s.to_string();
-    while !out.is_empty() && data::text_width(&out, px) + data::text_width("…", px) > max_w {
-        out.pop();
+    let chars: Vec<char> = s.chars().collect();
+    let mut keep = chars.len();
+    while keep > 0 {
+        keep -= 1;
+        let head = keep.div_ceil(2);
+        let tail = keep - head;
+        let t: String = chars[..head]
+            .iter()
+            .chain(std::iter::once(&'…'))
+            .chain(&chars[chars.len() - tail..])
+            .collect();
+        if width(&t) <= max_w {
+            return t;
+        }
     }
-    out.push('…');
-    out
+    "…".to_string()
 }
 
 /// Everything about one panel that drawing needs.
@@ -348,19 +368,24 @@ pub(crate) fn render(spec: &Spec) -> Result<String, PlotError> {
     let tints = shade_tints(spec.shades);
     let to_px = |v: f64| f64::from(plot_left) + (v - xlo) / (xhi - xlo) * f64::from(plot_w);
     let mut strip = Vec::new();
-    let mut row_ends: Vec<f64> = Vec::new();
-    let mut place = |text: &str, center: f64, color: RGBColor| {
+    let mut rows: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut place = |text: &str, center: f64, color: RGBColor, may_add_row: bool| {
         let w = data::text_width(text, STRIP_PX);
         let left = (center - w / 2.0)
             .max(f64::from(plot_left))
             .min(f64::from(plot_left + plot_w) - w);
-        let row =
-            (0..MAX_STRIP_ROWS).find(|&r| row_ends.get(r).is_none_or(|&end| left > end + 8.0));
+        let right = left + w;
+        let free =
+            |row: &Vec<(f64, f64)>| row.iter().all(|&(a, b)| right + 8.0 < a || left > b + 8.0);
+        let row = rows
+            .iter()
+            .position(free)
+            .or_else(|| (may_add_row && rows.len() < MAX_STRIP_ROWS).then_some(rows.len()));
         if let Some(row) = row {
-            if row == row_ends.len() {
-                row_ends.push(0.0);
+            if row == rows.len() {
+                rows.push(Vec::new());
             }
-            row_ends[row] = left + w;
+            rows[row].push((left, right));
             strip.push(StripLabel {
                 text: text.to_string(),
                 center: left + w / 2.0,
@@ -369,20 +394,28 @@ pub(crate) fn render(spec: &Spec) -> Result<String, PlotError> {
             });
         }
     };
-    for (s, tint) in spec.shades.iter().zip(&tints) {
-        if let Some((a, b)) = shade_span(s, &tx, (xlo, xhi)) {
-            if !s.label.is_empty() {
-                place(&s.label, 0.5 * (to_px(a) + to_px(b)), darken(*tint));
-            }
-        }
-    }
+    // Events first: a marker is worth more than the n-th "ramp" label, and a
+    // repeated shade label is only written where it fits in an existing row
+    // (its tint already says what it is).
     for m in spec.markers {
         let x = tx(m.x);
         if !m.label.is_empty() && x.is_finite() && x >= xlo && x <= xhi {
-            place(&m.label, to_px(x), MARKER);
+            place(&m.label, to_px(x), MARKER, true);
         }
     }
-    let strip_h = row_ends.len() as i32 * STRIP_ROW_H + if row_ends.is_empty() { 0 } else { 2 };
+    let mut seen: Vec<&str> = Vec::new();
+    for (s, tint) in spec.shades.iter().zip(&tints) {
+        if let Some((a, b)) = shade_span(s, &tx, (xlo, xhi)) {
+            if !s.label.is_empty() {
+                let first = !seen.contains(&s.label.as_str());
+                if first {
+                    seen.push(&s.label);
+                }
+                place(&s.label, 0.5 * (to_px(a) + to_px(b)), darken(*tint), first);
+            }
+        }
+    }
+    let strip_h = rows.len() as i32 * STRIP_ROW_H + if rows.is_empty() { 0 } else { 2 };
 
     // Vertical layout, second pass: absolute positions.
     let mut y = fig_title_h;
@@ -408,7 +441,12 @@ pub(crate) fn render(spec: &Spec) -> Result<String, PlotError> {
         if !spec.title.is_empty() {
             let st =
                 style(FIG_TITLE_PX, TEXT, FontStyle::Bold).pos(Pos::new(HPos::Center, VPos::Top));
-            let t = fit_text(spec.title, FIG_TITLE_PX, f64::from(width - 2 * MARGIN));
+            let t = fit_text(
+                spec.title,
+                FIG_TITLE_PX,
+                f64::from(width - 2 * MARGIN),
+                true,
+            );
             root.draw_text(&t, &st, (width / 2, MARGIN))
                 .map_err(draw_err)?;
         }
@@ -744,8 +782,19 @@ fn draw_panel(ctx: &Ctx, p: &PanelSpec, l: &PanelLayout, bottom: bool) -> Result
         y0: ylo,
         y1: yhi,
     };
-    for (s, (x, y)) in p.series.iter().zip(&l.data) {
-        draw_series(&mut chart, s, data::clip_runs(x, y, &rect))?;
+    // References (dashed, dotted) go over measured lines so a signal that
+    // tracks well does not hide its setpoint; markers go over both.
+    let layer = |s: &SeriesSpec| match s.style {
+        LineStyle::Solid | LineStyle::LinePoints => 0,
+        LineStyle::Dashed | LineStyle::Dotted => 1,
+        LineStyle::Points => 2,
+    };
+    let mut order: Vec<usize> = (0..p.series.len()).collect();
+    order.sort_by_key(|&i| layer(&p.series[i]));
+    for i in order {
+        if let (Some(s), Some((x, y))) = (p.series.get(i), l.data.get(i)) {
+            draw_series(&mut chart, s, data::clip_runs(x, y, &rect))?;
+        }
     }
 
     for st in &p.stems {
@@ -770,10 +819,12 @@ fn draw_panel(ctx: &Ctx, p: &PanelSpec, l: &PanelLayout, bottom: bool) -> Result
         }
     }
 
-    // Frame on top of everything, like a printed axes box.
+    // Frame on top of everything, like a printed axes box. plotters draws
+    // its axis lines one pixel outside the plotting area (left, bottom), so
+    // the frame uses the same pixels instead of doubling them.
     let (xr, yr) = chart.plotting_area().get_pixel_range();
     root.draw(&Rectangle::new(
-        [(xr.start, yr.start), (xr.end - 1, yr.end - 1)],
+        [(xr.start - 1, yr.start), (xr.end - 1, yr.end)],
         FRAME.stroke_width(1),
     ))
     .map_err(draw_err)?;
@@ -826,7 +877,7 @@ fn draw_titles(ctx: &Ctx, p: &PanelSpec, l: &PanelLayout) -> Result<(), PlotErro
     let root = ctx.root;
     if !p.title.is_empty() {
         let st = style(PANEL_TITLE_PX, TEXT, FontStyle::Bold).pos(Pos::new(HPos::Left, VPos::Top));
-        let t = fit_text(p.title, PANEL_TITLE_PX, f64::from(ctx.plot_w));
+        let t = fit_text(p.title, PANEL_TITLE_PX, f64::from(ctx.plot_w), true);
         root.draw_text(&t, &st, (ctx.plot_left, l.title_top + 4))
             .map_err(draw_err)?;
     }
@@ -839,7 +890,7 @@ fn draw_titles(ctx: &Ctx, p: &PanelSpec, l: &PanelLayout) -> Result<(), PlotErro
         } else {
             LABEL_PX
         };
-        let t = fit_text(p.y_label, px, avail);
+        let t = fit_text(p.y_label, px, avail, false);
         let st = style(px, TEXT, FontStyle::Normal)
             .transform(FontTransform::Rotate270)
             .pos(Pos::new(HPos::Center, VPos::Center));
@@ -883,7 +934,7 @@ fn draw_column(
             .map_err(draw_err)?;
             let st =
                 style(LEGEND_PX, TEXT, FontStyle::Normal).pos(Pos::new(HPos::Left, VPos::Center));
-            let t = fit_text(s.label, LEGEND_PX, text_max);
+            let t = fit_text(s.label, LEGEND_PX, text_max, false);
             root.draw_text(&t, &st, (x0 + LEGEND_SAMPLE + 6, yc))
                 .map_err(draw_err)?;
             y += LEGEND_ROW_H;
@@ -921,7 +972,12 @@ fn draw_column(
                 FontStyle::Normal
             };
             let st = style(LEGEND_PX, line.color, fs).pos(Pos::new(HPos::Left, VPos::Center));
-            let t = fit_text(&line.text, LEGEND_PX, f64::from(ctx.col_w - 2 * INFO_PAD));
+            let t = fit_text(
+                &line.text,
+                LEGEND_PX,
+                f64::from(ctx.col_w - 2 * INFO_PAD),
+                line.bold,
+            );
             let yc = y + INFO_PAD + i as i32 * INFO_ROW_H + INFO_ROW_H / 2;
             root.draw_text(&t, &st, (x0, yc)).map_err(draw_err)?;
         }

@@ -1,0 +1,275 @@
+//! The cruise controller (thesis chapter 3): a discrete PID in standard form
+//! with a filtered derivative, three gain sets scheduled on wheel-motor speed
+//! (Table 4), bumpless transfer between them, anti-windup against the stroke
+//! limits, a feedback authority limit, a low-pass speed reference and
+//! feed-forward from the measured pitch.
+
+use crate::filters::low_pass;
+use crate::inverse::SteadyInverse;
+use serde::{Deserialize, Serialize};
+
+/// One gain set, `C(s) = Kp (1 + 1/(Ti s) + Td s/(Tf s + 1))`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PidGains {
+    /// Proportional gain, stroke per (m/s) of speed error.
+    pub kp: f64,
+    /// Integral time.
+    pub ti_s: f64,
+    /// Derivative time.
+    pub td_s: f64,
+    /// Derivative filter time constant (thesis: "filter coefficient" 0.04).
+    pub tf_s: f64,
+}
+
+/// A scheduling region: gains used while the motor speed is in `[lo, hi)`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Region {
+    /// Lower edge of the band (motor speed).
+    pub lo_rad_s: f64,
+    /// Upper edge of the band (motor speed).
+    pub hi_rad_s: f64,
+    /// Gains.
+    pub gains: PidGains,
+    /// Thesis-style feed-forward constant: stroke per radian of pitch.
+    pub ff_per_rad: f64,
+}
+
+/// How the integrator is kept from winding up at the stroke limits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AntiWindup {
+    /// No protection (to show why it is needed).
+    None,
+    /// Feed the saturation excess back into the integrator (tracking time `Tt`).
+    BackCalculation,
+    /// Stop integrating while saturated in the error's direction.
+    Conditional,
+}
+
+/// Which feed-forward the controller adds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FeedForward {
+    /// One constant per region times the pitch (thesis 3.10).
+    RegionConstants,
+    /// The steady-state model inverse at the current operating point.
+    ModelInverse,
+}
+
+/// Cruise controller settings (SI).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CruiseParams {
+    /// Gain regions in ascending, contiguous bands (Table 4).
+    pub regions: Vec<Region>,
+    /// Hysteresis on the region edges, so measurement noise cannot chatter.
+    pub region_hysteresis_rad_s: f64,
+    /// Largest |feedback| stroke (thesis: 0.2).
+    pub feedback_authority: f64,
+    /// Smallest total stroke command.
+    pub stroke_min: f64,
+    /// Largest total stroke command.
+    pub stroke_max: f64,
+    /// Anti-windup method.
+    pub anti_windup: AntiWindup,
+    /// Back-calculation tracking time.
+    pub tracking_time_s: f64,
+    /// Time constant of the speed-reference low-pass (thesis 5.1).
+    pub reference_time_constant_s: f64,
+    /// Feed-forward form.
+    pub feed_forward: FeedForward,
+    /// Tire radius (speed from motor speed).
+    pub wheel_radius_m: f64,
+}
+
+/// Controller state.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct CruiseState {
+    /// Shaped reference.
+    pub reference_mps: f64,
+    /// Integral term (in stroke units).
+    pub integral: f64,
+    /// Filtered derivative term (in stroke units).
+    pub derivative: f64,
+    /// Last measured speed (derivative on measurement).
+    pub last_speed_mps: f64,
+    /// Region in use.
+    pub region: usize,
+    /// Feedback output of the last tick.
+    pub last_feedback: f64,
+    /// Set once the first tick has run.
+    pub started: bool,
+}
+
+/// One tick's inputs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CruiseInput {
+    /// Operator setpoint.
+    pub setpoint_mps: f64,
+    /// Mean wheel-motor speed.
+    pub motor_speed_rad_s: f64,
+    /// Measured pitch (already faded to zero if the IMU is stale).
+    pub pitch_rad: f64,
+    /// Measured engine speed (for the model-inverse feed-forward).
+    pub engine_speed_rad_s: f64,
+    /// Open-loop stroke from the optimiser.
+    pub open_loop_stroke: f64,
+    /// Add feedback.
+    pub feedback: bool,
+    /// Add feed-forward.
+    pub feed_forward: bool,
+}
+
+/// One tick's outputs, every term visible.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct CruiseOutput {
+    /// Total stroke command.
+    pub stroke: f64,
+    /// Shaped reference.
+    pub reference_mps: f64,
+    /// Measured speed.
+    pub speed_mps: f64,
+    /// Proportional term.
+    pub p: f64,
+    /// Integral term.
+    pub i: f64,
+    /// Derivative term.
+    pub d: f64,
+    /// Feed-forward term.
+    pub ff: f64,
+    /// Region in use.
+    pub region: usize,
+    /// The stroke command hit a limit.
+    pub saturated: bool,
+}
+
+/// Region index for motor speed `n`, keeping `current` inside its band
+/// widened by the hysteresis.
+pub fn region_for(p: &CruiseParams, current: usize, n: f64) -> usize {
+    let n = n.abs();
+    if let Some(r) = p.regions.get(current) {
+        let h = p.region_hysteresis_rad_s;
+        let lo_ok = current == 0 || n >= r.lo_rad_s - h;
+        let hi_ok = current + 1 == p.regions.len() || n < r.hi_rad_s + h;
+        if lo_ok && hi_ok {
+            return current;
+        }
+    }
+    p.regions
+        .iter()
+        .position(|r| n < r.hi_rad_s)
+        .unwrap_or(p.regions.len().saturating_sub(1))
+}
+
+impl CruiseState {
+    /// A controller started while the machine moves at `speed_mps` with
+    /// the optimiser at `open_loop_stroke` and the plant at `stroke`: the
+    /// integrator takes the difference, so the first command equals the
+    /// stroke in force (bumpless start).
+    pub fn bumpless(p: &CruiseParams, speed_mps: f64, open_loop_stroke: f64, stroke: f64) -> Self {
+        let n = speed_mps / p.wheel_radius_m;
+        let fb = (stroke - open_loop_stroke).clamp(-p.feedback_authority, p.feedback_authority);
+        Self {
+            reference_mps: speed_mps,
+            integral: fb,
+            derivative: 0.0,
+            last_speed_mps: speed_mps,
+            region: region_for(p, 0, n),
+            last_feedback: fb,
+            started: true,
+        }
+    }
+}
+
+/// The shaped reference after one more tick toward `setpoint_mps`
+/// (the optimiser uses it too, so both act on the same speed).
+pub fn next_reference(p: &CruiseParams, x: &CruiseState, setpoint_mps: f64, speed_mps: f64, dt_s: f64) -> f64 {
+    let start = if x.started { x.reference_mps } else { speed_mps.max(0.0) };
+    let setpoint = if setpoint_mps.is_finite() { setpoint_mps.max(0.0) } else { start };
+    low_pass(start, setpoint, p.reference_time_constant_s, dt_s)
+}
+
+/// One controller tick of length `dt_s`.
+pub fn step(
+    p: &CruiseParams,
+    inv: &SteadyInverse,
+    x: &CruiseState,
+    u: &CruiseInput,
+    dt_s: f64,
+) -> (CruiseState, CruiseOutput) {
+    let mut n = x.clone();
+    let speed = u.motor_speed_rad_s * p.wheel_radius_m;
+    n.reference_mps = next_reference(p, x, u.setpoint_mps, speed, dt_s);
+    if !x.started {
+        n.last_speed_mps = speed;
+        n.started = true;
+    }
+    let pitch = if u.pitch_rad.is_finite() { u.pitch_rad } else { 0.0 };
+
+    // Feed-forward.
+    let region_now = region_for(p, x.region, u.motor_speed_rad_s);
+    let ff = if u.feed_forward {
+        match p.feed_forward {
+            FeedForward::RegionConstants => p.regions.get(region_now).map_or(0.0, |r| r.ff_per_rad * pitch),
+            FeedForward::ModelInverse => inv.pitch_stroke(n.reference_mps, u.engine_speed_rad_s, pitch),
+        }
+    } else {
+        0.0
+    };
+
+    let mut out = CruiseOutput { reference_mps: n.reference_mps, speed_mps: speed, ff, region: region_now, ..Default::default() };
+    if !u.feedback {
+        let total = u.open_loop_stroke + ff;
+        out.stroke = total.clamp(p.stroke_min, p.stroke_max);
+        out.saturated = out.stroke != total;
+        n.region = region_now;
+        n.last_speed_mps = speed;
+        return (n, out);
+    }
+
+    let g = p.regions.get(region_now).map_or(PidGains { kp: 0.0, ti_s: 1.0, td_s: 0.0, tf_s: 1.0 }, |r| r.gains);
+    let e = n.reference_mps - speed;
+    let prop = g.kp * e;
+    // Derivative on the measurement (no kick on reference changes), backward Euler.
+    let d = if g.tf_s + dt_s > 0.0 {
+        (g.tf_s * x.derivative - g.kp * g.td_s * (speed - n.last_speed_mps)) / (g.tf_s + dt_s)
+    } else {
+        0.0
+    };
+    let mut integral = x.integral;
+    if region_now != x.region {
+        // Bumpless transfer: the integrator absorbs the change of P and D so
+        // the feedback output is continuous across the switch.
+        integral = x.last_feedback - prop - d;
+    }
+    let unsat_fb = prop + integral + d;
+    let fb = unsat_fb.clamp(-p.feedback_authority, p.feedback_authority);
+    let total = u.open_loop_stroke + fb + ff;
+    let stroke = total.clamp(p.stroke_min, p.stroke_max);
+    let saturated = fb != unsat_fb || stroke != total;
+    // Excess beyond every limit, in stroke units (negative when cut down).
+    let excess = (fb - unsat_fb) + (stroke - total);
+    let ki_dt = g.kp * dt_s / g.ti_s;
+    integral = match p.anti_windup {
+        AntiWindup::None => integral + ki_dt * e,
+        AntiWindup::BackCalculation => integral + ki_dt * e + dt_s / p.tracking_time_s * excess,
+        AntiWindup::Conditional => {
+            // Integrate unless saturated and the error pushes further into the limit.
+            if saturated && excess * e < 0.0 {
+                integral
+            } else {
+                integral + ki_dt * e
+            }
+        }
+    };
+    n.integral = integral;
+    n.derivative = d;
+    n.last_speed_mps = speed;
+    n.region = region_now;
+    n.last_feedback = fb;
+    out.stroke = stroke;
+    out.p = prop;
+    out.i = integral;
+    out.d = d;
+    out.saturated = saturated;
+    (n, out)
+}

@@ -1,0 +1,406 @@
+//! Scenario files: terrain, setpoint profile, optional fixed actuator
+//! commands, duration and model. Parsed from YAML text (the caller reads
+//! the file), checked once, and turned into SI.
+
+use crate::terrain::Terrain;
+use serde::Deserialize;
+use wl_model::units::{deg_to_rad, kmh_to_mps, rpm_to_rad_s};
+use wl_model::{MotorSetting, VehicleModel, WHEEL_NAMES};
+
+/// How the machine is driven.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Mode {
+    /// Engine speed and stroke follow the scenario's `commands` profiles.
+    Fixed,
+    /// Power-management optimiser only (the thesis's open loop).
+    OpenLoop,
+    /// Optimiser plus gain-scheduled PID on the speed error.
+    Feedback,
+    /// Feedback plus feed-forward from the measured pitch.
+    FeedbackFf,
+}
+
+impl Mode {
+    /// Name as written in scenarios and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Fixed => "fixed",
+            Mode::OpenLoop => "open_loop",
+            Mode::Feedback => "feedback",
+            Mode::FeedbackFf => "feedback_ff",
+        }
+    }
+    /// Parses a name.
+    pub fn from_name(s: &str) -> Option<Self> {
+        [Mode::Fixed, Mode::OpenLoop, Mode::Feedback, Mode::FeedbackFf].into_iter().find(|m| m.name() == s)
+    }
+}
+
+/// A bad scenario: which file, which key, what is wrong.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{file}: {key}: {reason}")]
+pub struct ScenarioError {
+    /// Scenario file.
+    pub file: String,
+    /// Key path, e.g. `terrain.segments[1].length_m` (or the YAML location).
+    pub key: String,
+    /// What is wrong.
+    pub reason: String,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawStep {
+    t_s: f64,
+    value: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSetpoint {
+    t_s: f64,
+    speed_kmh: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSegment {
+    name: Option<String>,
+    length_m: f64,
+    slope_deg: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTerrain {
+    friction: Option<f64>,
+    #[serde(default)]
+    segments: Vec<RawSegment>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCommands {
+    engine_rpm: Vec<RawStep>,
+    stroke_percent: Vec<RawStep>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPatch {
+    wheel: String,
+    from_m: f64,
+    to_m: f64,
+    friction: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScenario {
+    name: String,
+    #[serde(default)]
+    description: String,
+    duration_s: f64,
+    model: Option<VehicleModel>,
+    mode: Option<Mode>,
+    output_period_s: Option<f64>,
+    terrain: Option<RawTerrain>,
+    #[serde(default)]
+    setpoint: Vec<RawSetpoint>,
+    commands: Option<RawCommands>,
+    #[serde(default)]
+    articulation_deg: Vec<RawStep>,
+    #[serde(default)]
+    friction_patches: Vec<RawPatch>,
+    motor_setting: Option<MotorSetting>,
+}
+
+/// A piecewise-constant profile: each value holds from its time on.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Profile {
+    /// (time, value) in time order; the first time is 0.
+    pub steps: Vec<(f64, f64)>,
+}
+
+impl Profile {
+    /// A constant.
+    pub fn constant(v: f64) -> Self {
+        Self { steps: vec![(0.0, v)] }
+    }
+    /// Value at `t_s`.
+    pub fn at(&self, t_s: f64) -> f64 {
+        let mut v = self.steps.first().map_or(0.0, |s| s.1);
+        for &(t, x) in &self.steps {
+            if t <= t_s {
+                v = x;
+            } else {
+                break;
+            }
+        }
+        v
+    }
+    /// Times at which the value changes (after 0).
+    pub fn change_times(&self) -> impl Iterator<Item = f64> + '_ {
+        self.steps.windows(2).filter(|w| w[1].1 != w[0].1).map(|w| w[1].0)
+    }
+}
+
+/// A stretch where one wheel (or all) has a different surface friction.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct FrictionPatch {
+    /// Wheel indices the patch is under.
+    pub wheels: Vec<usize>,
+    /// Path position where it starts.
+    pub from_m: f64,
+    /// Path position where it ends.
+    pub to_m: f64,
+    /// Friction coefficient on the patch.
+    pub friction: f64,
+}
+
+/// Fixed actuator commands, for open-loop tests of the plant alone.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Commands {
+    /// Engine governor setpoint.
+    pub engine_speed_rad_s: Profile,
+    /// Pump stroke, fraction.
+    pub stroke: Profile,
+}
+
+/// A checked scenario, in SI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Short name (used in output file names).
+    pub name: String,
+    /// What it shows.
+    pub description: String,
+    /// Length of the run.
+    pub duration_s: f64,
+    /// Vehicle model, unless the caller overrides it.
+    pub model: Option<VehicleModel>,
+    /// Drive mode: `fixed` when commands are given, else the scenario's or feedback_ff.
+    pub mode: Mode,
+    /// Trace sample period.
+    pub output_period_s: f64,
+    /// Terrain.
+    pub terrain: Terrain,
+    /// Surface friction away from patches.
+    pub friction: f64,
+    /// Friction patches.
+    pub friction_patches: Vec<FrictionPatch>,
+    /// Speed setpoint profile, m/s.
+    pub setpoint_mps: Profile,
+    /// Fixed commands, if any.
+    pub commands: Option<Commands>,
+    /// Articulation angle profile.
+    pub articulation_rad: Profile,
+    /// Motor displacement setting.
+    pub motor_setting: MotorSetting,
+}
+
+struct Ctx<'a> {
+    file: &'a str,
+}
+
+impl Ctx<'_> {
+    fn err(&self, key: impl Into<String>, reason: impl Into<String>) -> ScenarioError {
+        ScenarioError { file: self.file.into(), key: key.into(), reason: reason.into() }
+    }
+    fn num(&self, key: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ScenarioError> {
+        if !v.is_finite() {
+            return Err(self.err(key, format!("must be finite, found {v}")));
+        }
+        if v < lo || v > hi {
+            return Err(self.err(key, format!("= {v}: must be in [{lo}, {hi}]")));
+        }
+        Ok(v)
+    }
+    fn profile(&self, key: &str, steps: &[(f64, f64)], duration: f64, lo: f64, hi: f64) -> Result<Profile, ScenarioError> {
+        if steps.is_empty() {
+            return Err(self.err(key, "needs at least one step"));
+        }
+        let mut out = Vec::with_capacity(steps.len());
+        for (i, &(t, v)) in steps.iter().enumerate() {
+            let t = self.num(&format!("{key}[{i}].t_s"), t, 0.0, duration)?;
+            let v = self.num(&format!("{key}[{i}].value"), v, lo, hi)?;
+            if i == 0 && t != 0.0 {
+                return Err(self.err(format!("{key}[0].t_s"), "the first step must be at t_s = 0"));
+            }
+            if let Some(&(prev, _)) = out.last() {
+                if t <= prev {
+                    return Err(self.err(format!("{key}[{i}].t_s"), "times must increase"));
+                }
+            }
+            out.push((t, v));
+        }
+        Ok(Profile { steps: out })
+    }
+}
+
+impl Scenario {
+    /// Parses and checks scenario text; `file` names it in errors.
+    pub fn parse(text: &str, file: &str) -> Result<Self, ScenarioError> {
+        let ctx = Ctx { file };
+        let raw: RawScenario =
+            serde_saphyr::from_str(text).map_err(|e| ctx.err("(yaml)", e.to_string().replace('\n', " ")))?;
+        if raw.name.is_empty() || !raw.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
+            return Err(ctx.err("name", "must be non-empty letters, digits, '_' or '-'"));
+        }
+        let duration_s = ctx.num("duration_s", raw.duration_s, 1e-3, 24.0 * 3600.0)?;
+        let output_period_s = ctx.num("output_period_s", raw.output_period_s.unwrap_or(0.01), 1e-3, 10.0)?;
+
+        let (friction, terrain) = match &raw.terrain {
+            None => (0.8, Terrain::flat()),
+            Some(t) => {
+                let friction = ctx.num("terrain.friction", t.friction.unwrap_or(0.8), 0.0, 2.0)?;
+                let mut parts = Vec::new();
+                for (i, s) in t.segments.iter().enumerate() {
+                    let length = ctx.num(&format!("terrain.segments[{i}].length_m"), s.length_m, 1e-3, 1e6)?;
+                    let slope = ctx.num(&format!("terrain.segments[{i}].slope_deg"), s.slope_deg, -45.0, 45.0)?;
+                    parts.push((s.name.clone().unwrap_or_else(|| format!("segment_{i}")), length, deg_to_rad(slope)));
+                }
+                (friction, Terrain::new(&parts))
+            }
+        };
+
+        let setpoint: Vec<(f64, f64)> = raw.setpoint.iter().map(|s| (s.t_s, s.speed_kmh)).collect();
+        let setpoint_mps = if setpoint.is_empty() {
+            Profile::constant(0.0)
+        } else {
+            let p = ctx.profile("setpoint", &setpoint, duration_s, -60.0, 60.0)?;
+            Profile { steps: p.steps.into_iter().map(|(t, v)| (t, kmh_to_mps(v))).collect() }
+        };
+
+        let commands = match &raw.commands {
+            None => None,
+            Some(c) => {
+                let rpm: Vec<(f64, f64)> = c.engine_rpm.iter().map(|s| (s.t_s, s.value)).collect();
+                let stroke: Vec<(f64, f64)> = c.stroke_percent.iter().map(|s| (s.t_s, s.value)).collect();
+                let rpm = ctx.profile("commands.engine_rpm", &rpm, duration_s, 0.0, 5000.0)?;
+                let stroke = ctx.profile("commands.stroke_percent", &stroke, duration_s, -100.0, 100.0)?;
+                Some(Commands {
+                    engine_speed_rad_s: Profile { steps: rpm.steps.into_iter().map(|(t, v)| (t, rpm_to_rad_s(v))).collect() },
+                    stroke: Profile { steps: stroke.steps.into_iter().map(|(t, v)| (t, v / 100.0)).collect() },
+                })
+            }
+        };
+        let mode = match (raw.mode, &commands) {
+            (Some(Mode::Fixed), None) => return Err(ctx.err("mode", "`fixed` needs a `commands` section")),
+            (Some(m), _) => m,
+            (None, Some(_)) => Mode::Fixed,
+            (None, None) => Mode::FeedbackFf,
+        };
+        if mode != Mode::Fixed && raw.setpoint.is_empty() {
+            return Err(ctx.err("setpoint", format!("mode `{}` needs a speed setpoint profile", mode.name())));
+        }
+
+        let art: Vec<(f64, f64)> = raw.articulation_deg.iter().map(|s| (s.t_s, s.value)).collect();
+        let articulation_rad = if art.is_empty() {
+            Profile::constant(0.0)
+        } else {
+            let p = ctx.profile("articulation_deg", &art, duration_s, -45.0, 45.0)?;
+            Profile { steps: p.steps.into_iter().map(|(t, v)| (t, deg_to_rad(v))).collect() }
+        };
+
+        let mut friction_patches = Vec::new();
+        for (i, p) in raw.friction_patches.iter().enumerate() {
+            let key = format!("friction_patches[{i}]");
+            let wheels = if p.wheel == "all" {
+                vec![0, 1, 2, 3]
+            } else {
+                match WHEEL_NAMES.iter().position(|w| *w == p.wheel) {
+                    Some(w) => vec![w],
+                    None => {
+                        return Err(ctx.err(
+                            format!("{key}.wheel"),
+                            format!("= {:?}: must be `all` or one of {}", p.wheel, WHEEL_NAMES.join(", ")),
+                        ))
+                    }
+                }
+            };
+            let from_m = ctx.num(&format!("{key}.from_m"), p.from_m, -1e6, 1e6)?;
+            let to_m = ctx.num(&format!("{key}.to_m"), p.to_m, -1e6, 1e6)?;
+            if to_m <= from_m {
+                return Err(ctx.err(format!("{key}.to_m"), "must be beyond from_m"));
+            }
+            let friction = ctx.num(&format!("{key}.friction"), p.friction, 0.0, 2.0)?;
+            friction_patches.push(FrictionPatch { wheels, from_m, to_m, friction });
+        }
+
+        Ok(Self {
+            name: raw.name,
+            description: raw.description,
+            duration_s,
+            model: raw.model,
+            mode,
+            output_period_s,
+            terrain,
+            friction,
+            friction_patches,
+            setpoint_mps,
+            commands,
+            articulation_rad,
+            motor_setting: raw.motor_setting.unwrap_or_default(),
+        })
+    }
+
+    /// Surface friction under each wheel when the machine's reference point
+    /// is at `s_m` (front wheels are ahead of it, rear wheels behind).
+    pub fn friction_at(&self, s_m: f64, front_ahead_m: f64, rear_behind_m: f64) -> [f64; 4] {
+        let mut mu = [self.friction; 4];
+        for patch in &self.friction_patches {
+            for &w in &patch.wheels {
+                let pos = if w < 2 { s_m + front_ahead_m } else { s_m - rear_behind_m };
+                if pos >= patch.from_m && pos < patch.to_m {
+                    mu[w] = patch.friction;
+                }
+            }
+        }
+        mu
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GOOD: &str = "name: t\nduration_s: 10\nterrain:\n  segments:\n    - {length_m: 5, slope_deg: 0}\n    - {name: ramp, length_m: 10, slope_deg: 10}\nsetpoint:\n  - {t_s: 0, speed_kmh: 9}\n  - {t_s: 5, speed_kmh: 12}\n";
+
+    #[test]
+    fn parses_a_good_scenario_into_si() {
+        let s = Scenario::parse(GOOD, "good.yaml").unwrap();
+        assert_eq!(s.mode, Mode::FeedbackFf);
+        assert!((s.setpoint_mps.at(1.0) - 2.5).abs() < 1e-12);
+        assert!((s.setpoint_mps.at(6.0) - 12.0 / 3.6).abs() < 1e-12);
+        assert_eq!(s.terrain.segments[1].name, "ramp");
+        assert_eq!(s.setpoint_mps.change_times().collect::<Vec<_>>(), vec![5.0]);
+    }
+
+    #[test]
+    fn errors_name_the_file_and_the_key() {
+        let bad = GOOD.replace("length_m: 10", "length_m: -10");
+        let e = Scenario::parse(&bad, "bad.yaml").unwrap_err();
+        assert_eq!(e.key, "terrain.segments[1].length_m");
+        assert!(e.to_string().starts_with("bad.yaml: terrain.segments[1].length_m"), "{e}");
+
+        let e = Scenario::parse(&GOOD.replace("duration_s", "durration_s"), "typo.yaml").unwrap_err();
+        assert!(e.to_string().contains("durration_s"), "{e}");
+
+        let e = Scenario::parse(&GOOD.replace("t_s: 5", "t_s: 0"), "order.yaml").unwrap_err();
+        assert_eq!(e.key, "setpoint[1].t_s");
+
+        let e = Scenario::parse(&GOOD.replace("speed_kmh: 12", "speed_kmh: .nan"), "nan.yaml").unwrap_err();
+        assert!(e.reason.contains("finite"), "{e}");
+    }
+
+    #[test]
+    fn friction_patches_sit_under_the_right_axle() {
+        let text = format!("{GOOD}friction_patches:\n  - {{wheel: front_left, from_m: 10, to_m: 20, friction: 0.05}}\n");
+        let s = Scenario::parse(&text, "p.yaml").unwrap();
+        assert_eq!(s.friction_at(9.5, 1.0, 1.0), [0.05, 0.8, 0.8, 0.8]);
+        assert_eq!(s.friction_at(5.0, 1.0, 1.0), [0.8; 4]);
+        let e = Scenario::parse(&text.replace("front_left", "nose"), "p.yaml").unwrap_err();
+        assert_eq!(e.key, "friction_patches[0].wheel");
+    }
+}
