@@ -105,8 +105,8 @@
         rear_axle_to_joint_m: 1.0      # assumed: as above
         track_width_m: 1.6             # assumed: loader class
         tire:
-          b: 10.0                      # assumed: magic-formula stiffness; with c = 1.9 the peak is at slip 0.11 (thesis fig. 16: about 0.1)
-          c: 1.9                       # assumed: magic-formula shape
+          b: 17.0                      # assumed: magic-formula stiffness; with c = 1.5 the peak is at slip 0.10 (thesis fig. 16: about 0.1)
+          c: 1.5                       # assumed: magic-formula shape; a sliding tire keeps 71 % of its peak force (soil, gravel)
           d: 1.0                       # assumed: peak factor, scales the surface friction
           slip_speed_floor_mps: 0.5    # assumed: numerical, slip ratio denominator floor near standstill
 

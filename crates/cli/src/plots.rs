@@ -15,29 +15,48 @@ fn series(label: &str, trace: &Trace, f: impl Fn(&Sample) -> f64) -> Series {
 
 fn speed_panel(trace: &Trace) -> Panel {
     Panel::new("Machine speed", "speed [km/h]")
-        .with_series(series("setpoint", trace, |s| mps_to_kmh(s.setpoint_mps)).with_style(LineStyle::Dashed))
+        .with_series(
+            series("setpoint", trace, |s| mps_to_kmh(s.setpoint_mps)).with_style(LineStyle::Dashed),
+        )
         .with_series(series("speed", trace, |s| mps_to_kmh(s.state.speed_mps)))
 }
 
 fn pressure_panel(trace: &Trace) -> Panel {
-    Panel::new("Differential pressure across the pump", "Δp [bar]")
-        .with_series(series("Δp", trace, |s| pa_to_bar(s.state.dp_pa())))
+    Panel::new("Differential pressure across the pump", "Δp [bar]").with_series(series(
+        "Δp",
+        trace,
+        |s| pa_to_bar(s.state.dp_pa()),
+    ))
 }
 
 fn stroke_panel(trace: &Trace, controlled: bool) -> Panel {
     let mut p = Panel::new("Pump displacement setting", "stroke [%]")
-        .with_series(series("command", trace, |s| 100.0 * s.input.stroke_cmd).with_style(LineStyle::Dashed))
+        .with_series(
+            series("command", trace, |s| 100.0 * s.input.stroke_cmd).with_style(LineStyle::Dashed),
+        )
         .with_series(series("swash plate", trace, |s| 100.0 * s.state.stroke));
     if controlled {
-        p = p.with_series(series("optimiser (open loop)", trace, |s| 100.0 * s.command.terms.open_loop_stroke).with_style(LineStyle::Dotted));
+        p = p.with_series(
+            series("optimiser (open loop)", trace, |s| {
+                100.0 * s.command.terms.open_loop_stroke
+            })
+            .with_style(LineStyle::Dotted),
+        );
     }
     p
 }
 
 fn engine_panel(trace: &Trace) -> Panel {
     Panel::new("Diesel engine speed", "engine [rpm]")
-        .with_series(series("setpoint", trace, |s| rad_s_to_rpm(s.input.engine_speed_cmd_rad_s)).with_style(LineStyle::Dashed))
-        .with_series(series("engine", trace, |s| rad_s_to_rpm(s.state.engine_speed_rad_s)))
+        .with_series(
+            series("setpoint", trace, |s| {
+                rad_s_to_rpm(s.input.engine_speed_cmd_rad_s)
+            })
+            .with_style(LineStyle::Dashed),
+        )
+        .with_series(series("engine", trace, |s| {
+            rad_s_to_rpm(s.state.engine_speed_rad_s)
+        }))
 }
 
 fn shaded(mut fig: Figure, summary: &Summary, end_s: f64) -> Figure {
@@ -46,7 +65,11 @@ fn shaded(mut fig: Figure, summary: &Summary, end_s: f64) -> Figure {
             continue;
         }
         if let Some(a) = seg.entry_s {
-            fig = fig.with_shade(a, seg.exit_s.unwrap_or(end_s), format!("{} {:.0}°", seg.name, seg.slope_deg));
+            fig = fig.with_shade(
+                a,
+                seg.exit_s.unwrap_or(end_s),
+                format!("{} {:.0}°", seg.name, seg.slope_deg),
+            );
         }
     }
     fig
@@ -57,7 +80,10 @@ pub fn write_run_plots(scn: &Scenario, trace: &Trace, summary: &Summary, out: &P
     let dir = out.join("plots");
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let controlled = summary.mode != "fixed";
-    let title = format!("{}: {} ({} model, {})", scn.name, scn.description, summary.model, summary.mode);
+    let title = format!(
+        "{}: {} ({} model, {})",
+        scn.name, scn.description, summary.model, summary.mode
+    );
     let end = scn.duration_s;
     let fig = |t: &str| shaded(Figure::new(t, "time [s]"), summary, end);
 
@@ -67,24 +93,36 @@ pub fn write_run_plots(scn: &Scenario, trace: &Trace, summary: &Summary, out: &P
         .with_panel(stroke_panel(trace, controlled))
         .with_panel(engine_panel(trace))
         .with_panel(
-            Panel::new("Terrain pitch under the machine", "pitch [deg]")
-                .with_series(series("pitch", trace, |s| rad_to_deg(s.input.pitch_rad))),
+            Panel::new("Terrain pitch under the machine", "pitch [deg]").with_series(series(
+                "pitch",
+                trace,
+                |s| rad_to_deg(s.input.pitch_rad),
+            )),
         );
     let singles = [
         ("overview.svg", overview),
         ("speed.svg", fig(&title).with_panel(speed_panel(trace))),
-        ("pressure.svg", fig(&title).with_panel(pressure_panel(trace))),
-        ("stroke.svg", fig(&title).with_panel(stroke_panel(trace, controlled))),
+        (
+            "pressure.svg",
+            fig(&title).with_panel(pressure_panel(trace)),
+        ),
+        (
+            "stroke.svg",
+            fig(&title).with_panel(stroke_panel(trace, controlled)),
+        ),
         ("engine.svg", fig(&title).with_panel(engine_panel(trace))),
     ];
     for (name, f) in singles {
-        write_svg(&f, &dir.join(name)).with_context(|| format!("cannot write {}", dir.join(name).display()))?;
+        write_svg(&f, &dir.join(name))
+            .with_context(|| format!("cannot write {}", dir.join(name).display()))?;
     }
 
     let mut wheels = Panel::new("Wheel-motor speeds", "motor [rpm]");
     let mut slips = Panel::new("Tire slip ratio", "slip [-]");
     for (i, w) in WHEEL_NAMES.iter().enumerate() {
-        wheels = wheels.with_series(series(w, trace, |s| rad_s_to_rpm(s.state.wheel_speed_rad_s[i])));
+        wheels = wheels.with_series(series(w, trace, |s| {
+            rad_s_to_rpm(s.state.wheel_speed_rad_s[i])
+        }));
         slips = slips.with_series(series(w, trace, |s| s.out.slip[i].clamp(-2.0, 2.0)));
     }
     let wheel_fig = fig(&title).with_panel(wheels).with_panel(slips);
@@ -94,15 +132,30 @@ pub fn write_run_plots(scn: &Scenario, trace: &Trace, summary: &Summary, out: &P
         // Steady speed against the command that was stepped (thesis figs. 36-37).
         let by_stroke = cmds.stroke.steps.len() > 1;
         let (xs, label): (Vec<f64>, &str) = if by_stroke {
-            (summary.phases.iter().filter_map(|p| p.stroke_percent_cmd).collect(), "pump stroke [%]")
+            (
+                summary
+                    .phases
+                    .iter()
+                    .filter_map(|p| p.stroke_percent_cmd)
+                    .collect(),
+                "pump stroke [%]",
+            )
         } else {
-            (summary.phases.iter().filter_map(|p| p.engine_rpm_cmd).collect(), "engine speed [rpm]")
+            (
+                summary
+                    .phases
+                    .iter()
+                    .filter_map(|p| p.engine_rpm_cmd)
+                    .collect(),
+                "engine speed [rpm]",
+            )
         };
         let ys: Vec<f64> = summary.phases.iter().map(|p| p.steady_speed_kmh).collect();
         if xs.len() == ys.len() && xs.len() > 1 {
             let f = Figure::new(format!("{}: steady speed", scn.name), label).with_panel(
-                Panel::new("Steady speed on level ground", "speed [km/h]")
-                    .with_series(Series::new("steady speed", xs, ys).with_style(LineStyle::LinePoints)),
+                Panel::new("Steady speed on level ground", "speed [km/h]").with_series(
+                    Series::new("steady speed", xs, ys).with_style(LineStyle::LinePoints),
+                ),
             );
             write_svg(&f, &dir.join("steady.svg")).context("cannot write steady.svg")?;
         }

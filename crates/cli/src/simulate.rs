@@ -7,7 +7,7 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use wl_model::VehicleModel;
 use wl_params::MachineConfig;
-use wl_sim::{ControlStack, Driver, FixedDriver, Mode, Scenario, Summary, Timing, Trace};
+use wl_sim::{Mode, Scenario, Stack, Summary, Timing, Trace};
 
 /// Arguments of `simulate`.
 #[derive(clap::Args)]
@@ -42,8 +42,14 @@ pub struct Setup {
 }
 
 /// Reads the scenario and parameters and applies the overrides.
-pub fn setup(scenario: &Path, params: &Path, model: Option<&str>, mode: Option<&str>) -> Result<Setup> {
-    let text = fs::read_to_string(scenario).with_context(|| format!("cannot read scenario {}", scenario.display()))?;
+pub fn setup(
+    scenario: &Path,
+    params: &Path,
+    model: Option<&str>,
+    mode: Option<&str>,
+) -> Result<Setup> {
+    let text = fs::read_to_string(scenario)
+        .with_context(|| format!("cannot read scenario {}", scenario.display()))?;
     let scenario_v = Scenario::parse(&text, &scenario.display().to_string())?;
     let mut config = MachineConfig::load(params)?;
     let model = match model {
@@ -59,36 +65,46 @@ pub fn setup(scenario: &Path, params: &Path, model: Option<&str>, mode: Option<&
         None => scenario_v.mode,
     };
     if mode == Mode::Fixed && scenario_v.commands.is_none() {
-        bail!("{}: mode `fixed` needs a `commands` section in the scenario", scenario.display());
+        bail!(
+            "{}: mode `fixed` needs a `commands` section in the scenario",
+            scenario.display()
+        );
     }
     if mode != Mode::Fixed {
         if scenario_v.setpoint_mps.steps.iter().all(|s| s.1 == 0.0) {
-            bail!("{}: mode `{}` needs a speed setpoint profile", scenario.display(), mode.name());
+            bail!(
+                "{}: mode `{}` needs a speed setpoint profile",
+                scenario.display(),
+                mode.name()
+            );
         }
         if (config.optimizer.period_s - config.cruise.period_s).abs() > 1e-12 {
-            bail!("{}: power_optimizer.period_s and cruise_controller.period_s must be equal", params.display());
+            bail!(
+                "{}: power_optimizer.period_s and cruise_controller.period_s must be equal",
+                params.display()
+            );
         }
     }
-    Ok(Setup { scenario: scenario_v, config, mode })
+    Ok(Setup {
+        scenario: scenario_v,
+        config,
+        mode,
+    })
 }
 
 /// Runs a resolved setup; `progress` sees the finished fraction.
 pub fn execute(s: &Setup, progress: &mut dyn FnMut(f64)) -> Trace {
     let c = &s.config;
-    let timing = Timing { step_s: c.plant.step_s, control_period_s: c.cruise.period_s };
-    let mut fixed;
-    let mut stack;
-    let driver: &mut dyn Driver = match (&s.mode, &s.scenario.commands) {
-        (Mode::Fixed, Some(cmds)) => {
-            fixed = FixedDriver(cmds);
-            &mut fixed
-        }
-        _ => {
-            stack = ControlStack::new(s.mode, &c.plant.plant, &c.optimizer.params, &c.cruise.params, c.cruise.period_s);
-            &mut stack
-        }
+    let stack = Stack {
+        plant: &c.plant.plant,
+        optimizer: &c.optimizer.params,
+        cruise: &c.cruise.params,
+        timing: Timing {
+            step_s: c.plant.step_s,
+            control_period_s: c.cruise.period_s,
+        },
     };
-    wl_sim::run(&s.scenario, &c.plant.plant, timing, driver, progress)
+    wl_sim::simulate(&s.scenario, &stack, s.mode, progress)
 }
 
 /// The summary of a run of `s`.
@@ -105,21 +121,30 @@ pub fn write_outputs(s: &Setup, trace: &Trace, summary: &Summary, out: &Path) ->
     fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let csv = out.join("trace.csv");
     let f = fs::File::create(&csv).with_context(|| format!("cannot create {}", csv.display()))?;
-    wl_sim::trace::write_csv(trace, &mut BufWriter::new(f)).with_context(|| format!("cannot write {}", csv.display()))?;
+    wl_sim::trace::write_csv(trace, &mut BufWriter::new(f))
+        .with_context(|| format!("cannot write {}", csv.display()))?;
     let json = out.join("summary.json");
-    fs::write(&json, serde_json::to_string_pretty(summary)? + "\n").with_context(|| format!("cannot write {}", json.display()))?;
+    fs::write(&json, serde_json::to_string_pretty(summary)? + "\n")
+        .with_context(|| format!("cannot write {}", json.display()))?;
     crate::plots::write_run_plots(&s.scenario, trace, summary, out)?;
     Ok(())
 }
 
 /// `wheel-loader simulate`.
 pub fn run(a: &Args) -> Result<()> {
-    let s = setup(&a.scenario, &a.params, a.model.as_deref(), a.mode.as_deref())?;
+    let s = setup(
+        &a.scenario,
+        &a.params,
+        a.model.as_deref(),
+        a.mode.as_deref(),
+    )?;
     let started = std::time::Instant::now();
     let bar = indicatif::ProgressBar::new(1000);
     bar.set_style(
-        indicatif::ProgressStyle::with_template("{prefix} [{bar:40}] {percent:>3}% sim {msg} eta {eta}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        indicatif::ProgressStyle::with_template(
+            "{prefix} [{bar:40}] {percent:>3}% sim {msg} eta {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     bar.set_prefix(s.scenario.name.clone());
     if a.quiet {

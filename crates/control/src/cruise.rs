@@ -182,9 +182,23 @@ impl CruiseState {
 
 /// The shaped reference after one more tick toward `setpoint_mps`
 /// (the optimiser uses it too, so both act on the same speed).
-pub fn next_reference(p: &CruiseParams, x: &CruiseState, setpoint_mps: f64, speed_mps: f64, dt_s: f64) -> f64 {
-    let start = if x.started { x.reference_mps } else { speed_mps.max(0.0) };
-    let setpoint = if setpoint_mps.is_finite() { setpoint_mps.max(0.0) } else { start };
+pub fn next_reference(
+    p: &CruiseParams,
+    x: &CruiseState,
+    setpoint_mps: f64,
+    speed_mps: f64,
+    dt_s: f64,
+) -> f64 {
+    let start = if x.started {
+        x.reference_mps
+    } else {
+        speed_mps.max(0.0)
+    };
+    let setpoint = if setpoint_mps.is_finite() {
+        setpoint_mps.max(0.0)
+    } else {
+        start
+    };
     low_pass(start, setpoint, p.reference_time_constant_s, dt_s)
 }
 
@@ -203,20 +217,35 @@ pub fn step(
         n.last_speed_mps = speed;
         n.started = true;
     }
-    let pitch = if u.pitch_rad.is_finite() { u.pitch_rad } else { 0.0 };
+    let pitch = if u.pitch_rad.is_finite() {
+        u.pitch_rad
+    } else {
+        0.0
+    };
 
     // Feed-forward.
     let region_now = region_for(p, x.region, u.motor_speed_rad_s);
     let ff = if u.feed_forward {
         match p.feed_forward {
-            FeedForward::RegionConstants => p.regions.get(region_now).map_or(0.0, |r| r.ff_per_rad * pitch),
-            FeedForward::ModelInverse => inv.pitch_stroke(n.reference_mps, u.engine_speed_rad_s, pitch),
+            FeedForward::RegionConstants => p
+                .regions
+                .get(region_now)
+                .map_or(0.0, |r| r.ff_per_rad * pitch),
+            FeedForward::ModelInverse => {
+                inv.pitch_stroke(n.reference_mps, u.engine_speed_rad_s, pitch)
+            }
         }
     } else {
         0.0
     };
 
-    let mut out = CruiseOutput { reference_mps: n.reference_mps, speed_mps: speed, ff, region: region_now, ..Default::default() };
+    let mut out = CruiseOutput {
+        reference_mps: n.reference_mps,
+        speed_mps: speed,
+        ff,
+        region: region_now,
+        ..Default::default()
+    };
     if !u.feedback {
         let total = u.open_loop_stroke + ff;
         out.stroke = total.clamp(p.stroke_min, p.stroke_max);
@@ -226,7 +255,15 @@ pub fn step(
         return (n, out);
     }
 
-    let g = p.regions.get(region_now).map_or(PidGains { kp: 0.0, ti_s: 1.0, td_s: 0.0, tf_s: 1.0 }, |r| r.gains);
+    let g = p.regions.get(region_now).map_or(
+        PidGains {
+            kp: 0.0,
+            ti_s: 1.0,
+            td_s: 0.0,
+            tf_s: 1.0,
+        },
+        |r| r.gains,
+    );
     let e = n.reference_mps - speed;
     let prop = g.kp * e;
     // Derivative on the measurement (no kick on reference changes), backward Euler.

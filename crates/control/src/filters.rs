@@ -40,8 +40,14 @@ mod tests {
 
     #[test]
     fn thesis_filters_have_unity_dc_gain() {
-        let g1 = FirstOrderZ { num: 0.00554, pole: 0.9945 };
-        let g2 = FirstOrderZ { num: 0.2212, pole: 0.7788 };
+        let g1 = FirstOrderZ {
+            num: 0.00554,
+            pole: 0.9945,
+        };
+        let g2 = FirstOrderZ {
+            num: 0.2212,
+            pole: 0.7788,
+        };
         // 0.00554 / 0.0055 = 1.00727; 0.2212 / 0.2212 = 1
         assert!((g1.steady(1.0) - 1.007_27).abs() < 1e-4);
         assert!((g2.steady(1.0) - 1.0).abs() < 1e-12);

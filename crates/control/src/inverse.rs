@@ -15,14 +15,17 @@ pub struct SteadyInverse {
 impl SteadyInverse {
     /// Uses the plant's parameters as the controller's model of the machine.
     pub fn new(plant: &PlantParams) -> Self {
-        Self { plant: plant.clone() }
+        Self {
+            plant: plant.clone(),
+        }
     }
 
     /// Differential pressure that holds speed `v_mps` on `pitch_rad`.
     pub fn load_pressure_pa(&self, v_mps: f64, pitch_rad: f64) -> f64 {
         let p = &self.plant;
         let v = &p.vehicle;
-        let force = v.mass_kg * GRAVITY_M_S2 * (pitch_rad.sin() + v.rolling_resistance * pitch_rad.cos());
+        let force =
+            v.mass_kg * GRAVITY_M_S2 * (pitch_rad.sin() + v.rolling_resistance * pitch_rad.cos());
         let torque = force * v.wheel_radius_m / 4.0;
         let n = (v_mps / v.wheel_radius_m).abs();
         let d = p.motor.displacement_m3_per_rad;
@@ -42,7 +45,8 @@ impl SteadyInverse {
         let r = p.vehicle.wheel_radius_m;
         let w = v_mps.max(0.0) / r;
         let dp = self.load_pressure_pa(v_mps, pitch_rad).abs();
-        let q = 4.0 * p.motor.displacement_m3_per_rad * w / p.motor.volumetric_efficiency.eval(dp, w);
+        let q =
+            4.0 * p.motor.displacement_m3_per_rad * w / p.motor.volumetric_efficiency.eval(dp, w);
         let ideal_per_stroke = p.pump.displacement_m3_per_rad * engine_rad_s.max(1.0);
         // ε = Q/(D_p ω_e η_vp(ε, Δp)); η_vp rises with ε, so iterate from ε = Q/(D_p ω_e).
         let mut eps = (q / ideal_per_stroke).min(1.0);
@@ -58,6 +62,7 @@ impl SteadyInverse {
         if !(v_mps.is_finite() && engine_rad_s.is_finite() && pitch_rad.is_finite()) {
             return 0.0;
         }
-        self.steady_stroke(v_mps, engine_rad_s, pitch_rad) - self.steady_stroke(v_mps, engine_rad_s, 0.0)
+        self.steady_stroke(v_mps, engine_rad_s, pitch_rad)
+            - self.steady_stroke(v_mps, engine_rad_s, 0.0)
     }
 }

@@ -19,6 +19,8 @@ pub mod filters;
 pub mod inverse;
 pub mod optimizer;
 
-pub use cruise::{AntiWindup, CruiseInput, CruiseOutput, CruiseParams, CruiseState, FeedForward, PidGains, Region};
+pub use cruise::{
+    AntiWindup, CruiseInput, CruiseOutput, CruiseParams, CruiseState, FeedForward, PidGains, Region,
+};
 pub use inverse::SteadyInverse;
 pub use optimizer::{MachineFacts, OptimizerOutput, OptimizerParams, OptimizerState};

@@ -78,7 +78,10 @@ pub struct OptimizerState {
 impl OptimizerState {
     /// Filters settled at the measured pressure (bumpless start).
     pub fn settled(p: &OptimizerParams, dp_pa: f64) -> Self {
-        Self { dp_pump_path_pa: p.pump_filter.steady(dp_pa), dp_engine_path_pa: p.engine_filter.steady(dp_pa) }
+        Self {
+            dp_pump_path_pa: p.pump_filter.steady(dp_pa),
+            dp_engine_path_pa: p.engine_filter.steady(dp_pa),
+        }
     }
 }
 
@@ -110,19 +113,32 @@ pub fn step(
     v_mps: f64,
     dp_pa: f64,
 ) -> (OptimizerState, OptimizerOutput) {
-    let dp = if dp_pa.is_finite() { dp_pa } else { x.dp_engine_path_pa };
+    let dp = if dp_pa.is_finite() {
+        dp_pa
+    } else {
+        x.dp_engine_path_pa
+    };
     let next = OptimizerState {
         dp_pump_path_pa: p.pump_filter.step(x.dp_pump_path_pa, dp),
         dp_engine_path_pa: p.engine_filter.step(x.dp_engine_path_pa, dp),
     };
     let (dp_pump, dp_engine, dp_active) = if p.filters_enabled {
-        (next.dp_pump_path_pa, next.dp_engine_path_pa, dp >= p.engine_demand_above_pa)
+        (
+            next.dp_pump_path_pa,
+            next.dp_engine_path_pa,
+            dp >= p.engine_demand_above_pa,
+        )
     } else {
         (dp, dp, true)
     };
     // Linearised efficiency, kept in a sane band so a wild pressure cannot divide by ~0.
-    let eta_vp = (p.pump_volumetric_efficiency - p.pump_efficiency_slope_per_pa * dp_pump.max(0.0)).clamp(0.3, 1.0);
-    let v = if v_mps.is_finite() { v_mps.max(0.0) } else { 0.0 };
+    let eta_vp = (p.pump_volumetric_efficiency - p.pump_efficiency_slope_per_pa * dp_pump.max(0.0))
+        .clamp(0.3, 1.0);
+    let v = if v_mps.is_finite() {
+        v_mps.max(0.0)
+    } else {
+        0.0
+    };
     let w_wheel = v / m.wheel_radius_m;
     let flow = 4.0 * m.motor_displacement_m3_per_rad * w_wheel / p.motor_volumetric_efficiency;
     let per_rad = m.pump_displacement_m3_per_rad * eta_vp;
@@ -152,5 +168,14 @@ pub fn step(
         power_limited = true;
     }
     let stroke = (flow / (w_e * per_rad)).clamp(0.0, p.stroke_max);
-    (next, OptimizerOutput { engine_speed_rad_s: w_e, stroke, flow_m3_s: flow, power_demand_w: power, power_limited })
+    (
+        next,
+        OptimizerOutput {
+            engine_speed_rad_s: w_e,
+            stroke,
+            flow_m3_s: flow,
+            power_demand_w: power,
+            power_limited,
+        },
+    )
 }

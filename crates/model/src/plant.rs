@@ -213,11 +213,14 @@ fn finite_or(v: f64, default: f64) -> f64 {
     }
 }
 
-/// Smooth sign: ±1 away from zero, linear through it over `width`.
+/// Smooth sign `x/√(x² + w²)`: ±1 away from zero, linear through it over
+/// `width`; returns the value and its derivative. (A square root is several
+/// times cheaper than `tanh`, and this sits in the inner loop.)
 #[inline]
 fn smooth_sign(x: f64, width: f64) -> (f64, f64) {
-    let t = (x / width).tanh();
-    (t, (1.0 - t * t) / width)
+    let r2 = x * x + width * width;
+    let r = r2.sqrt();
+    (x / r, width * width / (r2 * r))
 }
 
 /// Per-wheel ratio of contact-point path speed to the machine's mean path
@@ -259,7 +262,13 @@ fn efficiencies(p: &PlantParams, stroke: f64, dp_abs: f64, wheel: &[f64; 4]) -> 
     };
     let mut mv = [1.0; 4];
     let mut mh = [1.0; 4];
-    for i in 0..4 {
+    // The simplified model turns all four wheels alike: look up once.
+    let distinct = if p.model == VehicleModel::Simplified {
+        1
+    } else {
+        4
+    };
+    for i in 0..distinct {
         let n = wheel[i].abs();
         if !lumped {
             mv[i] = p.motor.volumetric_efficiency.eval(dp_abs, n);
@@ -377,7 +386,8 @@ pub fn step(
         motor_torque[i] = unit_torque(disp_m, dp, eff.motor_hydromechanical[i], motoring);
     }
     let mg = v.mass_kg * GRAVITY_M_S2;
-    let grade_force = mg * pitch.sin();
+    let (sin_p, cos_p) = pitch.sin_cos();
+    let grade_force = mg * sin_p;
     let drag = 0.5 * v.air_density_kg_m3 * v.drag_area_m2 * x.speed_mps * x.speed_mps.abs();
     let (ratios, yaw_per_m) = wheel_speed_ratios(p, finite_or(u.articulation_rad, 0.0));
 
@@ -385,23 +395,22 @@ pub fn step(
         VehicleModel::Simplified => {
             let j_eq = v.mass_kg * r * r + 4.0 * v.wheel_inertia_kg_m2;
             let (sg, _) = smooth_sign(x.speed_mps, v.rolling_smoothing_speed_mps);
-            let rolling = v.rolling_resistance * mg * pitch.cos() * sg;
+            let rolling = v.rolling_resistance * mg * cos_p * sg;
             let torque: f64 = motor_torque.iter().sum();
             let w = x.wheel_speed_rad_s[0];
             let w_new = w + dt * (torque - r * (grade_force + rolling + drag)) / j_eq;
             n.wheel_speed_rad_s = [w_new; 4];
             n.speed_mps = r * w_new;
             out.tire_force_n = [(torque / r - rolling) / 4.0; 4];
-            out.normal_force_n = [mg * pitch.cos() / 4.0; 4];
+            out.normal_force_n = [mg * cos_p / 4.0; 4];
             out.wheel_ground_speed_mps = [n.speed_mps; 4];
         }
         VehicleModel::Elaborated => {
             let wheelbase = v.cog_to_front_axle_m + v.cog_to_rear_axle_m;
             let along = grade_force + v.mass_kg * finite_or(x.accel_mps2, 0.0);
-            let fz_front = ((mg * pitch.cos() * v.cog_to_rear_axle_m - along * v.cog_height_m)
-                / wheelbase)
-                .max(0.0);
-            let fz_rear = ((mg * pitch.cos() * v.cog_to_front_axle_m + along * v.cog_height_m)
+            let fz_front =
+                ((mg * cos_p * v.cog_to_rear_axle_m - along * v.cog_height_m) / wheelbase).max(0.0);
+            let fz_rear = ((mg * cos_p * v.cog_to_front_axle_m + along * v.cog_height_m)
                 / wheelbase)
                 .max(0.0);
             let fz = [0.5 * fz_front, 0.5 * fz_front, 0.5 * fz_rear, 0.5 * fz_rear];
@@ -455,7 +464,7 @@ pub fn step(
     }
     n.accel_mps2 = (n.speed_mps - x.speed_mps) / dt;
     n.distance_m = x.distance_m + n.speed_mps * dt;
-    let ds = n.speed_mps * dt * pitch.cos();
+    let ds = n.speed_mps * dt * cos_p;
     n.yaw_rad = x.yaw_rad + yaw_per_m * n.speed_mps * dt;
     n.x_m = x.x_m + ds * n.yaw_rad.cos();
     n.y_m = x.y_m + ds * n.yaw_rad.sin();
@@ -467,11 +476,22 @@ pub fn step(
     let pump_leak = (1.0 - eff.pump_volumetric) * q_pump_ideal.abs();
     let mut q_motor_a = [0.0; 4];
     let mut motor_leak_total = 0.0;
-    for i in 0..4 {
+    let distinct = if p.model == VehicleModel::Simplified {
+        1
+    } else {
+        4
+    };
+    for i in 0..distinct {
         let ideal = disp_m * n.wheel_speed_rad_s[i];
         let leak = (1.0 / eff.motor_volumetric[i] - 1.0) * ideal.abs();
         motor_leak_total += leak;
         q_motor_a[i] = ideal + if a_high { leak } else { 0.0 };
+    }
+    for i in distinct..4 {
+        q_motor_a[i] = q_motor_a[0];
+    }
+    if distinct == 1 {
+        motor_leak_total *= 4.0;
     }
     let lumped_leak = if c.volumetric_loss == VolumetricLoss::LumpedLeakage {
         let mean_n = n.wheel_speed_rad_s.iter().map(|w| w.abs()).sum::<f64>() / 4.0;

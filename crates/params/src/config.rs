@@ -47,14 +47,20 @@ impl MachineConfig {
         used.push(("/cruise_controller".into(), rc.used()));
 
         for s in &f.sections {
-            let readers: Vec<&BTreeSet<String>> =
-                used.iter().filter(|(node, _)| node_matches(&s.pattern, node)).map(|(_, u)| u).collect();
+            let readers: Vec<&BTreeSet<String>> = used
+                .iter()
+                .filter(|(node, _)| node_matches(&s.pattern, node))
+                .map(|(_, u)| u)
+                .collect();
             if readers.is_empty() {
                 return Err(ParamError {
                     file: f.path.clone(),
                     line: Some(s.line),
                     key: s.pattern.clone(),
-                    kind: ParamErrorKind::Syntax(format!("no node of the set is called `{}`", s.pattern)),
+                    kind: ParamErrorKind::Syntax(format!(
+                        "no node of the set is called `{}`",
+                        s.pattern
+                    )),
                 });
             }
             for (key, e) in &s.entries {
@@ -68,6 +74,10 @@ impl MachineConfig {
                 }
             }
         }
-        Ok(Self { plant, optimizer, cruise })
+        Ok(Self {
+            plant,
+            optimizer,
+            cruise,
+        })
     }
 }

@@ -30,14 +30,27 @@ pub const REGION_NAMES: [&str; 3] = ["low", "intermediate", "high"];
 
 /// Re-discretises `num/(z − pole)` given at `from_s` for step `to_s`,
 /// through the first-order lag it samples (same DC gain and time constant).
-fn resample(r: &Reader, key: &str, num: f64, pole: f64, from_s: f64, to_s: f64) -> Result<FirstOrderZ, ParamError> {
+fn resample(
+    r: &Reader,
+    key: &str,
+    num: f64,
+    pole: f64,
+    from_s: f64,
+    to_s: f64,
+) -> Result<FirstOrderZ, ParamError> {
     if !(pole > 0.0 && pole < 1.0) {
-        return Err(r.error(key, ParamErrorKind::Invalid(format!("= {pole}: pole must be in (0, 1) for a low-pass"))));
+        return Err(r.error(
+            key,
+            ParamErrorKind::Invalid(format!("= {pole}: pole must be in (0, 1) for a low-pass")),
+        ));
     }
     let gain = num / (1.0 - pole);
     let tau = -from_s / pole.ln();
     let new_pole = (-to_s / tau).exp();
-    Ok(FirstOrderZ { num: gain * (1.0 - new_pole), pole: new_pole })
+    Ok(FirstOrderZ {
+        num: gain * (1.0 - new_pole),
+        pole: new_pole,
+    })
 }
 
 /// Reads the power_optimizer node's keys.
@@ -51,17 +64,34 @@ pub fn read_optimizer(r: &Reader, plant: &PlantParams) -> Result<OptimizerConfig
     let params = OptimizerParams {
         stroke_max: r.f64("stroke_max", Range::above(0.0, 1.0))?,
         pump_volumetric_efficiency: r.f64("pump_volumetric_efficiency", Range::above(0.0, 1.0))?,
-        pump_efficiency_slope_per_pa: r.f64("pump_efficiency_drop_per_100bar", Range::closed(0.0, 0.5))? / bar_to_pa(100.0),
-        motor_volumetric_efficiency: r.f64("motor_volumetric_efficiency", Range::above(0.0, 1.0))?,
-        pump_hydromechanical_efficiency: r.f64("pump_hydromechanical_efficiency", Range::above(0.0, 1.0))?,
+        pump_efficiency_slope_per_pa: r
+            .f64("pump_efficiency_drop_per_100bar", Range::closed(0.0, 0.5))?
+            / bar_to_pa(100.0),
+        motor_volumetric_efficiency: r
+            .f64("motor_volumetric_efficiency", Range::above(0.0, 1.0))?,
+        pump_hydromechanical_efficiency: r
+            .f64("pump_hydromechanical_efficiency", Range::above(0.0, 1.0))?,
         power_reserve: r.f64("power_reserve", Range::above(0.0, 1.0))?,
         pump_filter: resample(r, "filters.pump_pole", pump_num, pump_pole, ts, period_s)?,
-        engine_filter: resample(r, "filters.engine_pole", engine_num, engine_pole, ts, period_s)?,
-        engine_demand_above_pa: bar_to_pa(r.f64("filters.engine_active_above_bar", Range::closed(0.0, 1000.0))?),
+        engine_filter: resample(
+            r,
+            "filters.engine_pole",
+            engine_num,
+            engine_pole,
+            ts,
+            period_s,
+        )?,
+        engine_demand_above_pa: bar_to_pa(r.f64(
+            "filters.engine_active_above_bar",
+            Range::closed(0.0, 1000.0),
+        )?),
         filters_enabled: r.bool("filters.enabled")?,
     };
     if params.power_reserve * plant.engine.torque_curve_nm.max_y() <= 0.0 {
-        return Err(r.error("power_reserve", ParamErrorKind::Invalid("leaves no engine power".into())));
+        return Err(r.error(
+            "power_reserve",
+            ParamErrorKind::Invalid("leaves no engine power".into()),
+        ));
     }
     Ok(OptimizerConfig { params, period_s })
 }
@@ -75,7 +105,10 @@ pub fn read_cruise(r: &Reader, plant: &PlantParams) -> Result<CruiseConfig, Para
         let lo = r.f64(&k("motor_speed_min_rpm"), Range::closed(0.0, 1000.0))?;
         let hi = r.f64(&k("motor_speed_max_rpm"), Range::above(0.0, 1000.0))?;
         if hi <= lo {
-            return Err(r.error(&k("motor_speed_max_rpm"), ParamErrorKind::Invalid("must be above motor_speed_min_rpm".into())));
+            return Err(r.error(
+                &k("motor_speed_max_rpm"),
+                ParamErrorKind::Invalid("must be above motor_speed_min_rpm".into()),
+            ));
         }
         let gains = PidGains {
             kp: r.f64(&k("kp_per_mps"), Range::closed(0.0, 100.0))?,
@@ -84,7 +117,12 @@ pub fn read_cruise(r: &Reader, plant: &PlantParams) -> Result<CruiseConfig, Para
             tf_s: r.f64(&k("tf_s"), Range::above(0.0, 100.0))?,
         };
         let ff = r.f64(&k("ff_stroke_per_deg"), Range::closed(-1.0, 1.0))?;
-        regions.push(Region { lo_rad_s: rpm_to_rad_s(lo), hi_rad_s: rpm_to_rad_s(hi), gains, ff_per_rad: ff / deg_to_rad(1.0) });
+        regions.push(Region {
+            lo_rad_s: rpm_to_rad_s(lo),
+            hi_rad_s: rpm_to_rad_s(hi),
+            gains,
+            ff_per_rad: ff / deg_to_rad(1.0),
+        });
     }
     for (i, w) in regions.windows(2).enumerate() {
         if (w[0].hi_rad_s - w[1].lo_rad_s).abs() > 1e-9 {
@@ -99,16 +137,24 @@ pub fn read_cruise(r: &Reader, plant: &PlantParams) -> Result<CruiseConfig, Para
         }
     }
     if regions.first().is_some_and(|g| g.lo_rad_s != 0.0) {
-        return Err(r.error("regions.low.motor_speed_min_rpm", ParamErrorKind::Invalid("the lowest band must start at 0".into())));
+        return Err(r.error(
+            "regions.low.motor_speed_min_rpm",
+            ParamErrorKind::Invalid("the lowest band must start at 0".into()),
+        ));
     }
     let stroke_min = r.f64("stroke_min", Range::closed(-1.0, 1.0))?;
     let stroke_max = r.f64("stroke_max", Range::closed(-1.0, 1.0))?;
     if stroke_max <= stroke_min {
-        return Err(r.error("stroke_max", ParamErrorKind::Invalid("must be above stroke_min".into())));
+        return Err(r.error(
+            "stroke_max",
+            ParamErrorKind::Invalid("must be above stroke_min".into()),
+        ));
     }
     let params = CruiseParams {
         regions,
-        region_hysteresis_rad_s: rpm_to_rad_s(r.f64("region_hysteresis_rpm", Range::closed(0.0, 20.0))?),
+        region_hysteresis_rad_s: rpm_to_rad_s(
+            r.f64("region_hysteresis_rpm", Range::closed(0.0, 20.0))?,
+        ),
         feedback_authority: r.f64("feedback_authority", Range::closed(0.0, 1.0))?,
         stroke_min,
         stroke_max,
@@ -124,7 +170,10 @@ pub fn read_cruise(r: &Reader, plant: &PlantParams) -> Result<CruiseConfig, Para
         reference_time_constant_s: r.f64("reference_time_constant_s", Range::closed(0.0, 100.0))?,
         feed_forward: r.choice(
             "feed_forward",
-            &[("model_inverse", FeedForward::ModelInverse), ("region_constants", FeedForward::RegionConstants)],
+            &[
+                ("model_inverse", FeedForward::ModelInverse),
+                ("region_constants", FeedForward::RegionConstants),
+            ],
         )?,
         wheel_radius_m: plant.vehicle.wheel_radius_m,
     };

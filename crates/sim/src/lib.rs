@@ -20,8 +20,10 @@ pub mod scenario;
 pub mod terrain;
 pub mod trace;
 
-pub use control::ControlStack;
+pub use control::{simulate, ControlStack, Stack};
 pub use metrics::{summarize, Summary};
-pub use runner::{run, Command, ControlTerms, Driver, FixedDriver, Observation, Sample, Timing, Trace};
+pub use runner::{
+    run, Command, ControlTerms, Driver, FixedDriver, Observation, Sample, Timing, Trace,
+};
 pub use scenario::{Mode, Profile, Scenario, ScenarioError};
 pub use terrain::Terrain;

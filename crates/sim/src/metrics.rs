@@ -151,7 +151,10 @@ pub fn summarize(scn: &Scenario, trace: &Trace, mode: &str, model: &str) -> Summ
     for w in cuts.windows(2) {
         let (a, b) = (w[0], w[1]);
         let from = b - (0.3 * (b - a)).min(5.0);
-        let win: Vec<&Sample> = ss.iter().filter(|s| t_of(s) > from && t_of(s) <= b).collect();
+        let win: Vec<&Sample> = ss
+            .iter()
+            .filter(|s| t_of(s) > from && t_of(s) <= b)
+            .collect();
         if win.is_empty() {
             continue;
         }
@@ -159,7 +162,10 @@ pub fn summarize(scn: &Scenario, trace: &Trace, mode: &str, model: &str) -> Summ
             start_s: a,
             end_s: b,
             setpoint_kmh: mps_to_kmh(scn.setpoint_mps.at(a)),
-            engine_rpm_cmd: scn.commands.as_ref().map(|c| rad_s_to_rpm(c.engine_speed_rad_s.at(a))),
+            engine_rpm_cmd: scn
+                .commands
+                .as_ref()
+                .map(|c| rad_s_to_rpm(c.engine_speed_rad_s.at(a))),
             stroke_percent_cmd: scn.commands.as_ref().map(|c| 100.0 * c.stroke.at(a)),
             steady_from_s: from,
             steady_speed_kmh: mps_to_kmh(mean(win.iter().map(|s| s.state.speed_mps))),
@@ -177,13 +183,21 @@ pub fn summarize(scn: &Scenario, trace: &Trace, mode: &str, model: &str) -> Summ
         let from = scn.setpoint_mps.at(t0 - 1e-9);
         let to = scn.setpoint_mps.at(t0);
         let size = to - from;
-        let win: Vec<&Sample> = ss.iter().filter(|s| t_of(s) > t0 && t_of(s) <= t1).collect();
+        let win: Vec<&Sample> = ss
+            .iter()
+            .filter(|s| t_of(s) > t0 && t_of(s) <= t1)
+            .collect();
         if win.is_empty() || size == 0.0 {
             continue;
         }
-        let beyond = win.iter().map(|s| (s.state.speed_mps - to) * size.signum()).fold(0.0, f64::max);
+        let beyond = win
+            .iter()
+            .map(|s| (s.state.speed_mps - to) * size.signum())
+            .fold(0.0, f64::max);
         let band = 0.02 * size.abs();
-        let last_out = win.iter().rposition(|s| (s.state.speed_mps - to).abs() > band);
+        let last_out = win
+            .iter()
+            .rposition(|s| (s.state.speed_mps - to).abs() > band);
         let settling = match last_out {
             None => Some(0.0),
             Some(k) if k + 1 < win.len() => Some(t_of(win[k + 1]) - t0),
@@ -208,9 +222,13 @@ pub fn summarize(scn: &Scenario, trace: &Trace, mode: &str, model: &str) -> Summ
             let exit = crossing(seg.start_m + seg.length_m);
             let on: Vec<&Sample> = ss
                 .iter()
-                .filter(|s| s.state.distance_m >= seg.start_m && s.state.distance_m < seg.start_m + seg.length_m)
+                .filter(|s| {
+                    s.state.distance_m >= seg.start_m
+                        && s.state.distance_m < seg.start_m + seg.length_m
+                })
                 .collect();
-            let opt = |f: &dyn Fn(&[&Sample]) -> f64| if on.is_empty() { None } else { Some(f(&on)) };
+            let opt =
+                |f: &dyn Fn(&[&Sample]) -> f64| if on.is_empty() { None } else { Some(f(&on)) };
             SegmentMetric {
                 name: seg.name.clone(),
                 slope_deg: rad_to_deg(seg.slope_rad),
@@ -218,19 +236,38 @@ pub fn summarize(scn: &Scenario, trace: &Trace, mode: &str, model: &str) -> Summ
                 entry_s: entry,
                 exit_s: exit,
                 traverse_s: entry.zip(exit).map(|(a, b)| b - a),
-                min_speed_kmh: opt(&|v| mps_to_kmh(v.iter().map(|s| s.state.speed_mps).fold(f64::INFINITY, f64::min))),
+                min_speed_kmh: opt(&|v| {
+                    mps_to_kmh(
+                        v.iter()
+                            .map(|s| s.state.speed_mps)
+                            .fold(f64::INFINITY, f64::min),
+                    )
+                }),
                 mean_abs_error_kmh: opt(&|v| mean(v.iter().map(|s| err_kmh(s)))),
                 max_abs_error_kmh: opt(&|v| v.iter().map(|s| err_kmh(s)).fold(0.0, f64::max)),
-                max_dp_bar: opt(&|v| pa_to_bar(v.iter().map(|s| s.state.dp_pa()).fold(f64::NEG_INFINITY, f64::max))),
+                max_dp_bar: opt(&|v| {
+                    pa_to_bar(
+                        v.iter()
+                            .map(|s| s.state.dp_pa())
+                            .fold(f64::NEG_INFINITY, f64::max),
+                    )
+                }),
             }
         })
         .collect();
 
-    let out_dt = if ss.len() > 1 { ss[1].state.t_s - ss[0].state.t_s } else { trace.step_s };
-    let (peak_dp, peak_t) = ss
-        .iter()
-        .map(|s| (s.state.dp_pa(), t_of(s)))
-        .fold((f64::NEG_INFINITY, 0.0), |a, b| if b.0 > a.0 { b } else { a });
+    let out_dt = if ss.len() > 1 {
+        ss[1].state.t_s - ss[0].state.t_s
+    } else {
+        trace.step_s
+    };
+    let (peak_dp, peak_t) =
+        ss.iter()
+            .map(|s| (s.state.dp_pa(), t_of(s)))
+            .fold(
+                (f64::NEG_INFINITY, 0.0),
+                |a, b| if b.0 > a.0 { b } else { a },
+            );
     let last = ss.last();
     Summary {
         scenario: scn.name.clone(),
@@ -244,9 +281,21 @@ pub fn summarize(scn: &Scenario, trace: &Trace, mode: &str, model: &str) -> Summ
         segments,
         peak_dp_bar: pa_to_bar(peak_dp),
         peak_dp_t_s: peak_t,
-        engine_rpm_min: rad_s_to_rpm(ss.iter().map(|s| s.state.engine_speed_rad_s).fold(f64::INFINITY, f64::min)),
-        engine_rpm_max: rad_s_to_rpm(ss.iter().map(|s| s.state.engine_speed_rad_s).fold(f64::NEG_INFINITY, f64::max)),
-        stroke_saturated_s: ss.iter().filter(|s| s.input.stroke_cmd.abs() >= 0.999).count() as f64 * out_dt,
+        engine_rpm_min: rad_s_to_rpm(
+            ss.iter()
+                .map(|s| s.state.engine_speed_rad_s)
+                .fold(f64::INFINITY, f64::min),
+        ),
+        engine_rpm_max: rad_s_to_rpm(
+            ss.iter()
+                .map(|s| s.state.engine_speed_rad_s)
+                .fold(f64::NEG_INFINITY, f64::max),
+        ),
+        stroke_saturated_s: ss
+            .iter()
+            .filter(|s| s.input.stroke_cmd.abs() >= 0.999)
+            .count() as f64
+            * out_dt,
         relief_open_s: ss.iter().filter(|s| s.out.relief_open).count() as f64 * out_dt,
         engine_energy_mj: last.map_or(0.0, |s| s.engine_energy_j * 1e-6),
         relief_energy_kj: last.map_or(0.0, |s| s.relief_energy_j * 1e-3),

@@ -68,7 +68,10 @@ impl Driver for FixedDriver<'_> {
         Command {
             engine_speed_rad_s: self.0.engine_speed_rad_s.at(obs.t_s),
             stroke: self.0.stroke.at(obs.t_s),
-            terms: ControlTerms { region: -1.0, ..ControlTerms::default() },
+            terms: ControlTerms {
+                region: -1.0,
+                ..ControlTerms::default()
+            },
         }
     }
 }
@@ -129,8 +132,15 @@ pub fn run(
     let (ahead, behind) = (v.cog_to_front_axle_m, v.cog_to_rear_axle_m);
 
     let mut x = PlantState::at_rest(plant);
-    let mut out = PlantOutput { dp_pa: x.dp_pa(), ..PlantOutput::default() };
-    let mut cmd = Command { engine_speed_rad_s: x.engine_speed_rad_s, stroke: 0.0, terms: ControlTerms::default() };
+    let mut out = PlantOutput {
+        dp_pa: x.dp_pa(),
+        ..PlantOutput::default()
+    };
+    let mut cmd = Command {
+        engine_speed_rad_s: x.engine_speed_rad_s,
+        stroke: 0.0,
+        terms: ControlTerms::default(),
+    };
     let (mut engine_energy_j, mut relief_energy_j) = (0.0, 0.0);
     let mut samples = Vec::with_capacity((n_steps / out_every + 1) as usize);
     for k in 0..n_steps {
@@ -178,5 +188,9 @@ pub fn run(
         }
     }
     progress(1.0);
-    Trace { samples, step_s: dt, control_period_s: ctrl_every as f64 * dt }
+    Trace {
+        samples,
+        step_s: dt,
+        control_period_s: ctrl_every as f64 * dt,
+    }
 }

@@ -33,7 +33,14 @@ impl Mode {
     }
     /// Parses a name.
     pub fn from_name(s: &str) -> Option<Self> {
-        [Mode::Fixed, Mode::OpenLoop, Mode::Feedback, Mode::FeedbackFf].into_iter().find(|m| m.name() == s)
+        [
+            Mode::Fixed,
+            Mode::OpenLoop,
+            Mode::Feedback,
+            Mode::FeedbackFf,
+        ]
+        .into_iter()
+        .find(|m| m.name() == s)
     }
 }
 
@@ -126,7 +133,9 @@ pub struct Profile {
 impl Profile {
     /// A constant.
     pub fn constant(v: f64) -> Self {
-        Self { steps: vec![(0.0, v)] }
+        Self {
+            steps: vec![(0.0, v)],
+        }
     }
     /// Value at `t_s`.
     pub fn at(&self, t_s: f64) -> f64 {
@@ -142,7 +151,10 @@ impl Profile {
     }
     /// Times at which the value changes (after 0).
     pub fn change_times(&self) -> impl Iterator<Item = f64> + '_ {
-        self.steps.windows(2).filter(|w| w[1].1 != w[0].1).map(|w| w[1].0)
+        self.steps
+            .windows(2)
+            .filter(|w| w[1].1 != w[0].1)
+            .map(|w| w[1].0)
     }
 }
 
@@ -205,7 +217,11 @@ struct Ctx<'a> {
 
 impl Ctx<'_> {
     fn err(&self, key: impl Into<String>, reason: impl Into<String>) -> ScenarioError {
-        ScenarioError { file: self.file.into(), key: key.into(), reason: reason.into() }
+        ScenarioError {
+            file: self.file.into(),
+            key: key.into(),
+            reason: reason.into(),
+        }
     }
     fn num(&self, key: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ScenarioError> {
         if !v.is_finite() {
@@ -216,7 +232,14 @@ impl Ctx<'_> {
         }
         Ok(v)
     }
-    fn profile(&self, key: &str, steps: &[(f64, f64)], duration: f64, lo: f64, hi: f64) -> Result<Profile, ScenarioError> {
+    fn profile(
+        &self,
+        key: &str,
+        steps: &[(f64, f64)],
+        duration: f64,
+        lo: f64,
+        hi: f64,
+    ) -> Result<Profile, ScenarioError> {
         if steps.is_empty() {
             return Err(self.err(key, "needs at least one step"));
         }
@@ -242,13 +265,23 @@ impl Scenario {
     /// Parses and checks scenario text; `file` names it in errors.
     pub fn parse(text: &str, file: &str) -> Result<Self, ScenarioError> {
         let ctx = Ctx { file };
-        let raw: RawScenario =
-            serde_saphyr::from_str(text).map_err(|e| ctx.err("(yaml)", e.to_string().replace('\n', " ")))?;
-        if raw.name.is_empty() || !raw.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
+        let raw: RawScenario = serde_saphyr::from_str(text)
+            .map_err(|e| ctx.err("(yaml)", e.to_string().replace('\n', " ")))?;
+        if raw.name.is_empty()
+            || !raw
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        {
             return Err(ctx.err("name", "must be non-empty letters, digits, '_' or '-'"));
         }
         let duration_s = ctx.num("duration_s", raw.duration_s, 1e-3, 24.0 * 3600.0)?;
-        let output_period_s = ctx.num("output_period_s", raw.output_period_s.unwrap_or(0.01), 1e-3, 10.0)?;
+        let output_period_s = ctx.num(
+            "output_period_s",
+            raw.output_period_s.unwrap_or(0.01),
+            1e-3,
+            10.0,
+        )?;
 
         let (friction, terrain) = match &raw.terrain {
             None => (0.8, Terrain::flat()),
@@ -256,9 +289,23 @@ impl Scenario {
                 let friction = ctx.num("terrain.friction", t.friction.unwrap_or(0.8), 0.0, 2.0)?;
                 let mut parts = Vec::new();
                 for (i, s) in t.segments.iter().enumerate() {
-                    let length = ctx.num(&format!("terrain.segments[{i}].length_m"), s.length_m, 1e-3, 1e6)?;
-                    let slope = ctx.num(&format!("terrain.segments[{i}].slope_deg"), s.slope_deg, -45.0, 45.0)?;
-                    parts.push((s.name.clone().unwrap_or_else(|| format!("segment_{i}")), length, deg_to_rad(slope)));
+                    let length = ctx.num(
+                        &format!("terrain.segments[{i}].length_m"),
+                        s.length_m,
+                        1e-3,
+                        1e6,
+                    )?;
+                    let slope = ctx.num(
+                        &format!("terrain.segments[{i}].slope_deg"),
+                        s.slope_deg,
+                        -45.0,
+                        45.0,
+                    )?;
+                    parts.push((
+                        s.name.clone().unwrap_or_else(|| format!("segment_{i}")),
+                        length,
+                        deg_to_rad(slope),
+                    ));
                 }
                 (friction, Terrain::new(&parts))
             }
@@ -269,38 +316,78 @@ impl Scenario {
             Profile::constant(0.0)
         } else {
             let p = ctx.profile("setpoint", &setpoint, duration_s, -60.0, 60.0)?;
-            Profile { steps: p.steps.into_iter().map(|(t, v)| (t, kmh_to_mps(v))).collect() }
+            Profile {
+                steps: p
+                    .steps
+                    .into_iter()
+                    .map(|(t, v)| (t, kmh_to_mps(v)))
+                    .collect(),
+            }
         };
 
         let commands = match &raw.commands {
             None => None,
             Some(c) => {
                 let rpm: Vec<(f64, f64)> = c.engine_rpm.iter().map(|s| (s.t_s, s.value)).collect();
-                let stroke: Vec<(f64, f64)> = c.stroke_percent.iter().map(|s| (s.t_s, s.value)).collect();
+                let stroke: Vec<(f64, f64)> =
+                    c.stroke_percent.iter().map(|s| (s.t_s, s.value)).collect();
                 let rpm = ctx.profile("commands.engine_rpm", &rpm, duration_s, 0.0, 5000.0)?;
-                let stroke = ctx.profile("commands.stroke_percent", &stroke, duration_s, -100.0, 100.0)?;
+                let stroke = ctx.profile(
+                    "commands.stroke_percent",
+                    &stroke,
+                    duration_s,
+                    -100.0,
+                    100.0,
+                )?;
                 Some(Commands {
-                    engine_speed_rad_s: Profile { steps: rpm.steps.into_iter().map(|(t, v)| (t, rpm_to_rad_s(v))).collect() },
-                    stroke: Profile { steps: stroke.steps.into_iter().map(|(t, v)| (t, v / 100.0)).collect() },
+                    engine_speed_rad_s: Profile {
+                        steps: rpm
+                            .steps
+                            .into_iter()
+                            .map(|(t, v)| (t, rpm_to_rad_s(v)))
+                            .collect(),
+                    },
+                    stroke: Profile {
+                        steps: stroke
+                            .steps
+                            .into_iter()
+                            .map(|(t, v)| (t, v / 100.0))
+                            .collect(),
+                    },
                 })
             }
         };
         let mode = match (raw.mode, &commands) {
-            (Some(Mode::Fixed), None) => return Err(ctx.err("mode", "`fixed` needs a `commands` section")),
+            (Some(Mode::Fixed), None) => {
+                return Err(ctx.err("mode", "`fixed` needs a `commands` section"))
+            }
             (Some(m), _) => m,
             (None, Some(_)) => Mode::Fixed,
             (None, None) => Mode::FeedbackFf,
         };
         if mode != Mode::Fixed && raw.setpoint.is_empty() {
-            return Err(ctx.err("setpoint", format!("mode `{}` needs a speed setpoint profile", mode.name())));
+            return Err(ctx.err(
+                "setpoint",
+                format!("mode `{}` needs a speed setpoint profile", mode.name()),
+            ));
         }
 
-        let art: Vec<(f64, f64)> = raw.articulation_deg.iter().map(|s| (s.t_s, s.value)).collect();
+        let art: Vec<(f64, f64)> = raw
+            .articulation_deg
+            .iter()
+            .map(|s| (s.t_s, s.value))
+            .collect();
         let articulation_rad = if art.is_empty() {
             Profile::constant(0.0)
         } else {
             let p = ctx.profile("articulation_deg", &art, duration_s, -45.0, 45.0)?;
-            Profile { steps: p.steps.into_iter().map(|(t, v)| (t, deg_to_rad(v))).collect() }
+            Profile {
+                steps: p
+                    .steps
+                    .into_iter()
+                    .map(|(t, v)| (t, deg_to_rad(v)))
+                    .collect(),
+            }
         };
 
         let mut friction_patches = Vec::new();
@@ -314,7 +401,11 @@ impl Scenario {
                     None => {
                         return Err(ctx.err(
                             format!("{key}.wheel"),
-                            format!("= {:?}: must be `all` or one of {}", p.wheel, WHEEL_NAMES.join(", ")),
+                            format!(
+                                "= {:?}: must be `all` or one of {}",
+                                p.wheel,
+                                WHEEL_NAMES.join(", ")
+                            ),
                         ))
                     }
                 }
@@ -325,7 +416,12 @@ impl Scenario {
                 return Err(ctx.err(format!("{key}.to_m"), "must be beyond from_m"));
             }
             let friction = ctx.num(&format!("{key}.friction"), p.friction, 0.0, 2.0)?;
-            friction_patches.push(FrictionPatch { wheels, from_m, to_m, friction });
+            friction_patches.push(FrictionPatch {
+                wheels,
+                from_m,
+                to_m,
+                friction,
+            });
         }
 
         Ok(Self {
@@ -351,7 +447,11 @@ impl Scenario {
         let mut mu = [self.friction; 4];
         for patch in &self.friction_patches {
             for &w in &patch.wheels {
-                let pos = if w < 2 { s_m + front_ahead_m } else { s_m - rear_behind_m };
+                let pos = if w < 2 {
+                    s_m + front_ahead_m
+                } else {
+                    s_m - rear_behind_m
+                };
                 if pos >= patch.from_m && pos < patch.to_m {
                     mu[w] = patch.friction;
                 }
@@ -382,15 +482,24 @@ mod tests {
         let bad = GOOD.replace("length_m: 10", "length_m: -10");
         let e = Scenario::parse(&bad, "bad.yaml").unwrap_err();
         assert_eq!(e.key, "terrain.segments[1].length_m");
-        assert!(e.to_string().starts_with("bad.yaml: terrain.segments[1].length_m"), "{e}");
+        assert!(
+            e.to_string()
+                .starts_with("bad.yaml: terrain.segments[1].length_m"),
+            "{e}"
+        );
 
-        let e = Scenario::parse(&GOOD.replace("duration_s", "durration_s"), "typo.yaml").unwrap_err();
+        let e =
+            Scenario::parse(&GOOD.replace("duration_s", "durration_s"), "typo.yaml").unwrap_err();
         assert!(e.to_string().contains("durration_s"), "{e}");
 
         let e = Scenario::parse(&GOOD.replace("t_s: 5", "t_s: 0"), "order.yaml").unwrap_err();
         assert_eq!(e.key, "setpoint[1].t_s");
 
-        let e = Scenario::parse(&GOOD.replace("speed_kmh: 12", "speed_kmh: .nan"), "nan.yaml").unwrap_err();
+        let e = Scenario::parse(
+            &GOOD.replace("speed_kmh: 12", "speed_kmh: .nan"),
+            "nan.yaml",
+        )
+        .unwrap_err();
         assert!(e.reason.contains("finite"), "{e}");
     }
 

@@ -34,13 +34,21 @@ impl Terrain {
         let mut elevation_m = vec![0.0];
         let (mut s, mut z) = (0.0, 0.0);
         for (name, length_m, slope_rad) in parts {
-            segments.push(Segment { name: name.clone(), start_m: s, length_m: *length_m, slope_rad: *slope_rad });
+            segments.push(Segment {
+                name: name.clone(),
+                start_m: s,
+                length_m: *length_m,
+                slope_rad: *slope_rad,
+            });
             s += length_m;
             // Lengths are measured along the path, so the rise is L·sin θ.
             z += length_m * slope_rad.sin();
             elevation_m.push(z);
         }
-        Self { segments, elevation_m }
+        Self {
+            segments,
+            elevation_m,
+        }
     }
 
     /// Flat ground everywhere.
@@ -68,18 +76,24 @@ impl Terrain {
 
     /// Grade of the segment under the point `s_m`.
     pub fn slope_at(&self, s_m: f64) -> f64 {
-        self.segment_index(s_m).map_or(0.0, |i| self.segments[i].slope_rad)
+        self.segment_index(s_m)
+            .map_or(0.0, |i| self.segments[i].slope_rad)
     }
 
     /// Which segment holds the point `s_m`.
     pub fn segment_index(&self, s_m: f64) -> Option<usize> {
-        self.segments.iter().position(|seg| s_m >= seg.start_m && s_m < seg.start_m + seg.length_m)
+        self.segments
+            .iter()
+            .position(|seg| s_m >= seg.start_m && s_m < seg.start_m + seg.length_m)
     }
 
     /// Pitch of a machine whose reference point is at `s_m`, with axles
     /// `ahead_m` in front and `behind_m` behind it.
     pub fn machine_pitch(&self, s_m: f64, ahead_m: f64, behind_m: f64) -> f64 {
-        let (zf, zr) = (self.elevation_m(s_m + ahead_m), self.elevation_m(s_m - behind_m));
+        let (zf, zr) = (
+            self.elevation_m(s_m + ahead_m),
+            self.elevation_m(s_m - behind_m),
+        );
         let span = ahead_m + behind_m;
         let rise = zf - zr;
         // Chord over the wheelbase; the path length equals the chord on a straight grade.
@@ -92,7 +106,11 @@ mod tests {
     use super::*;
 
     fn ramp() -> Terrain {
-        Terrain::new(&[("flat".into(), 10.0, 0.0), ("ramp".into(), 20.0, 10f64.to_radians()), ("top".into(), 10.0, 0.0)])
+        Terrain::new(&[
+            ("flat".into(), 10.0, 0.0),
+            ("ramp".into(), 20.0, 10f64.to_radians()),
+            ("top".into(), 10.0, 0.0),
+        ])
     }
 
     #[test]

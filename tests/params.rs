@@ -1,0 +1,112 @@
+//! The parameter file: every bad value is refused with file, line and key.
+
+use crate::util::root;
+use wl_params::{MachineConfig, ParamErrorKind, ParamFile};
+
+fn shipped() -> String {
+    std::fs::read_to_string(root().join("config/iha_machine.yaml")).expect("readable")
+}
+
+fn load(text: &str) -> Result<MachineConfig, wl_params::ParamError> {
+    MachineConfig::from_file(&ParamFile::parse(text, "bad.yaml")?)
+}
+
+fn line_of(text: &str, needle: &str) -> usize {
+    text.lines()
+        .position(|l| l.contains(needle))
+        .expect("needle in file")
+        + 1
+}
+
+#[test]
+fn shipped_file_loads_and_every_key_is_read() {
+    let c = load(&shipped()).expect("shipped config is valid");
+    assert_eq!(c.plant.step_s, 1e-3);
+    assert_eq!(c.cruise.params.regions.len(), 3);
+}
+
+#[test]
+fn out_of_range_names_file_line_and_key() {
+    let t = shipped().replace("relief_bar: 350.0", "relief_bar: -3.0");
+    let e = load(&t).unwrap_err();
+    assert_eq!(e.key, "machine.circuit.relief_bar");
+    assert_eq!(e.line, Some(line_of(&t, "relief_bar: -3.0")));
+    assert!(matches!(e.kind, ParamErrorKind::OutOfRange { .. }));
+    let msg = e.to_string();
+    assert!(
+        msg.starts_with(&format!(
+            "bad.yaml:{}: machine.circuit.relief_bar = -3: must be in (20, 700]",
+            e.line.unwrap_or(0)
+        )),
+        "{msg}"
+    );
+}
+
+#[test]
+fn missing_key_is_named() {
+    let t = shipped().replace("        mass_kg: 4000.0", "");
+    let e = load(&t).unwrap_err();
+    assert_eq!(e.key, "machine.vehicle.mass_kg");
+    assert_eq!(e.kind, ParamErrorKind::Missing);
+}
+
+#[test]
+fn unknown_key_is_a_typo_with_its_line() {
+    let t = shipped().replace("rolling_resistance: 0.02", "rolling_resistence: 0.02");
+    let e = load(&t).unwrap_err();
+    // The real key is then missing; fix that and the typo is reported as unknown.
+    assert_eq!(e.key, "machine.vehicle.rolling_resistance");
+    let t2 = shipped().replace(
+        "rolling_resistance: 0.02",
+        "rolling_resistance: 0.02\n        rolling_resistence: 0.02",
+    );
+    let e = load(&t2).unwrap_err();
+    assert_eq!(e.key, "machine.vehicle.rolling_resistence");
+    assert_eq!(e.kind, ParamErrorKind::Unknown);
+    assert_eq!(e.line, Some(line_of(&t2, "rolling_resistence")));
+}
+
+#[test]
+fn non_finite_and_wrong_type_are_refused() {
+    let e = load(&shipped().replace("mass_kg: 4000.0", "mass_kg: .nan")).unwrap_err();
+    assert!(matches!(e.kind, ParamErrorKind::NonFinite(_)), "{e}");
+    let e = load(&shipped().replace("mass_kg: 4000.0", "mass_kg: heavy")).unwrap_err();
+    assert!(
+        matches!(
+            e.kind,
+            ParamErrorKind::WrongType {
+                expected: "double",
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let e = load(&shipped().replace("mass_kg: 4000.0", "mass_kg: -4000.0")).unwrap_err();
+    assert!(matches!(e.kind, ParamErrorKind::OutOfRange { .. }), "{e}");
+}
+
+#[test]
+fn table_of_the_wrong_shape_and_overlapping_bands_are_refused() {
+    let e = load(&shipped().replacen(
+        "values: [0.90, 0.9700, 0.9874, 0.9800,",
+        "values: [0.90, 0.9700, 0.9874,",
+        1,
+    ))
+    .unwrap_err();
+    assert_eq!(e.key, "machine.motor.volumetric_efficiency.values");
+    let t = shipped().replacen("motor_speed_min_rpm: 25.0", "motor_speed_min_rpm: 20.0", 1);
+    let e = load(&t).unwrap_err();
+    assert_eq!(e.key, "regions.intermediate.motor_speed_min_rpm");
+    assert!(e.to_string().contains("overlap"), "{e}");
+}
+
+#[test]
+fn inconsistent_values_are_refused() {
+    let e = load(&shipped().replace("speed_min_rpm: 1000.0", "speed_min_rpm: 2300.0")).unwrap_err();
+    assert_eq!(e.key, "machine.engine.speed_min_rpm");
+    let e = load(&shipped().replace("plant_sim:", "plant_simm:")).unwrap_err();
+    assert!(
+        e.to_string().contains("plant_simm") || e.key == "model",
+        "{e}"
+    );
+}
