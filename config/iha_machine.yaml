@@ -152,7 +152,7 @@ cruise_controller:
         ti_s: 3.0538                   # thesis
         td_s: 0.3196                   # thesis
         tf_s: 0.04                     # thesis ("filter coefficient")
-        ff_stroke_per_deg: 0.012       # derived: model inverse at 4 km/h, 1000 rpm, 0 -> 10 deg (docs/control.md)
+        ff_stroke_per_deg: 0.012       # assumed: first guess, to be derived by `analyze` (issue 3); used only with feed_forward: region_constants
       intermediate:
         motor_speed_min_rpm: 25.0
         motor_speed_max_rpm: 50.0
@@ -160,7 +160,7 @@ cruise_controller:
         ti_s: 4.65538                  # thesis
         td_s: 0.25396                  # thesis
         tf_s: 0.04                     # thesis
-        ff_stroke_per_deg: 0.020       # derived: as above at 9 km/h
+        ff_stroke_per_deg: 0.020       # assumed: as above
       high:
         motor_speed_min_rpm: 50.0
         motor_speed_max_rpm: 100.0
@@ -168,4 +168,4 @@ cruise_controller:
         ti_s: 4.8505538                # thesis
         td_s: 0.3096                   # thesis
         tf_s: 0.04                     # thesis
-        ff_stroke_per_deg: 0.025       # derived: as above at 16 km/h
+        ff_stroke_per_deg: 0.025       # assumed: as above
