@@ -35,7 +35,7 @@ pub fn run(scn: &Scenario, model: VehicleModel, mode: Mode, step_s: f64) -> Trac
             control_period_s: c.cruise.period_s,
         },
     };
-    wl_sim::simulate(scn, &stack, mode, &mut |_| {})
+    wl_sim::simulate(scn, &stack, mode, &mut |_| {}).expect("mode fits the scenario")
 }
 
 /// Both vehicle models.

@@ -64,26 +64,11 @@ pub fn setup(
         Some(m) => Mode::from_name(m).with_context(|| format!("unknown mode {m}"))?,
         None => scenario_v.mode,
     };
-    if mode == Mode::Fixed && scenario_v.commands.is_none() {
+    if mode != Mode::Fixed && (config.optimizer.period_s - config.cruise.period_s).abs() > 1e-12 {
         bail!(
-            "{}: mode `fixed` needs a `commands` section in the scenario",
-            scenario.display()
+            "{}: power_optimizer.period_s and cruise_controller.period_s must be equal",
+            params.display()
         );
-    }
-    if mode != Mode::Fixed {
-        if scenario_v.setpoint_mps.steps.iter().all(|s| s.1 == 0.0) {
-            bail!(
-                "{}: mode `{}` needs a speed setpoint profile",
-                scenario.display(),
-                mode.name()
-            );
-        }
-        if (config.optimizer.period_s - config.cruise.period_s).abs() > 1e-12 {
-            bail!(
-                "{}: power_optimizer.period_s and cruise_controller.period_s must be equal",
-                params.display()
-            );
-        }
     }
     Ok(Setup {
         scenario: scenario_v,
@@ -93,7 +78,7 @@ pub fn setup(
 }
 
 /// Runs a resolved setup; `progress` sees the finished fraction.
-pub fn execute(s: &Setup, progress: &mut dyn FnMut(f64)) -> Trace {
+pub fn execute(s: &Setup, progress: &mut dyn FnMut(f64)) -> Result<Trace> {
     let c = &s.config;
     let stack = Stack {
         plant: &c.plant.plant,
@@ -104,7 +89,7 @@ pub fn execute(s: &Setup, progress: &mut dyn FnMut(f64)) -> Trace {
             control_period_s: c.cruise.period_s,
         },
     };
-    wl_sim::simulate(&s.scenario, &stack, s.mode, progress)
+    Ok(wl_sim::simulate(&s.scenario, &stack, s.mode, progress)?)
 }
 
 /// The summary of a run of `s`.
@@ -157,7 +142,7 @@ pub fn run(a: &Args) -> Result<()> {
             bar.set_position((f * 1000.0) as u64);
             bar.set_message(format!("{:.0}/{duration:.0} s", f * duration));
         }
-    });
+    })?;
     bar.finish_and_clear();
     let summary = summary(&s, &trace);
     write_outputs(&s, &trace, &summary, &a.out)?;

@@ -36,7 +36,8 @@ impl MotorSetting {
 }
 
 /// The plant state. Plain data, so it can be snapshotted and diffed.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// `Default` is all zeros (a stopped engine); [`PlantState::at_rest`] is the usual start.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct PlantState {
     /// Simulated time.
     pub t_s: f64,
@@ -243,6 +244,16 @@ pub fn wheel_speed_ratios(p: &PlantParams, articulation_rad: f64) -> ([f64; 4], 
     (radii.map(|r| r / mean), g.signum() / mean)
 }
 
+/// How many wheels the model tells apart: the simplified model turns all
+/// four alike, so per-wheel work is done once and copied.
+#[inline]
+fn distinct_wheels(p: &PlantParams) -> usize {
+    match p.model {
+        VehicleModel::Simplified => 1,
+        VehicleModel::Elaborated => 4,
+    }
+}
+
 struct Efficiencies {
     pump_volumetric: f64,
     motor_volumetric: [f64; 4],
@@ -262,12 +273,7 @@ fn efficiencies(p: &PlantParams, stroke: f64, dp_abs: f64, wheel: &[f64; 4]) -> 
     };
     let mut mv = [1.0; 4];
     let mut mh = [1.0; 4];
-    // The simplified model turns all four wheels alike: look up once.
-    let distinct = if p.model == VehicleModel::Simplified {
-        1
-    } else {
-        4
-    };
+    let distinct = distinct_wheels(p);
     for i in 0..distinct {
         let n = wheel[i].abs();
         if !lumped {
@@ -476,11 +482,7 @@ pub fn step(
     let pump_leak = (1.0 - eff.pump_volumetric) * q_pump_ideal.abs();
     let mut q_motor_a = [0.0; 4];
     let mut motor_leak_total = 0.0;
-    let distinct = if p.model == VehicleModel::Simplified {
-        1
-    } else {
-        4
-    };
+    let distinct = distinct_wheels(p);
     for i in 0..distinct {
         let ideal = disp_m * n.wheel_speed_rad_s[i];
         let leak = (1.0 / eff.motor_volumetric[i] - 1.0) * ideal.abs();

@@ -281,71 +281,42 @@ fn scalar_value(s: &ScalarOwned) -> Option<ParamValue> {
     })
 }
 
+/// Every item through `f`, or `None` if one does not convert.
+fn each<T>(items: &[ScalarOwned], f: impl Fn(&ScalarOwned) -> Option<T>) -> Option<Vec<T>> {
+    items.iter().map(f).collect()
+}
+
 fn array_value(items: &[ScalarOwned]) -> Option<ParamValue> {
     if items.is_empty() {
         // An empty list has no element type; rcl treats `[]` as an empty string array,
         // a double array is what every array key here wants.
         return Some(ParamValue::DoubleArray(Vec::new()));
     }
-    if items.iter().all(|s| matches!(s, ScalarOwned::Boolean(_))) {
-        return Some(ParamValue::BoolArray(
-            items
-                .iter()
-                .filter_map(|s| {
-                    if let ScalarOwned::Boolean(b) = s {
-                        Some(*b)
-                    } else {
-                        None
-                    }
-                })
-                .collect(),
-        ));
+    if let Some(v) = each(items, |s| match s {
+        ScalarOwned::Boolean(b) => Some(*b),
+        _ => None,
+    }) {
+        return Some(ParamValue::BoolArray(v));
     }
-    if items.iter().all(|s| matches!(s, ScalarOwned::Integer(_))) {
-        return Some(ParamValue::IntegerArray(
-            items
-                .iter()
-                .filter_map(|s| {
-                    if let ScalarOwned::Integer(i) = s {
-                        Some(*i)
-                    } else {
-                        None
-                    }
-                })
-                .collect(),
-        ));
+    if let Some(v) = each(items, |s| match s {
+        ScalarOwned::Integer(i) => Some(*i),
+        _ => None,
+    }) {
+        return Some(ParamValue::IntegerArray(v));
     }
-    if items
-        .iter()
-        .all(|s| matches!(s, ScalarOwned::Integer(_) | ScalarOwned::FloatingPoint(_)))
-    {
-        // Mixed `[1, 2.5]` is a double array, as users write tables.
-        return Some(ParamValue::DoubleArray(
-            items
-                .iter()
-                .filter_map(|s| match s {
-                    ScalarOwned::Integer(i) => Some(*i as f64),
-                    ScalarOwned::FloatingPoint(f) => Some(f.into_inner()),
-                    _ => None,
-                })
-                .collect(),
-        ));
+    // Mixed `[1, 2.5]` is a double array, as users write tables.
+    if let Some(v) = each(items, |s| match s {
+        ScalarOwned::Integer(i) => Some(*i as f64),
+        ScalarOwned::FloatingPoint(f) => Some(f.into_inner()),
+        _ => None,
+    }) {
+        return Some(ParamValue::DoubleArray(v));
     }
-    if items.iter().all(|s| matches!(s, ScalarOwned::String(_))) {
-        return Some(ParamValue::StringArray(
-            items
-                .iter()
-                .filter_map(|s| {
-                    if let ScalarOwned::String(t) = s {
-                        Some(t.clone())
-                    } else {
-                        None
-                    }
-                })
-                .collect(),
-        ));
-    }
-    None
+    each(items, |s| match s {
+        ScalarOwned::String(t) => Some(t.clone()),
+        _ => None,
+    })
+    .map(ParamValue::StringArray)
 }
 
 /// Parses a value the way `-p name:=value` and `ros2 param set` do: as YAML.

@@ -104,6 +104,16 @@ impl<'a> Reader<'a> {
         }
     }
 
+    fn wrong_type(&self, key: &str, expected: &'static str, found: &ParamValue) -> ParamError {
+        self.error(
+            key,
+            ParamErrorKind::WrongType {
+                expected,
+                found: found.type_name().into(),
+            },
+        )
+    }
+
     fn entry(&self, key: &str) -> Result<&'a Entry, ParamError> {
         self.used.borrow_mut().insert(key.to_string());
         self.params
@@ -136,15 +146,10 @@ impl<'a> Reader<'a> {
     /// A finite double inside `range` (integers accepted).
     pub fn f64(&self, key: &str, range: Range) -> Result<f64, ParamError> {
         let e = self.entry(key)?;
-        let v = e.value.as_f64().ok_or_else(|| {
-            self.error(
-                key,
-                ParamErrorKind::WrongType {
-                    expected: "double",
-                    found: e.value.type_name().into(),
-                },
-            )
-        })?;
+        let v = e
+            .value
+            .as_f64()
+            .ok_or_else(|| self.wrong_type(key, "double", &e.value))?;
         self.check(key, v, range)
     }
 
@@ -156,15 +161,10 @@ impl<'a> Reader<'a> {
         range: Range,
     ) -> Result<Vec<f64>, ParamError> {
         let e = self.entry(key)?;
-        let v = e.value.as_f64_array().ok_or_else(|| {
-            self.error(
-                key,
-                ParamErrorKind::WrongType {
-                    expected: "double_array",
-                    found: e.value.type_name().into(),
-                },
-            )
-        })?;
+        let v = e
+            .value
+            .as_f64_array()
+            .ok_or_else(|| self.wrong_type(key, "double_array", &e.value))?;
         if let Some(n) = len {
             if v.len() != n {
                 return Err(self.error(
@@ -183,13 +183,7 @@ impl<'a> Reader<'a> {
     pub fn bool(&self, key: &str) -> Result<bool, ParamError> {
         match &self.entry(key)?.value {
             ParamValue::Bool(b) => Ok(*b),
-            other => Err(self.error(
-                key,
-                ParamErrorKind::WrongType {
-                    expected: "bool",
-                    found: other.type_name().into(),
-                },
-            )),
+            other => Err(self.wrong_type(key, "bool", other)),
         }
     }
 
@@ -204,13 +198,7 @@ impl<'a> Reader<'a> {
                     range: format!("[{lo}, {hi}]"),
                 },
             )),
-            other => Err(self.error(
-                key,
-                ParamErrorKind::WrongType {
-                    expected: "integer",
-                    found: other.type_name().into(),
-                },
-            )),
+            other => Err(self.wrong_type(key, "integer", other)),
         }
     }
 
@@ -218,13 +206,7 @@ impl<'a> Reader<'a> {
     pub fn string(&self, key: &str) -> Result<String, ParamError> {
         match &self.entry(key)?.value {
             ParamValue::String(s) => Ok(s.clone()),
-            other => Err(self.error(
-                key,
-                ParamErrorKind::WrongType {
-                    expected: "string",
-                    found: other.type_name().into(),
-                },
-            )),
+            other => Err(self.wrong_type(key, "string", other)),
         }
     }
 

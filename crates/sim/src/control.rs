@@ -115,14 +115,15 @@ pub struct Stack<'a> {
 }
 
 /// Runs `scn` in `mode`: the scenario's fixed commands, or the control stack.
-/// `Fixed` without commands in the scenario holds the machine still.
+/// Fails when the mode cannot drive the scenario ([`crate::Scenario::check_mode`]).
 pub fn simulate(
     scn: &crate::Scenario,
     stack: &Stack,
     mode: Mode,
     progress: &mut dyn FnMut(f64),
-) -> crate::Trace {
-    match (&scn.commands, mode) {
+) -> Result<crate::Trace, crate::ScenarioError> {
+    scn.check_mode(mode)?;
+    Ok(match (&scn.commands, mode) {
         (Some(cmds), Mode::Fixed) => crate::run(
             scn,
             stack.plant,
@@ -130,19 +131,6 @@ pub fn simulate(
             &mut crate::runner::FixedDriver(cmds),
             progress,
         ),
-        (None, Mode::Fixed) => {
-            let hold = crate::scenario::Commands {
-                engine_speed_rad_s: crate::Profile::constant(stack.plant.engine.speed_min_rad_s),
-                stroke: crate::Profile::constant(0.0),
-            };
-            crate::run(
-                scn,
-                stack.plant,
-                stack.timing,
-                &mut crate::runner::FixedDriver(&hold),
-                progress,
-            )
-        }
         _ => {
             let mut d = ControlStack::new(
                 mode,
@@ -153,5 +141,5 @@ pub fn simulate(
             );
             crate::run(scn, stack.plant, stack.timing, &mut d, progress)
         }
-    }
+    })
 }

@@ -183,6 +183,8 @@ pub struct Commands {
 /// A checked scenario, in SI.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
+    /// File it was read from (named in errors).
+    pub file: String,
     /// Short name (used in output file names).
     pub name: String,
     /// What it shows.
@@ -201,7 +203,7 @@ pub struct Scenario {
     pub friction: f64,
     /// Friction patches.
     pub friction_patches: Vec<FrictionPatch>,
-    /// Speed setpoint profile, m/s.
+    /// Speed setpoint profile, m/s (no steps when the scenario gives none: 0 m/s).
     pub setpoint_mps: Profile,
     /// Fixed commands, if any.
     pub commands: Option<Commands>,
@@ -232,13 +234,16 @@ impl Ctx<'_> {
         }
         Ok(v)
     }
+    /// Checks a step profile given in edge units (`field` names the value
+    /// key, bounds in that unit) and converts each value to SI with `to_si`.
     fn profile(
         &self,
         key: &str,
+        field: &str,
         steps: &[(f64, f64)],
         duration: f64,
-        lo: f64,
-        hi: f64,
+        (lo, hi): (f64, f64),
+        to_si: fn(f64) -> f64,
     ) -> Result<Profile, ScenarioError> {
         if steps.is_empty() {
             return Err(self.err(key, "needs at least one step"));
@@ -246,7 +251,7 @@ impl Ctx<'_> {
         let mut out = Vec::with_capacity(steps.len());
         for (i, &(t, v)) in steps.iter().enumerate() {
             let t = self.num(&format!("{key}[{i}].t_s"), t, 0.0, duration)?;
-            let v = self.num(&format!("{key}[{i}].value"), v, lo, hi)?;
+            let v = to_si(self.num(&format!("{key}[{i}].{field}"), v, lo, hi)?);
             if i == 0 && t != 0.0 {
                 return Err(self.err(format!("{key}[0].t_s"), "the first step must be at t_s = 0"));
             }
@@ -311,18 +316,19 @@ impl Scenario {
             }
         };
 
+        // An empty setpoint stays empty: only the controller modes need one.
         let setpoint: Vec<(f64, f64)> = raw.setpoint.iter().map(|s| (s.t_s, s.speed_kmh)).collect();
         let setpoint_mps = if setpoint.is_empty() {
-            Profile::constant(0.0)
+            Profile { steps: Vec::new() }
         } else {
-            let p = ctx.profile("setpoint", &setpoint, duration_s, -60.0, 60.0)?;
-            Profile {
-                steps: p
-                    .steps
-                    .into_iter()
-                    .map(|(t, v)| (t, kmh_to_mps(v)))
-                    .collect(),
-            }
+            ctx.profile(
+                "setpoint",
+                "speed_kmh",
+                &setpoint,
+                duration_s,
+                (-60.0, 60.0),
+                kmh_to_mps,
+            )?
         };
 
         let commands = match &raw.commands {
@@ -331,46 +337,31 @@ impl Scenario {
                 let rpm: Vec<(f64, f64)> = c.engine_rpm.iter().map(|s| (s.t_s, s.value)).collect();
                 let stroke: Vec<(f64, f64)> =
                     c.stroke_percent.iter().map(|s| (s.t_s, s.value)).collect();
-                let rpm = ctx.profile("commands.engine_rpm", &rpm, duration_s, 0.0, 5000.0)?;
-                let stroke = ctx.profile(
-                    "commands.stroke_percent",
-                    &stroke,
-                    duration_s,
-                    -100.0,
-                    100.0,
-                )?;
                 Some(Commands {
-                    engine_speed_rad_s: Profile {
-                        steps: rpm
-                            .steps
-                            .into_iter()
-                            .map(|(t, v)| (t, rpm_to_rad_s(v)))
-                            .collect(),
-                    },
-                    stroke: Profile {
-                        steps: stroke
-                            .steps
-                            .into_iter()
-                            .map(|(t, v)| (t, v / 100.0))
-                            .collect(),
-                    },
+                    engine_speed_rad_s: ctx.profile(
+                        "commands.engine_rpm",
+                        "value",
+                        &rpm,
+                        duration_s,
+                        (0.0, 5000.0),
+                        rpm_to_rad_s,
+                    )?,
+                    stroke: ctx.profile(
+                        "commands.stroke_percent",
+                        "value",
+                        &stroke,
+                        duration_s,
+                        (-100.0, 100.0),
+                        |v| v / 100.0,
+                    )?,
                 })
             }
         };
         let mode = match (raw.mode, &commands) {
-            (Some(Mode::Fixed), None) => {
-                return Err(ctx.err("mode", "`fixed` needs a `commands` section"))
-            }
             (Some(m), _) => m,
             (None, Some(_)) => Mode::Fixed,
             (None, None) => Mode::FeedbackFf,
         };
-        if mode != Mode::Fixed && raw.setpoint.is_empty() {
-            return Err(ctx.err(
-                "setpoint",
-                format!("mode `{}` needs a speed setpoint profile", mode.name()),
-            ));
-        }
 
         let art: Vec<(f64, f64)> = raw
             .articulation_deg
@@ -380,14 +371,14 @@ impl Scenario {
         let articulation_rad = if art.is_empty() {
             Profile::constant(0.0)
         } else {
-            let p = ctx.profile("articulation_deg", &art, duration_s, -45.0, 45.0)?;
-            Profile {
-                steps: p
-                    .steps
-                    .into_iter()
-                    .map(|(t, v)| (t, deg_to_rad(v)))
-                    .collect(),
-            }
+            ctx.profile(
+                "articulation_deg",
+                "value",
+                &art,
+                duration_s,
+                (-45.0, 45.0),
+                deg_to_rad,
+            )?
         };
 
         let mut friction_patches = Vec::new();
@@ -424,7 +415,8 @@ impl Scenario {
             });
         }
 
-        Ok(Self {
+        let scenario = Self {
+            file: file.into(),
             name: raw.name,
             description: raw.description,
             duration_s,
@@ -438,7 +430,30 @@ impl Scenario {
             commands,
             articulation_rad,
             motor_setting: raw.motor_setting.unwrap_or_default(),
-        })
+        };
+        scenario.check_mode(mode)?;
+        Ok(scenario)
+    }
+
+    /// Can `mode` drive this scenario? `fixed` needs the `commands`
+    /// section, the controller modes a `setpoint` profile. The CLI's
+    /// `--mode` override goes through the same check.
+    pub fn check_mode(&self, mode: Mode) -> Result<(), ScenarioError> {
+        let err = |key: &str, reason: String| ScenarioError {
+            file: self.file.clone(),
+            key: key.into(),
+            reason,
+        };
+        if mode == Mode::Fixed && self.commands.is_none() {
+            return Err(err("mode", "`fixed` needs a `commands` section".into()));
+        }
+        if mode != Mode::Fixed && self.setpoint_mps.steps.is_empty() {
+            return Err(err(
+                "setpoint",
+                format!("mode `{}` needs a speed setpoint profile", mode.name()),
+            ));
+        }
+        Ok(())
     }
 
     /// Surface friction under each wheel when the machine's reference point

@@ -131,23 +131,7 @@ mod tests {
     #[test]
     fn header_and_row_agree_in_length() {
         let s = crate::runner::Sample {
-            state: wl_model::PlantState {
-                t_s: 0.0,
-                engine_speed_rad_s: 0.0,
-                governor_ref_rad_s: 0.0,
-                governor_lagged_rad_s: 0.0,
-                engine_stalled: false,
-                stroke: 0.0,
-                p_a_pa: 0.0,
-                p_b_pa: 0.0,
-                distance_m: 0.0,
-                x_m: 0.0,
-                y_m: 0.0,
-                yaw_rad: 0.0,
-                speed_mps: 0.0,
-                accel_mps2: 0.0,
-                wheel_speed_rad_s: [0.0; 4],
-            },
+            state: wl_model::PlantState::default(),
             out: Default::default(),
             input: wl_model::PlantInput::new(0.0, 0.0),
             setpoint_mps: 0.0,
