@@ -123,10 +123,11 @@ power_optimizer:
     pump_efficiency_drop_per_100bar: 0.08  # assumed: linearised fall of Table 2 with pressure near 80 % stroke
     motor_volumetric_efficiency: 0.95  # assumed: constant inverse model (thesis); catalogue value
     pump_hydromechanical_efficiency: 0.92  # assumed: as machine.pump.hydromechanical_efficiency
-    power_reserve: 0.85                # assumed: the pump may draw 85 % of the full-load power before rpm is raised
+    power_reserve: 0.85                # assumed: the pump may draw 85 % of the full-load power (torque) before rpm is raised (stroke is capped)
+    torque_limit: true                 # thesis Appendix C "minimizer": cap the stroke at the engine's torque reserve (the thesis removed it; with the filters it can stay)
     filters:
       enabled: true                    # thesis Appendix C; false feeds raw pressure to both paths (shows the oscillation)
-      sample_time_s: 0.01              # assumed: the thesis does not state it; G1, G2 are re-discretised to period_s
+      sample_time_s: 0.001             # assumed: the thesis does not state it; 1 ms, a usual Simulink fixed step (with 10 ms the filtered torque cap lags and the engine stalls at 13 deg, 7 km/h); G1, G2 are re-discretised to period_s
       pump_num: 0.00554                # thesis Appendix C, G1(z) = 0.00554/(z - 0.9945)
       pump_pole: 0.9945                # thesis
       engine_num: 0.2212               # thesis Appendix C, G2(z) = 0.2212/(z - 0.7788)

@@ -3,5 +3,6 @@
 
 mod cli;
 mod params;
+mod scenario_control;
 mod scenario_facts;
 mod util;

@@ -26,6 +26,13 @@ pub fn scenario(name: &str) -> Scenario {
 pub fn run(scn: &Scenario, model: VehicleModel, mode: Mode, step_s: f64) -> Trace {
     let mut c = config();
     c.plant.plant.model = model;
+    c.plant.step_s = step_s;
+    run_with(scn, &c, mode)
+}
+
+/// Runs `scn` with the parameters `c` (plant step and control period from it).
+pub fn run_with(scn: &Scenario, c: &MachineConfig, mode: Mode) -> Trace {
+    let step_s = c.plant.step_s;
     let stack = Stack {
         plant: &c.plant.plant,
         optimizer: &c.optimizer.params,

@@ -298,14 +298,20 @@ pub fn step(
             }
         }
     };
-    n.integral = integral;
+    // With anti-windup the integrator never holds more than the feedback may give: when P
+    // alone saturates, back-calculation would otherwise drive I the wrong way
+    // (against the error) and leave a long tail after the saturation.
+    n.integral = match p.anti_windup {
+        AntiWindup::None => integral,
+        _ => integral.clamp(-p.feedback_authority, p.feedback_authority),
+    };
     n.derivative = d;
     n.last_speed_mps = speed;
     n.region = region_now;
     n.last_feedback = fb;
     out.stroke = stroke;
     out.p = prop;
-    out.i = integral;
+    out.i = n.integral;
     out.d = d;
     out.saturated = saturated;
     (n, out)

@@ -33,6 +33,11 @@ pub struct OptimizerParams {
     pub engine_demand_above_pa: f64,
     /// Use the filters (the thesis's fix); `false` feeds raw pressure to both paths.
     pub filters_enabled: bool,
+    /// The "minimizer" of Appendix C: cap the stroke so the pump torque at
+    /// the (pump-path) pressure stays within the reserve of the full-load
+    /// torque at the measured engine speed. It protects the engine from
+    /// stalling, and it closes the pressure loop that oscillates unfiltered.
+    pub torque_limit: bool,
 }
 
 /// Machine facts the inverse model needs (from `machine.*`).
@@ -98,6 +103,8 @@ pub struct OptimizerOutput {
     pub power_demand_w: f64,
     /// The engine speed was raised for power, not flow.
     pub power_limited: bool,
+    /// The stroke was capped by the engine's torque (the minimizer bound).
+    pub torque_limited: bool,
 }
 
 /// Full-load power at `w` (rad/s).
@@ -105,13 +112,15 @@ fn max_power_w(m: &MachineFacts, w: f64) -> f64 {
     m.engine_torque_curve_nm.eval(w) * w
 }
 
-/// One optimiser tick for the desired speed `v_mps` and measured `dp_pa`.
+/// One optimiser tick for the desired speed `v_mps`, the measured `dp_pa`
+/// and the measured engine speed.
 pub fn step(
     p: &OptimizerParams,
     m: &MachineFacts,
     x: &OptimizerState,
     v_mps: f64,
     dp_pa: f64,
+    engine_speed_rad_s: f64,
 ) -> (OptimizerState, OptimizerOutput) {
     let dp = if dp_pa.is_finite() {
         dp_pa
@@ -167,7 +176,25 @@ pub fn step(
         }
         power_limited = true;
     }
-    let stroke = (flow / (w_e * per_rad)).clamp(0.0, p.stroke_max);
+    // Stroke for the engine speed the pump actually turns at: while the
+    // governor is still moving toward `w_e` (2 s for 1000 rpm) the command
+    // would otherwise over- or under-deliver the flow it computed.
+    let w_pump = if engine_speed_rad_s.is_finite() && engine_speed_rad_s > 0.5 * lo {
+        engine_speed_rad_s
+    } else {
+        w_e
+    };
+    let mut stroke = (flow / (w_pump * per_rad)).clamp(0.0, p.stroke_max);
+    let mut torque_limited = false;
+    if p.torque_limit && dp_pump > 0.0 && engine_speed_rad_s.is_finite() {
+        let t_avail = p.power_reserve * m.engine_torque_curve_nm.eval(engine_speed_rad_s);
+        let cap = t_avail * p.pump_hydromechanical_efficiency
+            / (m.pump_displacement_m3_per_rad * dp_pump);
+        if cap < stroke {
+            stroke = cap.max(0.0);
+            torque_limited = true;
+        }
+    }
     (
         next,
         OptimizerOutput {
@@ -176,6 +203,7 @@ pub fn step(
             flow_m3_s: flow,
             power_demand_w: power,
             power_limited,
+            torque_limited,
         },
     )
 }

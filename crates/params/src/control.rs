@@ -86,6 +86,7 @@ pub fn read_optimizer(r: &Reader, plant: &PlantParams) -> Result<OptimizerConfig
             Range::closed(0.0, 1000.0),
         )?),
         filters_enabled: r.bool("filters.enabled")?,
+        torque_limit: r.bool("torque_limit")?,
     };
     if params.power_reserve * plant.engine.torque_curve_nm.max_y() <= 0.0 {
         return Err(r.error(

@@ -62,6 +62,7 @@ impl Driver for ControlStack {
             &self.opt_state,
             reference,
             obs.dp_pa,
+            obs.engine_speed_rad_s,
         );
         self.opt_state = os;
         let input = CruiseInput {

@@ -73,6 +73,9 @@ pub struct SegmentMetric {
     pub max_abs_error_kmh: Option<f64>,
     /// Highest differential pressure while on the segment.
     pub max_dp_bar: Option<f64>,
+    /// Largest speed above the setpoint in the 20 s after the exit, percent
+    /// of the setpoint (the wind-up overshoot after a climb).
+    pub exit_overshoot_percent: Option<f64>,
 }
 
 /// Everything `summary.json` reports.
@@ -245,6 +248,12 @@ pub fn summarize(scn: &Scenario, trace: &Trace, mode: &str, model: &str) -> Summ
                 }),
                 mean_abs_error_kmh: opt(&|v| mean(v.iter().map(|s| err_kmh(s)))),
                 max_abs_error_kmh: opt(&|v| v.iter().map(|s| err_kmh(s)).fold(0.0, f64::max)),
+                exit_overshoot_percent: exit.map(|te| {
+                    ss.iter()
+                        .filter(|s| t_of(s) >= te && t_of(s) <= te + 20.0 && s.setpoint_mps > 0.0)
+                        .map(|s| 100.0 * (s.state.speed_mps - s.setpoint_mps) / s.setpoint_mps)
+                        .fold(0.0, f64::max)
+                }),
                 max_dp_bar: opt(&|v| {
                     pa_to_bar(
                         v.iter()

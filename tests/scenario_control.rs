@@ -1,0 +1,148 @@
+//! The control stack held to what the thesis shows (issue 3's must-shows),
+//! all on the elaborated model with the shipped parameters.
+
+use crate::util::{config, run_with, scenario};
+use wl_control::AntiWindup;
+use wl_model::units::mps_to_kmh;
+use wl_sim::{summarize, Mode, Summary};
+
+fn summary(name: &str, mode: Mode) -> Summary {
+    let scn = scenario(name);
+    summarize(
+        &scn,
+        &run_with(&scn, &config(), mode),
+        mode.name(),
+        "elaborated",
+    )
+}
+
+#[test]
+fn open_loop_misses_by_about_a_km_h_and_feedback_settles_below_0_1() {
+    let ol = summary("flat_steps", Mode::OpenLoop);
+    let at9 = ol
+        .phases
+        .iter()
+        .find(|p| p.setpoint_kmh == 9.0)
+        .expect("9 km/h phase");
+    // Thesis fig. 41: about 1-1.5 km/h at low speed, from the optimiser's
+    // constant efficiencies. Our constants are assumed, so "of that order":
+    // between 0.5 and 2 km/h.
+    assert!(
+        (0.5..2.0).contains(&at9.mean_abs_error_kmh),
+        "open loop at 9 km/h: {} km/h",
+        at9.mean_abs_error_kmh
+    );
+    let fb = summary("flat_steps", Mode::Feedback);
+    for p in &fb.phases {
+        // Once settled (the last 5 s of each 20 s phase) the integrator removes it.
+        assert!(
+            p.mean_abs_error_kmh < 0.1,
+            "feedback at {} km/h: {} km/h",
+            p.setpoint_kmh,
+            p.mean_abs_error_kmh
+        );
+        assert!(p.mean_abs_error_kmh < at9.mean_abs_error_kmh);
+    }
+}
+
+#[test]
+fn feedback_climbs_the_ramp_faster_than_open_loop() {
+    let ol = summary("ramp_10deg", Mode::OpenLoop).segments[1]
+        .traverse_s
+        .expect("open loop climbs");
+    let fb = summary("ramp_10deg", Mode::Feedback).segments[1]
+        .traverse_s
+        .expect("feedback climbs");
+    // Thesis 5.2: 25 s against 29 s. The ordering must hold, by at least a second.
+    assert!(fb + 1.0 < ol, "feedback {fb} s, open loop {ol} s");
+}
+
+fn dip(s: &Summary) -> f64 {
+    s.phases[0].setpoint_kmh - s.segments[1].min_speed_kmh.expect("on the ramp")
+}
+
+#[test]
+fn at_low_speed_feed_forward_shrinks_the_ramp_entry_dip() {
+    let fb = dip(&summary("ramp_10deg_low", Mode::Feedback));
+    let ff = dip(&summary("ramp_10deg_low", Mode::FeedbackFf));
+    // The pump has room at 5 km/h, so the pitch feed-forward acts before the
+    // speed error builds up: at least a third smaller.
+    assert!(ff < 0.67 * fb, "dip with ff {ff} km/h, without {fb} km/h");
+}
+
+#[test]
+fn at_high_speed_the_pump_saturates_and_feed_forward_cannot_help() {
+    let fb = summary("ramp_10deg_high", Mode::Feedback);
+    let ff = summary("ramp_10deg_high", Mode::FeedbackFf);
+    let ramp_time = fb.segments[1].traverse_s.expect("climbs");
+    // Thesis 5.2: near full stroke, nothing is left for the feed-forward.
+    assert!(
+        fb.stroke_saturated_s > 0.5 * ramp_time,
+        "saturated {} s of {ramp_time} s",
+        fb.stroke_saturated_s
+    );
+    assert!(
+        (dip(&ff) - dip(&fb)).abs() < 0.1 * dip(&fb),
+        "dips {} vs {} km/h",
+        dip(&ff),
+        dip(&fb)
+    );
+}
+
+#[test]
+fn region_changes_do_not_jump_the_stroke() {
+    let scn = scenario("flat_steps");
+    let trace = run_with(&scn, &config(), Mode::Feedback);
+    let mut switches = 0;
+    for w in trace.samples.windows(2) {
+        let (a, b) = (&w[0].command, &w[1].command);
+        if a.terms.region != b.terms.region {
+            switches += 1;
+            // Trace samples are one control tick apart: the change across the
+            // switch is the bumpless transfer plus one tick of normal motion.
+            let jump = (b.stroke - a.stroke).abs();
+            assert!(
+                jump < 0.01,
+                "stroke jumped {jump} at t = {} s",
+                w[1].state.t_s
+            );
+        }
+    }
+    // flat_steps crosses 25 and 50 rpm up and down.
+    assert!(switches >= 4, "only {switches} region changes");
+}
+
+#[test]
+fn anti_windup_keeps_the_ramp_exit_overshoot_below_5_percent() {
+    let scn = scenario("ramp_10deg_high");
+    let mut overshoot = Vec::new();
+    for aw in [
+        AntiWindup::BackCalculation,
+        AntiWindup::Conditional,
+        AntiWindup::None,
+    ] {
+        let mut c = config();
+        c.cruise.params.anti_windup = aw;
+        let s = summarize(
+            &scn,
+            &run_with(&scn, &c, Mode::Feedback),
+            "feedback",
+            "elaborated",
+        );
+        overshoot.push(
+            s.segments[1]
+                .exit_overshoot_percent
+                .expect("leaves the ramp"),
+        );
+    }
+    assert!(
+        overshoot[0] < 5.0 && overshoot[1] < 5.0,
+        "with anti-windup: {overshoot:?} %"
+    );
+    // Without it the integrator winds up during the saturated climb.
+    assert!(
+        overshoot[2] > 2.0 * overshoot[0].max(overshoot[1]).max(1.0),
+        "without: {overshoot:?} %"
+    );
+    let _ = mps_to_kmh(0.0);
+}
