@@ -114,6 +114,7 @@ plant_sim:
   ros__parameters:
     model: elaborated                  # elaborated | simplified
     step_s: 0.001                      # assumed: fixed integration step (docs/model.md: convergence)
+    max_articulation_deg: 40.0         # assumed: articulation stop of a loader of this class (typically 35-45 deg); bounds the /cmd_vel yaw-rate steering
 
 power_optimizer:
   ros__parameters:
@@ -170,3 +171,16 @@ cruise_controller:
         td_s: 0.3096                   # thesis
         tf_s: 0.04                     # thesis
         ff_stroke_per_deg: 0.025       # assumed: as above
+
+terrain_pitch:
+  ros__parameters:
+    # The measured pitch (/imu). The defaults are an ideal sensor, so the node
+    # set reproduces the batch simulator (which feeds the true pitch); a MEMS
+    # inclinometer of this class is about noise 0.1-0.3 deg, bias < 0.5 deg,
+    # delay 0.01-0.05 s (filtered output).
+    noise_std_deg: 0.0                 # assumed: ideal (see above); standard deviation of white noise per reading
+    bias_deg: 0.0                      # assumed: ideal (see above); constant offset, e.g. a mounting error
+    delay_s: 0.0                       # assumed: ideal (see above); age of the pitch a reading reports
+    seed: 1                            # assumed: seed of the noise generator (integer >= 0), so a run repeats
+    path_horizon_m: 50.0               # assumed: length of the terrain ahead published on /terrain_ahead
+    path_spacing_m: 1.0                # assumed: spacing of the poses of /terrain_ahead

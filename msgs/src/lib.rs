@@ -59,6 +59,7 @@ pub mod nav_msgs;
 pub mod rosgraph_msgs;
 pub mod sensor_msgs;
 pub mod std_msgs;
+pub mod topics;
 
 /// The ROS interface name of a message type, so that a node can name the
 /// topic type without spelling strings at each call site.

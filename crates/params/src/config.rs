@@ -4,13 +4,19 @@
 use crate::control::{read_cruise, read_optimizer, CruiseConfig, OptimizerConfig};
 use crate::error::{ParamError, ParamErrorKind};
 use crate::file::{node_matches, ParamFile};
+use crate::imu::{read_terrain_pitch, TerrainPitchConfig};
 use crate::machine::{read_plant, PlantConfig};
 use crate::reader::Reader;
 use std::collections::BTreeSet;
 use std::path::Path;
 
 /// Node names of the node set, as in the parameter file.
-pub const NODE_NAMES: [&str; 3] = ["plant_sim", "power_optimizer", "cruise_controller"];
+pub const NODE_NAMES: [&str; 4] = [
+    "plant_sim",
+    "power_optimizer",
+    "cruise_controller",
+    "terrain_pitch",
+];
 
 /// Every node's parameters from one file.
 #[derive(Debug, Clone, PartialEq)]
@@ -21,6 +27,8 @@ pub struct MachineConfig {
     pub optimizer: OptimizerConfig,
     /// cruise_controller.
     pub cruise: CruiseConfig,
+    /// terrain_pitch.
+    pub terrain_pitch: TerrainPitchConfig,
 }
 
 impl MachineConfig {
@@ -45,6 +53,10 @@ impl MachineConfig {
         let rc = Reader::new(&cr_map, &f.path);
         let cruise = read_cruise(&rc, &plant.plant)?;
         used.push(("/cruise_controller".into(), rc.used()));
+        let tp_map = f.for_node("/terrain_pitch");
+        let rt = Reader::new(&tp_map, &f.path);
+        let terrain_pitch = read_terrain_pitch(&rt)?;
+        used.push(("/terrain_pitch".into(), rt.used()));
 
         for s in &f.sections {
             let readers: Vec<&BTreeSet<String>> = used
@@ -78,6 +90,7 @@ impl MachineConfig {
             plant,
             optimizer,
             cruise,
+            terrain_pitch,
         })
     }
 }

@@ -4,7 +4,7 @@
 use crate::error::{ParamError, ParamErrorKind};
 use crate::reader::{Range, Reader};
 use wl_model::map::{BandMap, Curve, Table2};
-use wl_model::units::{bar_to_pa, cc_per_rev_to_m3_per_rad, lpm_to_m3_s, rpm_to_rad_s};
+use wl_model::units::{bar_to_pa, cc_per_rev_to_m3_per_rad, deg_to_rad, lpm_to_m3_s, rpm_to_rad_s};
 use wl_model::{
     CircuitParams, EngineParams, MapSource, MotorParams, PlantParams, PumpParams, TireParams,
     VehicleModel, VehicleParams, VolumetricLoss,
@@ -276,9 +276,11 @@ pub struct PlantConfig {
     pub plant: PlantParams,
     /// Fixed integration step.
     pub step_s: f64,
+    /// Largest articulation the operator's yaw rate may ask for (the frame's stop).
+    pub max_articulation_rad: f64,
 }
 
-/// Reads `machine.*`, `model` and `step_s`.
+/// Reads `machine.*`, `model`, `step_s` and `max_articulation_deg`.
 pub fn read_plant(r: &Reader) -> Result<PlantConfig, ParamError> {
     let model = r.choice(
         "model",
@@ -289,5 +291,10 @@ pub fn read_plant(r: &Reader) -> Result<PlantConfig, ParamError> {
     )?;
     let plant = read_machine(r, model)?;
     let step_s = r.f64("step_s", Range::closed(1.0e-5, 0.01))?;
-    Ok(PlantConfig { plant, step_s })
+    let max_articulation_rad = deg_to_rad(r.f64("max_articulation_deg", Range::closed(0.0, 60.0))?);
+    Ok(PlantConfig {
+        plant,
+        step_s,
+        max_articulation_rad,
+    })
 }

@@ -1,26 +1,17 @@
 //! The control stack as a [`Driver`]: optimiser, then cruise controller,
 //! combined as the scenario's mode asks.
 
-use crate::runner::{Command, ControlTerms, Driver, Observation};
+use crate::runner::{Command, Driver, Observation};
 use crate::scenario::Mode;
-use wl_control::cruise::{self, next_reference};
-use wl_control::optimizer;
-use wl_control::{
-    CruiseInput, CruiseParams, CruiseState, MachineFacts, OptimizerParams, OptimizerState,
-    SteadyInverse,
-};
+use crate::split::{CruiseHalf, OptimizerHalf, StackInput};
+use wl_control::{CruiseParams, OptimizerParams};
 use wl_model::PlantParams;
 
-/// Optimiser + cruise controller at one period.
+/// Optimiser + cruise controller at one period: the two halves the
+/// `power_optimizer` and `cruise_controller` nodes run, back to back.
 pub struct ControlStack {
-    mode: Mode,
-    opt: OptimizerParams,
-    facts: MachineFacts,
-    cruise: CruiseParams,
-    inverse: SteadyInverse,
-    opt_state: OptimizerState,
-    cruise_state: CruiseState,
-    period_s: f64,
+    optimizer: OptimizerHalf,
+    cruise: CruiseHalf,
 }
 
 impl ControlStack {
@@ -33,72 +24,23 @@ impl ControlStack {
         period_s: f64,
     ) -> Self {
         Self {
-            mode,
-            opt: opt.clone(),
-            facts: MachineFacts::from_plant(plant),
-            cruise: cruise.clone(),
-            inverse: SteadyInverse::new(plant),
-            opt_state: OptimizerState::default(),
-            cruise_state: CruiseState::default(),
-            period_s,
+            optimizer: OptimizerHalf::new(plant, opt, cruise, period_s),
+            cruise: CruiseHalf::new(mode, plant, cruise, period_s),
         }
     }
 }
 
 impl Driver for ControlStack {
     fn command(&mut self, obs: &Observation) -> Command {
-        let n_mean = obs.motor_speed_rad_s.iter().sum::<f64>() / 4.0;
-        let speed = n_mean * self.cruise.wheel_radius_m;
-        let reference = next_reference(
-            &self.cruise,
-            &self.cruise_state,
-            obs.setpoint_mps,
-            speed,
-            self.period_s,
-        );
-        let (os, oo) = optimizer::step(
-            &self.opt,
-            &self.facts,
-            &self.opt_state,
-            reference,
-            obs.dp_pa,
-            obs.engine_speed_rad_s,
-        );
-        self.opt_state = os;
-        let input = CruiseInput {
+        let u = StackInput {
             setpoint_mps: obs.setpoint_mps,
-            motor_speed_rad_s: n_mean,
-            pitch_rad: obs.pitch_rad,
+            motor_speed_rad_s: obs.motor_speed_rad_s,
             engine_speed_rad_s: obs.engine_speed_rad_s,
-            open_loop_stroke: oo.stroke,
-            feedback: matches!(self.mode, Mode::Feedback | Mode::FeedbackFf),
-            feed_forward: self.mode == Mode::FeedbackFf,
+            dp_pa: obs.dp_pa,
+            pitch_rad: obs.pitch_rad,
         };
-        let (cs, co) = cruise::step(
-            &self.cruise,
-            &self.inverse,
-            &self.cruise_state,
-            &input,
-            self.period_s,
-        );
-        self.cruise_state = cs;
-        Command {
-            engine_speed_rad_s: oo.engine_speed_rad_s,
-            stroke: co.stroke,
-            terms: ControlTerms {
-                reference_mps: co.reference_mps,
-                open_loop_stroke: oo.stroke,
-                p: co.p,
-                i: co.i,
-                d: co.d,
-                ff: co.ff,
-                region: if input.feedback {
-                    co.region as f64
-                } else {
-                    -1.0
-                },
-            },
-        }
+        let oo = self.optimizer.step(&u);
+        self.cruise.step(&u, &oo)
     }
 }
 

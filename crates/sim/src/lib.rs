@@ -14,11 +14,15 @@
 #![deny(missing_docs)]
 
 pub mod control;
+pub mod imu;
 pub mod metrics;
+pub mod record;
 pub mod runner;
 pub mod scenario;
+pub mod split;
 pub mod terrain;
 pub mod trace;
+pub mod world;
 
 pub use control::{simulate, ControlStack, Stack};
 pub use metrics::{summarize, Summary};
@@ -26,4 +30,6 @@ pub use runner::{
     run, Command, ControlTerms, Driver, FixedDriver, Observation, Sample, Timing, Trace,
 };
 pub use scenario::{Mode, Profile, Scenario, ScenarioError};
+pub use split::{CruiseHalf, OptimizerHalf, StackInput};
 pub use terrain::Terrain;
+pub use world::World;

@@ -2,8 +2,9 @@
 //! a driver (fixed commands or the control stack) sampled at its period.
 
 use crate::scenario::{Commands, Scenario};
+use crate::world::World;
 use serde::Serialize;
-use wl_model::{step, PlantInput, PlantOutput, PlantParams, PlantState};
+use wl_model::{PlantInput, PlantOutput, PlantParams, PlantState};
 
 /// What the driver's sensors see at a control tick.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -126,70 +127,26 @@ pub fn run(
     let dt = timing.step_s;
     let n_steps = (scn.duration_s / dt).round() as u64;
     let ctrl_every = ((timing.control_period_s / dt).round() as u64).max(1);
-    let out_every = ((scn.output_period_s / dt).round() as u64).max(1);
     let progress_every = (n_steps / 100).max(1);
-    let v = &plant.vehicle;
-    let (ahead, behind) = (v.cog_to_front_axle_m, v.cog_to_rear_axle_m);
-
-    let mut x = PlantState::at_rest(plant);
-    let mut out = PlantOutput {
-        dp_pa: x.dp_pa(),
-        ..PlantOutput::default()
-    };
-    let mut cmd = Command {
-        engine_speed_rad_s: x.engine_speed_rad_s,
-        stroke: 0.0,
-        terms: ControlTerms::default(),
-    };
-    let (mut engine_energy_j, mut relief_energy_j) = (0.0, 0.0);
-    let mut samples = Vec::with_capacity((n_steps / out_every + 1) as usize);
+    let mut world = World::new(scn.clone(), plant.clone(), dt);
     for k in 0..n_steps {
-        let t = k as f64 * dt;
-        let pitch = scn.terrain.machine_pitch(x.distance_m, ahead, behind);
-        let setpoint = scn.setpoint_mps.at(t);
         if k % ctrl_every == 0 {
-            let obs = Observation {
-                t_s: t,
-                setpoint_mps: setpoint,
-                motor_speed_rad_s: x.wheel_speed_rad_s,
-                engine_speed_rad_s: x.engine_speed_rad_s,
-                dp_pa: out.dp_pa,
-                pitch_rad: pitch,
-                distance_m: x.distance_m,
-            };
-            cmd = driver.command(&obs);
+            let obs = world.observation();
+            let cmd = driver.command(&obs);
+            world.set_command(cmd, obs.t_s);
         }
-        let input = PlantInput {
-            engine_speed_cmd_rad_s: cmd.engine_speed_rad_s,
-            stroke_cmd: cmd.stroke,
-            motor_setting: scn.motor_setting,
-            articulation_rad: scn.articulation_rad.at(t),
-            pitch_rad: pitch,
-            friction: scn.friction_at(x.distance_m, ahead, behind),
-        };
-        let (nx, o) = step(plant, &x, &input, dt);
-        engine_energy_j += o.engine_power_w * dt;
-        relief_energy_j += o.relief_power_w * dt;
-        x = nx;
-        out = o;
-        if (k + 1) % out_every == 0 {
-            samples.push(Sample {
-                state: x.clone(),
-                out: out.clone(),
-                input,
-                setpoint_mps: setpoint,
-                command: cmd,
-                engine_energy_j,
-                relief_energy_j,
-            });
-        }
+        world.step_once();
         if k % progress_every == 0 {
             progress(k as f64 / n_steps as f64);
         }
     }
     progress(1.0);
     Trace {
-        samples,
+        samples: world
+            .take_recorded()
+            .into_iter()
+            .map(|r| r.sample)
+            .collect(),
         step_s: dt,
         control_period_s: ctrl_every as f64 * dt,
     }

@@ -267,6 +267,28 @@ impl Ctx<'_> {
 }
 
 impl Scenario {
+    /// Level ground with the default friction (0.8), no setpoint profile
+    /// (0 m/s) and no fixed commands, lasting `duration_s`: the world of a
+    /// node set run without a scenario file, driven by `/cmd_vel`.
+    pub fn flat(name: &str, duration_s: f64) -> Self {
+        Self {
+            file: "<none>".into(),
+            name: name.into(),
+            description: "level ground, driven by the operator".into(),
+            duration_s,
+            model: None,
+            mode: Mode::FeedbackFf,
+            output_period_s: 0.01,
+            terrain: Terrain::flat(),
+            friction: 0.8,
+            friction_patches: Vec::new(),
+            setpoint_mps: Profile { steps: Vec::new() },
+            commands: None,
+            articulation_rad: Profile::constant(0.0),
+            motor_setting: MotorSetting::default(),
+        }
+    }
+
     /// Parses and checks scenario text; `file` names it in errors.
     pub fn parse(text: &str, file: &str) -> Result<Self, ScenarioError> {
         let ctx = Ctx { file };

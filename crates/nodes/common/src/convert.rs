@@ -1,0 +1,290 @@
+//! Standard messages ↔ the cores' types. Plain mapping of fields (names,
+//! units, the REP 103 sign of pitch); nothing is computed here that the
+//! cores do not already give.
+//!
+//! Pitch: the cores use the *grade*, nose-up positive. ROS (REP 103, x
+//! forward, z up) rotates nose-up by a *negative* angle about y, so the
+//! orientation published for grade θ is `from_rpy(0, −θ, yaw)` and the grade
+//! read back is `−q.pitch()`.
+
+use wl_msgs::builtin_interfaces::Time;
+use wl_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
+use wl_msgs::geometry_msgs::{
+    Point, Pose, PoseStamped, PoseWithCovariance, Quaternion, Twist, TwistWithCovariance, Vector3,
+};
+use wl_msgs::nav_msgs::{Odometry, Path};
+use wl_msgs::sensor_msgs::{Imu, JointState};
+use wl_msgs::std_msgs::{Float64MultiArray, Header};
+use wl_msgs::topics::joints;
+use wl_sim::{StackInput, Terrain, World};
+
+/// A stamp from simulated seconds.
+pub fn stamp(t_s: f64) -> Time {
+    Time::from_secs_f64(t_s)
+}
+
+/// Simulated seconds from a header.
+pub fn secs(h: &Header) -> f64 {
+    h.stamp.as_secs_f64()
+}
+
+/// Stamps compared to the microsecond (they travel as sec/nanosec).
+pub fn same_stamp(a_s: f64, b_s: f64) -> bool {
+    (a_s - b_s).abs() < 0.5e-6
+}
+
+/// The orientation of a machine on grade `grade_rad` heading `yaw_rad` (REP 103).
+pub fn orientation(grade_rad: f64, yaw_rad: f64) -> Quaternion {
+    Quaternion::from_rpy(0.0, -grade_rad, yaw_rad)
+}
+
+/// The grade (nose-up positive) of an orientation.
+pub fn grade(q: &Quaternion) -> f64 {
+    -q.pitch()
+}
+
+/// `/joint_states` of the world now, stamped with its time.
+pub fn joint_states(w: &World) -> JointState {
+    let x = w.state();
+    let o = w.output();
+    let angles = w.wheel_angle_rad();
+    let mut js = JointState {
+        header: Header::new(stamp(w.time_s()), "base_link"),
+        ..JointState::default()
+    };
+    let mut push = |name: &str, p: f64, v: f64, e: f64| {
+        js.name.push(name.into());
+        js.position.push(p);
+        js.velocity.push(v);
+        js.effort.push(e);
+    };
+    for i in 0..4 {
+        push(
+            joints::WHEELS[i],
+            angles[i],
+            x.wheel_speed_rad_s[i],
+            o.motor_torque_nm[i],
+        );
+    }
+    push(
+        joints::ARTICULATION,
+        w.input().articulation_rad,
+        w.articulation_rate_rad_s(),
+        f64::NAN,
+    );
+    push(
+        joints::ENGINE,
+        f64::NAN,
+        x.engine_speed_rad_s,
+        o.engine_torque_nm,
+    );
+    push(
+        joints::PUMP_SWASH,
+        x.stroke,
+        w.swash_rate_per_s(),
+        o.pump_torque_nm,
+    );
+    push(joints::HYDROSTAT, f64::NAN, o.q_pump_a_m3_s, o.dp_pa);
+    js
+}
+
+fn joint(js: &JointState, name: &str) -> Option<usize> {
+    js.name.iter().position(|n| n == name)
+}
+
+fn at(v: &[f64], i: usize) -> Option<f64> {
+    v.get(i).copied()
+}
+
+/// What the controllers read from `/joint_states` (setpoint and pitch come
+/// from `/cmd_vel` and `/imu`); `None` when a joint or value is missing.
+pub fn stack_input(js: &JointState, setpoint_mps: f64, pitch_rad: f64) -> Option<StackInput> {
+    let mut motor = [0.0; 4];
+    for (i, w) in joints::WHEELS.iter().enumerate() {
+        motor[i] = at(&js.velocity, joint(js, w)?)?;
+    }
+    Some(StackInput {
+        setpoint_mps,
+        motor_speed_rad_s: motor,
+        engine_speed_rad_s: at(&js.velocity, joint(js, joints::ENGINE)?)?,
+        dp_pa: at(&js.effort, joint(js, joints::HYDROSTAT)?)?,
+        pitch_rad,
+    })
+}
+
+/// A drive command as a `JointState` (as topic_based_ros2_control uses it):
+/// `pump_swash` position = stroke, `engine` velocity = engine speed; the
+/// interfaces not commanded are NaN.
+pub fn command(stamp_s: f64, stroke: f64, engine_speed_rad_s: f64) -> JointState {
+    JointState {
+        header: Header::new(stamp(stamp_s), ""),
+        name: vec![joints::PUMP_SWASH.into(), joints::ENGINE.into()],
+        position: vec![stroke, f64::NAN],
+        velocity: vec![f64::NAN, engine_speed_rad_s],
+        effort: vec![],
+    }
+}
+
+/// A drive command read back: (stamp, stroke, engine speed).
+pub fn parse_command(js: &JointState) -> Option<(f64, f64, f64)> {
+    let stroke = at(&js.position, joint(js, joints::PUMP_SWASH)?)?;
+    let engine = at(&js.velocity, joint(js, joints::ENGINE)?)?;
+    (stroke.is_finite() && engine.is_finite()).then_some((secs(&js.header), stroke, engine))
+}
+
+/// `/odom`: pose in `odom` (z = terrain elevation, orientation with the
+/// grade), speed along the path and yaw rate in `base_link`.
+pub fn odometry(w: &World) -> Odometry {
+    let x = w.state();
+    let elevation = w.scenario().terrain.elevation_m(x.distance_m);
+    let (_, yaw_per_m) = wl_model::wheel_speed_ratios(w.plant(), w.input().articulation_rad);
+    Odometry {
+        header: Header::new(stamp(w.time_s()), "odom"),
+        child_frame_id: "base_link".into(),
+        pose: PoseWithCovariance {
+            pose: Pose {
+                position: Point::new(x.x_m, x.y_m, elevation),
+                orientation: orientation(w.pitch_rad(), x.yaw_rad),
+            },
+            covariance: [0.0; 36],
+        },
+        twist: TwistWithCovariance {
+            twist: Twist {
+                linear: Vector3::new(x.speed_mps, 0.0, 0.0),
+                angular: Vector3::new(0.0, 0.0, yaw_per_m * x.speed_mps),
+            },
+            covariance: [0.0; 36],
+        },
+    }
+}
+
+/// `/imu` carrying the measured grade (and the heading from `/odom`); rates
+/// and accelerations are marked not provided.
+pub fn imu(stamp_s: f64, grade_rad: f64, yaw_rad: f64, noise_std_rad: f64) -> Imu {
+    let var = noise_std_rad.max(1e-4).powi(2);
+    Imu {
+        header: Header::new(stamp(stamp_s), "imu_link"),
+        orientation: orientation(grade_rad, yaw_rad),
+        orientation_covariance: [var, 0.0, 0.0, 0.0, var, 0.0, 0.0, 0.0, var],
+        angular_velocity: Vector3::default(),
+        angular_velocity_covariance: Imu::NOT_PROVIDED,
+        linear_acceleration: Vector3::default(),
+        linear_acceleration_covariance: Imu::NOT_PROVIDED,
+    }
+}
+
+/// The terrain from `from_m` to `from_m + horizon_m` along the path, a pose
+/// every `spacing_m`: x = path position, z = elevation, orientation = grade.
+pub fn terrain_path(
+    terrain: &Terrain,
+    from_m: f64,
+    horizon_m: f64,
+    spacing_m: f64,
+    stamp_s: f64,
+) -> Path {
+    let header = Header::new(stamp(stamp_s), "terrain");
+    let n = (horizon_m / spacing_m).floor() as usize;
+    let poses = (0..=n)
+        .map(|i| {
+            let s = from_m + i as f64 * spacing_m;
+            PoseStamped {
+                header: header.clone(),
+                pose: Pose {
+                    position: Point::new(s, 0.0, terrain.elevation_m(s)),
+                    orientation: orientation(terrain.slope_at(s), 0.0),
+                },
+            }
+        })
+        .collect();
+    Path { header, poses }
+}
+
+/// A labelled vector for the recording topics.
+pub fn array(label: &str, data: Vec<f64>) -> Float64MultiArray {
+    Float64MultiArray::vector(label, data)
+}
+
+/// One node's `/diagnostics`.
+pub fn diagnostics(
+    stamp_s: f64,
+    node: &str,
+    level: u8,
+    message: impl Into<String>,
+    values: Vec<KeyValue>,
+) -> DiagnosticArray {
+    DiagnosticArray {
+        header: Header::new(stamp(stamp_s), ""),
+        status: vec![DiagnosticStatus {
+            level,
+            name: format!("{node}: {}", node.replace('_', " ")),
+            message: message.into(),
+            hardware_id: "iha_wheel_loader".into(),
+            values,
+        }],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grade_survives_the_rep103_orientation() {
+        for g in [-0.3, 0.0, 0.17453] {
+            let q = orientation(g, 1.0);
+            assert!((grade(&q) - g).abs() < 1e-12);
+        }
+        // Nose up is a negative rotation about y in REP 103.
+        assert!(orientation(0.1, 0.0).y < 0.0);
+    }
+
+    #[test]
+    fn commands_round_trip_and_reject_missing_values() {
+        let c = command(1.25, 0.4, 150.0);
+        assert_eq!(parse_command(&c), Some((1.25, 0.4, 150.0)));
+        let mut bad = c.clone();
+        bad.position[0] = f64::NAN;
+        assert_eq!(parse_command(&bad), None);
+        let mut short = c;
+        short.velocity.clear();
+        assert_eq!(parse_command(&short), None);
+    }
+
+    #[test]
+    fn stack_input_reads_the_joints_by_name() {
+        let mut js = JointState::default();
+        for (i, w) in joints::WHEELS.iter().enumerate() {
+            js.name.push((*w).into());
+            js.position.push(0.0);
+            js.velocity.push(i as f64);
+            js.effort.push(0.0);
+        }
+        assert_eq!(stack_input(&js, 1.0, 0.0), None, "engine missing");
+        for (n, v, e) in [
+            (joints::HYDROSTAT, 0.0, 2e7),
+            (joints::ENGINE, 150.0, 300.0),
+        ] {
+            js.name.push(n.into());
+            js.position.push(f64::NAN);
+            js.velocity.push(v);
+            js.effort.push(e);
+        }
+        let u = stack_input(&js, 1.0, 0.1).unwrap();
+        assert_eq!(u.motor_speed_rad_s, [0.0, 1.0, 2.0, 3.0]);
+        assert_eq!(
+            (u.engine_speed_rad_s, u.dp_pa, u.pitch_rad),
+            (150.0, 2e7, 0.1)
+        );
+    }
+
+    #[test]
+    fn the_terrain_path_has_elevation_and_grade() {
+        let t = Terrain::new(&[("flat".into(), 10.0, 0.0), ("ramp".into(), 50.0, 0.2)]);
+        let p = terrain_path(&t, 5.0, 20.0, 1.0, 3.0);
+        assert_eq!(p.poses.len(), 21);
+        let last = &p.poses[20].pose;
+        assert_eq!(last.position.x, 25.0);
+        assert!((last.position.z - 15.0 * 0.2f64.sin()).abs() < 1e-12);
+        assert!((grade(&last.orientation) - 0.2).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,185 @@
+//! The DDS side: domain id, context, node, spinner, and publishers and
+//! subscriptions made from the topic table.
+
+use anyhow::{anyhow, bail, Context as _, Result};
+use ros2_client::{
+    Context, ContextOptions, Name, Node, NodeName, NodeOptions, Publisher, Subscription,
+};
+use serde::{de::DeserializeOwned, Serialize};
+use std::time::Duration;
+use tokio::task::JoinHandle;
+use wl_msgs::topics::Topic;
+use wl_msgs::RosType;
+
+/// A `ROS_DOMAIN_ID` that is not a domain id.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("ROS_DOMAIN_ID = {value:?}: must be an integer in 0..=232 (RustDDS' port numbers overflow above)")]
+pub struct DomainIdError {
+    /// The value as given.
+    pub value: String,
+}
+
+/// The domain id from the value of `ROS_DOMAIN_ID` (unset or empty: 0).
+pub fn parse_domain_id(value: Option<&str>) -> Result<u16, DomainIdError> {
+    match value.map(str::trim) {
+        None | Some("") => Ok(0),
+        Some(s) => s
+            .parse::<u16>()
+            .ok()
+            .filter(|d| *d <= 232)
+            .ok_or_else(|| DomainIdError { value: s.into() }),
+    }
+}
+
+/// The domain id from the environment (ros2-client does not read it).
+pub fn domain_id() -> Result<u16, DomainIdError> {
+    parse_domain_id(std::env::var("ROS_DOMAIN_ID").ok().as_deref())
+}
+
+/// Publishes `m` on `t`; a failure (a full reliable window) is logged, not fatal.
+pub async fn publish<M: Serialize>(p: &Publisher<M>, m: M, t: &Topic) {
+    if let Err(e) = p.async_publish(m).await {
+        log::warn!("cannot publish {}: {e}", t.name);
+    }
+}
+
+/// A node on its own context, with its spinner.
+pub struct Ros {
+    ctx: Context,
+    node: Option<Node>,
+    spinner: Option<JoinHandle<()>>,
+    /// The domain id in use.
+    pub domain: u16,
+}
+
+impl Ros {
+    /// A participant on `ROS_DOMAIN_ID` and the node `/name` on it, with
+    /// rosout on; log lines of the project then also go to `/rosout`.
+    pub fn new(name: &str) -> Result<Self> {
+        let domain = domain_id()?;
+        let ctx = Context::with_options(ContextOptions::new().domain_id(domain))
+            .map_err(|e| anyhow!("cannot open a DDS participant on domain {domain}: {e}"))?;
+        let node_name =
+            NodeName::new("/", name).map_err(|e| anyhow!("bad node name {name:?}: {e:?}"))?;
+        let node = ctx
+            .new_node(node_name, NodeOptions::new().enable_rosout(true))
+            .map_err(|e| anyhow!("cannot create node {name}: {e}"))?;
+        crate::logging::attach_rosout(node.logging_handle());
+        Ok(Self {
+            ctx,
+            node: Some(node),
+            spinner: None,
+            domain,
+        })
+    }
+
+    /// The node.
+    pub fn node(&self) -> Result<&Node> {
+        self.node.as_ref().context("node already shut down")
+    }
+
+    fn node_mut(&mut self) -> Result<&mut Node> {
+        self.node.as_mut().context("node already shut down")
+    }
+
+    fn topic<M: RosType>(
+        &self,
+        t: &Topic,
+        qos: &ros2_client::QosProfile,
+    ) -> Result<ros2_client::dds::rustdds::Topic> {
+        if !t.carries::<M>() {
+            bail!("{} carries {}, not {}", t.name, t.ros_type(), M::ros_name());
+        }
+        let name = Name::parse(t.name).map_err(|e| anyhow!("bad topic name {}: {e:?}", t.name))?;
+        self.node()?
+            .create_topic(&name, t.message_type_name(), qos)
+            .map_err(|e| anyhow!("cannot create topic {}: {e}", t.name))
+    }
+
+    /// A publisher on `t` with the table's writer QoS.
+    pub fn publisher<M: RosType + Serialize>(&mut self, t: &Topic) -> Result<Publisher<M>> {
+        let qos = t.qos.writer_profile();
+        let topic = self.topic::<M>(t, &qos)?;
+        self.node_mut()?
+            .create_publisher(&topic, Some(qos))
+            .map_err(|e| anyhow!("cannot publish {}: {e}", t.name))
+    }
+
+    /// A subscription to `t` with the table's reader QoS.
+    pub fn subscription<M: RosType + DeserializeOwned + 'static>(
+        &mut self,
+        t: &Topic,
+    ) -> Result<Subscription<M>> {
+        let qos = t.qos.reader_profile();
+        let topic = self.topic::<M>(t, &qos)?;
+        self.node_mut()?
+            .create_subscription(&topic, Some(qos))
+            .map_err(|e| anyhow!("cannot subscribe to {}: {e}", t.name))
+    }
+
+    /// Starts the spinner (match events, parameter services). Call after
+    /// every entity is created.
+    pub fn spin(&mut self) -> Result<()> {
+        let spinner = self
+            .node_mut()?
+            .spinner()
+            .map_err(|e| anyhow!("cannot start the spinner: {e}"))?;
+        self.spinner = Some(tokio::spawn(async move {
+            if let Err(e) = spinner.spin().await {
+                log::warn!("spinner stopped: {e}");
+            }
+        }));
+        Ok(())
+    }
+
+    /// Waits until `ready` holds (polled every 20 ms) or `timeout` passes.
+    pub async fn wait_until(
+        &self,
+        timeout: Duration,
+        mut ready: impl FnMut(&Node) -> bool,
+    ) -> Result<bool> {
+        let node = self.node()?;
+        let deadline = tokio::time::Instant::now() + timeout;
+        while tokio::time::Instant::now() < deadline {
+            if ready(node) {
+                return Ok(true);
+            }
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        Ok(ready(node))
+    }
+
+    /// The clean shutdown order (ros2-client notes §1): the caller has
+    /// dropped its publishers and subscriptions; drop the node (which stops
+    /// the spinner), wait for the spinner, then drop the participant.
+    pub async fn shutdown(mut self) {
+        crate::logging::detach_rosout();
+        drop(self.node.take());
+        if let Some(s) = self.spinner.take() {
+            if tokio::time::timeout(Duration::from_secs(2), s)
+                .await
+                .is_err()
+            {
+                log::warn!("spinner did not stop within 2 s");
+            }
+        }
+        drop(self.ctx);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn domain_ids_are_checked() {
+        assert_eq!(parse_domain_id(None), Ok(0));
+        assert_eq!(parse_domain_id(Some("")), Ok(0));
+        assert_eq!(parse_domain_id(Some(" 7 ")), Ok(7));
+        assert_eq!(parse_domain_id(Some("232")), Ok(232));
+        for bad in ["233", "-1", "x", "65536", "1.5"] {
+            let e = parse_domain_id(Some(bad)).unwrap_err();
+            assert!(e.to_string().contains("0..=232"), "{e}");
+        }
+    }
+}

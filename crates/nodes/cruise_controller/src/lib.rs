@@ -1,0 +1,152 @@
+//! `cruise_controller`: the gain-scheduled PID with pitch feed-forward as a
+//! node. For every optimiser command it runs [`wl_sim::CruiseHalf`] on the
+//! `/joint_states` sample that command answers (matched by stamp), the
+//! latest `/imu` grade and `/cmd_vel` setpoint, and publishes the stroke
+//! and engine speed on `/cruise_controller/command` (stamped with the same
+//! state) and its P/I/D/FF terms on `/cruise_controller/terms`.
+
+use anyhow::Result;
+use futures::StreamExt;
+use std::collections::VecDeque;
+use std::time::Duration;
+use wl_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
+use wl_msgs::geometry_msgs::Twist;
+use wl_msgs::sensor_msgs::{Imu, JointState};
+use wl_msgs::std_msgs::Float64MultiArray;
+use wl_msgs::topics::{self, nodes};
+use wl_node::{convert, publish, NodeArgs, Ros, Setup};
+use wl_sim::record::encode_terms;
+use wl_sim::CruiseHalf;
+
+/// How many recent `/joint_states` samples are kept to find the one a
+/// command answers.
+const KEEP: usize = 16;
+
+/// Runs the node until SIGINT/SIGTERM.
+pub async fn run(args: NodeArgs) -> Result<()> {
+    let setup = Setup::load(&args)?;
+    let c = &setup.config;
+    let mut half = CruiseHalf::new(
+        setup.mode,
+        &c.plant.plant,
+        &c.cruise.params,
+        c.cruise.period_s,
+    );
+
+    let mut ros = Ros::new(nodes::CRUISE_CONTROLLER)?;
+    let cmd_pub = ros.publisher::<JointState>(&topics::CRUISE_COMMAND)?;
+    let terms_pub = ros.publisher::<Float64MultiArray>(&topics::CRUISE_TERMS)?;
+    let diag_pub = ros.publisher::<DiagnosticArray>(&topics::DIAGNOSTICS)?;
+    let opt_sub = ros.subscription::<JointState>(&topics::OPTIMIZER_COMMAND)?;
+    let js_sub = ros.subscription::<JointState>(&topics::JOINT_STATES)?;
+    let imu_sub = ros.subscription::<Imu>(&topics::IMU)?;
+    let vel_sub = ros.subscription::<Twist>(&topics::CMD_VEL)?;
+    ros.spin()?;
+    log::info!(
+        "up on domain {}: mode {}, period {} s",
+        ros.domain,
+        half.mode().name(),
+        c.cruise.period_s
+    );
+
+    let mut opt_stream = Box::pin(opt_sub.async_stream());
+    let mut js_stream = Box::pin(js_sub.async_stream());
+    let mut imu_stream = Box::pin(imu_sub.async_stream());
+    let mut vel_stream = Box::pin(vel_sub.async_stream());
+    let stop = wl_node::shutdown_signal();
+    tokio::pin!(stop);
+    let mut diag = tokio::time::interval(Duration::from_secs(1));
+    let mut states: VecDeque<JointState> = VecDeque::new();
+    let (mut setpoint, mut grade, mut imu_seen) = (0.0, 0.0, false);
+    let (mut ticks, mut unmatched, mut bad) = (0u64, 0u64, 0u64);
+    let mut last = None;
+
+    loop {
+        tokio::select! {
+            biased;
+            r = &mut stop => { r?; break; }
+            m = vel_stream.next() => match m {
+                Some(Ok((tw, _))) => setpoint = tw.linear.x,
+                Some(Err(e)) => log::warn!("bad {} sample: {e}", topics::CMD_VEL.name),
+                None => break,
+            },
+            m = imu_stream.next() => match m {
+                Some(Ok((imu, _))) => { grade = convert::grade(&imu.orientation); imu_seen = true; }
+                Some(Err(e)) => log::warn!("bad {} sample: {e}", topics::IMU.name),
+                None => break,
+            },
+            m = js_stream.next() => match m {
+                Some(Ok((js, _))) => {
+                    states.push_back(js);
+                    if states.len() > KEEP { states.pop_front(); }
+                }
+                Some(Err(e)) => log::warn!("bad {} sample: {e}", topics::JOINT_STATES.name),
+                None => break,
+            },
+            m = opt_stream.next() => match m {
+                Some(Ok((oc, _))) => {
+                    let Some((stamp, stroke, engine)) = convert::parse_command(&oc) else {
+                        bad += 1;
+                        continue;
+                    };
+                    let js = match states.iter().rev().find(|j| convert::same_stamp(convert::secs(&j.header), stamp)) {
+                        Some(j) => j,
+                        None => {
+                            unmatched += 1;
+                            match states.back() { Some(j) => j, None => continue }
+                        }
+                    };
+                    let Some(u) = convert::stack_input(js, setpoint, grade) else {
+                        bad += 1;
+                        continue;
+                    };
+                    let opt = wl_control::OptimizerOutput {
+                        stroke,
+                        engine_speed_rad_s: engine,
+                        ..Default::default()
+                    };
+                    let cmd = half.step(&u, &opt);
+                    ticks += 1;
+                    let terms = convert::array("terms", encode_terms(stamp, &cmd.terms));
+                    publish(&terms_pub, terms, &topics::CRUISE_TERMS).await;
+                    let out = convert::command(stamp, cmd.stroke, cmd.engine_speed_rad_s);
+                    publish(&cmd_pub, out, &topics::CRUISE_COMMAND).await;
+                    last = Some((stamp, cmd));
+                }
+                Some(Err(e)) => { bad += 1; log::warn!("bad {} sample: {e}", topics::OPTIMIZER_COMMAND.name); }
+                None => break,
+            },
+            _ = diag.tick() => {
+                let (level, msg) = if !imu_seen && ticks > 0 {
+                    (DiagnosticStatus::WARN, "no /imu yet: feed-forward on level ground")
+                } else if bad > 0 || unmatched > 0 {
+                    (DiagnosticStatus::WARN, "some inputs were missing or unmatched")
+                } else {
+                    (DiagnosticStatus::OK, "running")
+                };
+                let mut values = vec![
+                    KeyValue::new("ticks", ticks),
+                    KeyValue::new("unmatched_commands", unmatched),
+                    KeyValue::new("bad_samples", bad),
+                    KeyValue::new("setpoint_mps", setpoint),
+                    KeyValue::new("grade_rad", grade),
+                ];
+                if let Some((_, c)) = &last {
+                    values.extend([
+                        KeyValue::new("stroke", c.stroke),
+                        KeyValue::new("reference_mps", c.terms.reference_mps),
+                        KeyValue::new("gain_region", c.terms.region),
+                    ]);
+                }
+                let d = convert::diagnostics(last.as_ref().map_or(0.0, |l| l.0), nodes::CRUISE_CONTROLLER, level, msg, values);
+                publish(&diag_pub, d, &topics::DIAGNOSTICS).await;
+            }
+        }
+    }
+    log::info!("stopping after {ticks} ticks ({unmatched} unmatched, {bad} bad)");
+    drop((opt_stream, js_stream, imu_stream, vel_stream));
+    drop((opt_sub, js_sub, imu_sub, vel_sub));
+    drop((cmd_pub, terms_pub, diag_pub));
+    ros.shutdown().await;
+    Ok(())
+}

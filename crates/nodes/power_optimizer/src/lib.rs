@@ -1,0 +1,102 @@
+//! `power_optimizer`: the power-management optimiser as a node. For every
+//! `/joint_states` sample it runs [`wl_sim::OptimizerHalf`] (the thesis's
+//! lowest-engine-speed, capped-stroke inverse model with the Appendix C
+//! filters) on the latest `/cmd_vel` setpoint and publishes the open-loop
+//! stroke and engine speed on `/power_optimizer/command`, stamped with the
+//! state it answers.
+
+use anyhow::Result;
+use futures::StreamExt;
+use std::time::Duration;
+use wl_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
+use wl_msgs::geometry_msgs::Twist;
+use wl_msgs::sensor_msgs::JointState;
+use wl_msgs::topics::{self, nodes};
+use wl_node::{convert, publish, NodeArgs, Ros, Setup};
+use wl_sim::OptimizerHalf;
+
+/// Runs the node until SIGINT/SIGTERM.
+pub async fn run(args: NodeArgs) -> Result<()> {
+    let setup = Setup::load(&args)?;
+    let c = &setup.config;
+    let mut half = OptimizerHalf::new(
+        &c.plant.plant,
+        &c.optimizer.params,
+        &c.cruise.params,
+        c.optimizer.period_s,
+    );
+
+    let mut ros = Ros::new(nodes::POWER_OPTIMIZER)?;
+    let cmd_pub = ros.publisher::<JointState>(&topics::OPTIMIZER_COMMAND)?;
+    let diag_pub = ros.publisher::<DiagnosticArray>(&topics::DIAGNOSTICS)?;
+    let js_sub = ros.subscription::<JointState>(&topics::JOINT_STATES)?;
+    let vel_sub = ros.subscription::<Twist>(&topics::CMD_VEL)?;
+    ros.spin()?;
+    log::info!(
+        "up on domain {}: period {} s, stroke cap {}",
+        ros.domain,
+        c.optimizer.period_s,
+        c.optimizer.params.stroke_max
+    );
+
+    let mut js_stream = Box::pin(js_sub.async_stream());
+    let mut vel_stream = Box::pin(vel_sub.async_stream());
+    let stop = wl_node::shutdown_signal();
+    tokio::pin!(stop);
+    let mut diag = tokio::time::interval(Duration::from_secs(1));
+    let mut setpoint = 0.0;
+    let (mut ticks, mut bad) = (0u64, 0u64);
+    let mut last = wl_control::OptimizerOutput::default();
+    let mut last_stamp = 0.0;
+
+    loop {
+        tokio::select! {
+            biased;
+            r = &mut stop => { r?; break; }
+            m = vel_stream.next() => match m {
+                Some(Ok((tw, _))) => setpoint = tw.linear.x,
+                Some(Err(e)) => log::warn!("bad {} sample: {e}", topics::CMD_VEL.name),
+                None => break,
+            },
+            m = js_stream.next() => match m {
+                Some(Ok((js, _))) => {
+                    let Some(u) = convert::stack_input(&js, setpoint, 0.0) else {
+                        bad += 1;
+                        continue;
+                    };
+                    last = half.step(&u);
+                    last_stamp = convert::secs(&js.header);
+                    ticks += 1;
+                    let cmd = convert::command(last_stamp, last.stroke, last.engine_speed_rad_s);
+                    publish(&cmd_pub, cmd, &topics::OPTIMIZER_COMMAND).await;
+                }
+                Some(Err(e)) => { bad += 1; log::warn!("bad {} sample: {e}", topics::JOINT_STATES.name); }
+                None => break,
+            },
+            _ = diag.tick() => {
+                let d = convert::diagnostics(
+                    last_stamp,
+                    nodes::POWER_OPTIMIZER,
+                    if bad > 0 { DiagnosticStatus::WARN } else { DiagnosticStatus::OK },
+                    if last.power_limited { "engine speed raised for power" } else { "running" },
+                    vec![
+                        KeyValue::new("ticks", ticks),
+                        KeyValue::new("bad_joint_states", bad),
+                        KeyValue::new("setpoint_mps", setpoint),
+                        KeyValue::new("open_loop_stroke", last.stroke),
+                        KeyValue::new("engine_speed_rad_s", last.engine_speed_rad_s),
+                        KeyValue::new("flow_m3_s", last.flow_m3_s),
+                        KeyValue::new("power_demand_w", last.power_demand_w),
+                    ],
+                );
+                publish(&diag_pub, d, &topics::DIAGNOSTICS).await;
+            }
+        }
+    }
+    log::info!("stopping after {ticks} ticks ({bad} bad samples)");
+    drop((js_stream, vel_stream));
+    drop((js_sub, vel_sub));
+    drop((cmd_pub, diag_pub));
+    ros.shutdown().await;
+    Ok(())
+}
