@@ -1,0 +1,453 @@
+//! `wheel-loader launch`: the four nodes as child processes, like
+//! `ros2 launch`. Their log lines come out prefixed with their name; Ctrl-C
+//! (or SIGTERM) stops them all, and so does one of them dying, which is
+//! reported with its exit status and last words.
+//!
+//! With `--scenario` the launcher also joins the DDS graph: it drives
+//! `/cmd_vel` with the scenario's setpoint (one period ahead of the plant's
+//! clock, so each tick sees the setpoint the batch simulator would), records
+//! `/plant_sim/sample` and `/cruise_controller/terms`, and when the plant
+//! reaches the scenario's end writes the same trace.csv, summary.json and
+//! plots as `simulate` (through the same code). Without one it runs until
+//! stopped, the nodes controlling at 100 Hz on the wall clock and obeying
+//! `/cmd_vel`.
+//!
+//! `--isolated` re-runs the launch inside a private network namespace
+//! (`scripts/in-netns`: loopback only, multicast on), so no DDS traffic can
+//! reach the network.
+
+use anyhow::{anyhow, bail, Context as _, Result};
+use futures::StreamExt;
+use nix::sys::signal::{kill, Signal};
+use nix::unistd::Pid;
+use std::collections::VecDeque;
+use std::io::{BufRead, BufReader, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use wl_msgs::geometry_msgs::{Twist, Vector3};
+use wl_msgs::std_msgs::Float64MultiArray;
+use wl_msgs::topics::{self, nodes};
+use wl_node::{publish, Ros};
+use wl_sim::record::{decode_sample, decode_terms, Recorder};
+
+/// Arguments of `launch`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// ROS 2 parameter file for every node.
+    #[arg(long, default_value = "config/iha_machine.yaml")]
+    pub params_file: PathBuf,
+    /// Scenario to drive and record (else: run until stopped, obeying /cmd_vel).
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Run the node set inside a private network namespace (loopback only).
+    #[arg(long)]
+    pub isolated: bool,
+    /// Output directory for the scenario's trace, summary and plots
+    /// (default out/<scenario name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Drive mode of the controller when there is no scenario.
+    #[arg(long, default_value = "feedback_ff", value_parser = ["open_loop", "feedback", "feedback_ff"])]
+    pub mode: String,
+}
+
+/// Set in the environment of a launch re-run inside the namespace.
+const INSIDE_ENV: &str = "WL_LAUNCH_ISOLATED";
+
+/// `wheel-loader launch`.
+pub fn run(a: &Args) -> Result<()> {
+    if a.isolated && std::env::var_os(INSIDE_ENV).is_none() {
+        return run_isolated();
+    }
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .context("cannot start the runtime")?;
+    rt.block_on(launch(a))
+}
+
+/// The script that makes the namespace: beside the working directory's
+/// checkout, else the one this binary was built from.
+fn in_netns() -> Result<PathBuf> {
+    let here = PathBuf::from("scripts/in-netns");
+    let built = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/in-netns");
+    [here, built]
+        .into_iter()
+        .find(|p| p.is_file())
+        .context("scripts/in-netns not found (run from the repository, or without --isolated inside your own namespace)")
+}
+
+fn run_isolated() -> Result<()> {
+    let exe = std::env::current_exe().context("cannot find the wheel-loader executable")?;
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| a != "--isolated")
+        .collect();
+    let script = in_netns()?;
+    eprintln!(
+        "launch: inside a private network namespace ({})",
+        script.display()
+    );
+    let mut child = Command::new(&script)
+        .arg(&exe)
+        .args(&args)
+        .env(INSIDE_ENV, "1")
+        .spawn()
+        .with_context(|| format!("cannot run {}", script.display()))?;
+    // Ctrl-C reaches the whole process group; the launch inside stops the
+    // nodes and exits, and this one waits for it instead of dying first.
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .context("cannot start the runtime")?;
+    let status = rt.block_on(async {
+        let _hold_sigint =
+            tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt());
+        let _hold_sigterm =
+            tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate());
+        tokio::task::spawn_blocking(move || child.wait()).await
+    })??;
+    match status.code() {
+        Some(0) => Ok(()),
+        _ => bail!("the isolated launch ended with {}", describe(status)),
+    }
+}
+
+/// "exit code 3" or "signal 9 (SIGKILL)".
+pub fn describe(status: ExitStatus) -> String {
+    use std::os::unix::process::ExitStatusExt;
+    match (status.code(), status.signal()) {
+        (Some(c), _) => format!("exit code {c}"),
+        (None, Some(s)) => match Signal::try_from(s) {
+            Ok(sig) => format!("signal {s} ({})", sig.as_str()),
+            Err(_) => format!("signal {s}"),
+        },
+        (None, None) => "an unknown status".into(),
+    }
+}
+
+/// A running node and the last lines it wrote.
+struct Proc {
+    name: &'static str,
+    child: Child,
+    tail: Arc<Mutex<VecDeque<String>>>,
+}
+
+/// Prints each line of `r` as `[name] line` and keeps the last few.
+fn relay(
+    name: &'static str,
+    r: impl std::io::Read + Send + 'static,
+    tail: Arc<Mutex<VecDeque<String>>>,
+) {
+    std::thread::spawn(move || {
+        for line in BufReader::new(r).lines().map_while(Result::ok) {
+            let _ = writeln!(std::io::stderr().lock(), "[{name}] {line}");
+            if let Ok(mut t) = tail.lock() {
+                t.push_back(line);
+                if t.len() > 5 {
+                    t.pop_front();
+                }
+            }
+        }
+    });
+}
+
+fn spawn(name: &'static str, bin_dir: &Path, args: &[String]) -> Result<Proc> {
+    let bin = bin_dir.join(name);
+    if !bin.is_file() {
+        bail!(
+            "node executable {} not found (build the node set with `cargo build --release`)",
+            bin.display()
+        );
+    }
+    let mut cmd = Command::new(&bin);
+    cmd.args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    if std::env::var_os("ROS_DISTRO").is_none() {
+        cmd.env("ROS_DISTRO", "jazzy");
+    }
+    let mut child = cmd
+        .spawn()
+        .with_context(|| format!("cannot start {}", bin.display()))?;
+    let tail = Arc::new(Mutex::new(VecDeque::new()));
+    if let Some(o) = child.stdout.take() {
+        relay(name, o, tail.clone());
+    }
+    if let Some(e) = child.stderr.take() {
+        relay(name, e, tail.clone());
+    }
+    eprintln!("launch: started {name} (pid {})", child.id());
+    Ok(Proc { name, child, tail })
+}
+
+/// The first node that has exited, with why.
+fn find_dead(procs: &mut [Proc]) -> Option<String> {
+    for p in procs.iter_mut() {
+        if let Ok(Some(st)) = p.child.try_wait() {
+            // Let the relay threads print its last lines first.
+            std::thread::sleep(Duration::from_millis(100));
+            let last = p
+                .tail
+                .lock()
+                .map(|t| t.iter().cloned().collect::<Vec<_>>().join(" | "))
+                .unwrap_or_default();
+            return Some(format!(
+                "{} (pid {}) died: {}{}",
+                p.name,
+                p.child.id(),
+                describe(st),
+                if last.is_empty() {
+                    String::new()
+                } else {
+                    format!("; its last lines: {last}")
+                }
+            ));
+        }
+    }
+    None
+}
+
+/// SIGINT to every node still running, then SIGKILL after 5 s.
+fn stop_all(procs: &mut [Proc]) {
+    for p in procs.iter_mut() {
+        if matches!(p.child.try_wait(), Ok(None)) {
+            if let Ok(pid) = i32::try_from(p.child.id()) {
+                let _ = kill(Pid::from_raw(pid), Signal::SIGINT);
+            }
+        }
+    }
+    let deadline = Instant::now() + Duration::from_secs(5);
+    for p in procs.iter_mut() {
+        loop {
+            match p.child.try_wait() {
+                Ok(Some(st)) => {
+                    eprintln!("launch: {} stopped ({})", p.name, describe(st));
+                    break;
+                }
+                Ok(None) if Instant::now() < deadline => {
+                    std::thread::sleep(Duration::from_millis(20))
+                }
+                _ => {
+                    eprintln!("launch: {} did not stop in 5 s; killing it", p.name);
+                    let _ = p.child.kill();
+                    let _ = p.child.wait();
+                    break;
+                }
+            }
+        }
+    }
+}
+
+async fn launch(a: &Args) -> Result<()> {
+    let params = std::path::absolute(&a.params_file)
+        .with_context(|| format!("bad path {}", a.params_file.display()))?;
+    // Check files before starting anything (a bad key is an error here, not a dead node).
+    let setup = match &a.scenario {
+        Some(s) => Some(crate::simulate::setup(s, &params, None, None)?),
+        None => {
+            wl_params::MachineConfig::load(&params)?;
+            None
+        }
+    };
+    let domain = wl_node::domain_id()?;
+    let bin_dir = std::env::current_exe()
+        .context("cannot find the wheel-loader executable")?
+        .parent()
+        .map(Path::to_path_buf)
+        .context("the executable has no directory")?;
+    let mut common = vec!["--params-file".to_string(), params.display().to_string()];
+    if let Some(s) = &a.scenario {
+        let abs = std::path::absolute(s).with_context(|| format!("bad path {}", s.display()))?;
+        common.extend(["--scenario".into(), abs.display().to_string()]);
+    } else {
+        common.extend(["--mode".into(), a.mode.clone()]);
+    }
+    eprintln!(
+        "launch: ROS_DOMAIN_ID {domain}; {}",
+        match &setup {
+            Some(s) => format!(
+                "scenario {} ({} s, {})",
+                s.scenario.name,
+                s.scenario.duration_s,
+                s.mode.name()
+            ),
+            None => "no scenario: running until stopped, obeying /cmd_vel".into(),
+        }
+    );
+
+    // The recorder joins first, so the plant's wait for the graph sees it.
+    let recorder = match &setup {
+        Some(_) => Some(RecorderNode::new()?),
+        None => None,
+    };
+    let mut procs = Vec::new();
+    for name in nodes::ALL {
+        let mut args = common.clone();
+        if name == nodes::PLANT_SIM && setup.is_some() {
+            args.push("--wait-for-graph".into());
+        }
+        match spawn(name, &bin_dir, &args) {
+            Ok(p) => procs.push(p),
+            Err(e) => {
+                stop_all(&mut procs);
+                return Err(e);
+            }
+        }
+    }
+
+    let outcome = match (recorder, &setup) {
+        (Some(rec), Some(s)) => rec.drive(s, &mut procs, a).await,
+        _ => supervise(&mut procs).await,
+    };
+    stop_all(&mut procs);
+    outcome
+}
+
+/// Waits for Ctrl-C/SIGTERM (Ok) or a node dying (Err).
+async fn supervise(procs: &mut [Proc]) -> Result<()> {
+    let stop = wl_node::shutdown_signal();
+    tokio::pin!(stop);
+    let mut check = tokio::time::interval(Duration::from_millis(100));
+    loop {
+        tokio::select! {
+            r = &mut stop => { r?; eprintln!("launch: stopping the node set"); return Ok(()); }
+            _ = check.tick() => if let Some(why) = find_dead(procs) {
+                return Err(anyhow!("{why}; stopping the others"));
+            }
+        }
+    }
+}
+
+/// The launcher's own DDS node: drives /cmd_vel and records the run.
+struct RecorderNode {
+    ros: Ros,
+    vel: ros2_client::Publisher<Twist>,
+    samples: ros2_client::Subscription<Float64MultiArray>,
+    terms: ros2_client::Subscription<Float64MultiArray>,
+}
+
+impl RecorderNode {
+    fn new() -> Result<Self> {
+        let mut ros = Ros::new("launch")?;
+        let vel = ros.publisher::<Twist>(&topics::CMD_VEL)?;
+        let samples = ros.subscription::<Float64MultiArray>(&topics::PLANT_SAMPLE)?;
+        let terms = ros.subscription::<Float64MultiArray>(&topics::CRUISE_TERMS)?;
+        ros.spin()?;
+        Ok(Self {
+            ros,
+            vel,
+            samples,
+            terms,
+        })
+    }
+
+    async fn drive(self, s: &crate::simulate::Setup, procs: &mut [Proc], a: &Args) -> Result<()> {
+        let scn = &s.scenario;
+        let period = s.config.cruise.period_s;
+        let twist = |t: f64| Twist {
+            linear: Vector3::new(scn.setpoint_mps.at(t), 0.0, 0.0),
+            angular: Vector3::default(),
+        };
+        let mut rec = Recorder::new();
+        let (mut bad, mut last_t) = (0u64, 0.0f64);
+        let mut done = false;
+        let mut interrupted = false;
+        let mut failure = None;
+        {
+            let mut sample_stream = Box::pin(self.samples.async_stream());
+            let mut terms_stream = Box::pin(self.terms.async_stream());
+            let stop = wl_node::shutdown_signal();
+            tokio::pin!(stop);
+            let mut keepalive = tokio::time::interval(Duration::from_millis(50));
+            let mut check = tokio::time::interval(Duration::from_millis(100));
+            let mut progress = Instant::now();
+            while !done {
+                tokio::select! {
+                    biased;
+                    r = &mut stop => { r?; interrupted = true; break; }
+                    m = terms_stream.next() => match m {
+                        Some(Ok((v, _))) => match decode_terms(&v.data) {
+                            Some((stamp, t)) => rec.add_terms(stamp, t),
+                            None => bad += 1,
+                        },
+                        Some(Err(_)) => bad += 1,
+                        None => break,
+                    },
+                    m = sample_stream.next() => match m {
+                        Some(Ok((v, _))) => match decode_sample(&v.data) {
+                            Some((sample, stamp)) => {
+                                last_t = last_t.max(sample.state.t_s);
+                                rec.add_sample(sample, stamp);
+                                // The next tick's setpoint, before its state goes out.
+                                publish(&self.vel, twist(last_t + period), &topics::CMD_VEL).await;
+                                done = last_t >= scn.duration_s - 0.5 * scn.output_period_s;
+                            }
+                            None => bad += 1,
+                        },
+                        Some(Err(_)) => bad += 1,
+                        None => break,
+                    },
+                    _ = keepalive.tick() => {
+                        let t = if rec.is_empty() { 0.0 } else { last_t + period };
+                        publish(&self.vel, twist(t), &topics::CMD_VEL).await;
+                    }
+                    _ = check.tick() => {
+                        if let Some(why) = find_dead(procs) { failure = Some(why); break; }
+                        if progress.elapsed() > Duration::from_secs(10) {
+                            progress = Instant::now();
+                            eprintln!("launch: {} at t = {last_t:.1} / {} s", scn.name, scn.duration_s);
+                        }
+                    }
+                }
+            }
+        }
+        if let Some(why) = failure {
+            self.shutdown().await;
+            bail!("{why}; stopping the others");
+        }
+        // Terms for the last samples may still be in flight.
+        let deadline = Instant::now() + Duration::from_millis(300);
+        while Instant::now() < deadline {
+            match self.terms.take() {
+                Ok(Some((v, _))) => {
+                    if let Some((stamp, t)) = decode_terms(&v.data) {
+                        rec.add_terms(stamp, t);
+                    }
+                }
+                _ => tokio::time::sleep(Duration::from_millis(10)).await,
+            }
+        }
+        self.shutdown().await;
+        let n = rec.len();
+        let (trace, missing) = rec.into_trace(s.config.plant.step_s, period);
+        let expected = (scn.duration_s / scn.output_period_s).round() as usize;
+        eprintln!(
+            "launch: recorded {n} of {expected} samples ({missing} without controller terms, {bad} undecodable messages){}",
+            if interrupted { "; interrupted, writing what was recorded" } else { "" }
+        );
+        if trace.samples.is_empty() {
+            bail!("nothing was recorded");
+        }
+        let summary = crate::simulate::summary(s, &trace);
+        let out = a
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("out").join(&scn.name));
+        crate::simulate::write_outputs(s, &trace, &summary, &out)?;
+        eprintln!(
+            "launch: {} through the node set; outputs in {} (trace.csv, summary.json, plots/*.svg)",
+            scn.name,
+            out.display()
+        );
+        Ok(())
+    }
+
+    async fn shutdown(self) {
+        drop((self.vel, self.samples, self.terms));
+        self.ros.shutdown().await;
+    }
+}
