@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod analyze;
 mod launch;
 mod plots;
 mod simulate;
@@ -20,6 +21,8 @@ struct Cli {
 enum Cmd {
     /// Run a scenario in the batch simulator (no DDS) and write trace, summary and plots.
     Simulate(simulate::Args),
+    /// Linearise the drive per gain region: margins, closed-loop poles and step metrics beside the thesis's.
+    Analyze(analyze::Args),
     /// Start the four ROS 2 nodes (plant_sim, terrain_pitch, power_optimizer, cruise_controller) over DDS; with a scenario, drive and record it.
     Launch(launch::Args),
 }
@@ -28,6 +31,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.cmd {
         Cmd::Simulate(a) => simulate::run(&a),
+        Cmd::Analyze(a) => analyze::run(&a),
         Cmd::Launch(a) => launch::run(&a),
     };
     match result {
