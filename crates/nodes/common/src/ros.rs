@@ -56,7 +56,12 @@ impl Ros {
     /// A participant on `ROS_DOMAIN_ID` and the node `/name` on it, with
     /// rosout on; log lines of the project then also go to `/rosout`.
     pub fn new(name: &str) -> Result<Self> {
-        let domain = domain_id()?;
+        Self::on_domain(name, domain_id()?)
+    }
+
+    /// Like [`Self::new`] on an explicit domain (checked like `ROS_DOMAIN_ID`).
+    pub fn on_domain(name: &str, domain: u16) -> Result<Self> {
+        let domain = parse_domain_id(Some(&domain.to_string()))?;
         let ctx = Context::with_options(ContextOptions::new().domain_id(domain))
             .map_err(|e| anyhow!("cannot open a DDS participant on domain {domain}: {e}"))?;
         let node_name =

@@ -1,0 +1,323 @@
+//! The node set as separate processes over DDS. The whole suite runs inside
+//! a private network namespace (scripts/test.sh), so these tests open DDS
+//! participants directly; each uses a fresh ROS_DOMAIN_ID, so they can run
+//! side by side.
+//!
+//! Times compared here are simulated seconds (message stamps, summaries),
+//! never wall-clock durations.
+
+use crate::util::{config, root, run};
+use futures::StreamExt;
+use std::io::{BufRead, BufReader};
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicU16, Ordering};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+use wl_model::VehicleModel;
+use wl_msgs::geometry_msgs::{Twist, Vector3};
+use wl_msgs::nav_msgs::Odometry;
+use wl_msgs::topics::{self, nodes};
+use wl_sim::{summarize, Mode, Profile, Scenario};
+
+/// A domain id no other test of this run uses.
+fn fresh_domain() -> u16 {
+    static NEXT: AtomicU16 = AtomicU16::new(0);
+    let base = (std::process::id() % 50) as u16 * 4;
+    20 + (base + NEXT.fetch_add(1, Ordering::Relaxed)) % 200
+}
+
+fn node_bin(name: &str) -> std::path::PathBuf {
+    let wl = std::path::PathBuf::from(env!("CARGO_BIN_EXE_wheel-loader"));
+    wl.with_file_name(name)
+}
+
+/// The four nodes, each its own process, on `domain`; killed (by PID) on drop.
+struct NodeSet(Vec<Child>);
+
+impl NodeSet {
+    fn start(domain: u16) -> Self {
+        let set = nodes::ALL
+            .iter()
+            .map(|n| {
+                Command::new(node_bin(n))
+                    .current_dir(root())
+                    .env("ROS_DOMAIN_ID", domain.to_string())
+                    .env("ROS_DISTRO", "jazzy")
+                    .stdin(Stdio::null())
+                    .stdout(Stdio::null())
+                    .stderr(Stdio::null())
+                    .spawn()
+                    .expect("node starts")
+            })
+            .collect();
+        Self(set)
+    }
+}
+
+impl Drop for NodeSet {
+    fn drop(&mut self) {
+        for c in &mut self.0 {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+/// 2 % settling time of `(t, v)` toward `target`, from `t0`: the time after
+/// which `v` stays inside the band.
+fn settling_time(series: &[(f64, f64)], target: f64, t0: f64) -> Option<f64> {
+    let band = 0.02 * target.abs();
+    let last_out = series.iter().rposition(|(_, v)| (v - target).abs() > band);
+    match last_out {
+        None => series.first().map(|s| s.0 - t0),
+        Some(i) => series.get(i + 1).map(|s| s.0 - t0),
+    }
+}
+
+#[test]
+fn nodes_a_twist_brings_the_machine_to_that_speed_as_fast_as_the_batch_simulator_predicts() {
+    const TARGET: f64 = 2.5; // m/s = 9 km/h
+                             // The prediction: the batch simulator from rest, setpoint from t = 0.
+    let mut scn = Scenario::flat("twist", 25.0);
+    scn.setpoint_mps = Profile::constant(TARGET);
+    let trace = run(&scn, VehicleModel::Elaborated, Mode::FeedbackFf, 1e-3);
+    let batch: Vec<(f64, f64)> = trace
+        .samples
+        .iter()
+        .map(|s| (s.state.t_s, s.state.speed_mps))
+        .collect();
+    let predicted = settling_time(&batch, TARGET, 0.0).expect("batch settles");
+    assert!(predicted > 2.0 && predicted < 20.0, "{predicted}");
+
+    let domain = fresh_domain();
+    let _set = NodeSet::start(domain);
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    let measured = rt.block_on(async {
+        let mut ros = wl_node::Ros::on_domain("twist_test", domain).unwrap();
+        let vel = ros.publisher::<Twist>(&topics::CMD_VEL).unwrap();
+        let odom = ros.subscription::<Odometry>(&topics::ODOM).unwrap();
+        ros.spin().unwrap();
+        // Every /cmd_vel reader (plant, optimiser, controller) matched.
+        let ok = ros
+            .wait_until(Duration::from_secs(60), |n| {
+                vel.get_subscription_count(n) >= 3
+            })
+            .await
+            .unwrap();
+        assert!(ok, "the nodes' /cmd_vel readers did not match");
+        tokio::time::sleep(Duration::from_millis(300)).await;
+        let mut stream = Box::pin(odom.async_stream());
+        let first = stream.next().await.unwrap().unwrap().0;
+        let t0 = wl_node::convert::secs(&first.header);
+        assert!(
+            first.twist.twist.linear.x.abs() < 1e-6,
+            "at rest before the Twist"
+        );
+        let twist = Twist {
+            linear: Vector3::new(TARGET, 0.0, 0.0),
+            angular: Vector3::default(),
+        };
+        wl_node::publish(&vel, twist, &topics::CMD_VEL).await;
+        let mut series = Vec::new();
+        let mut republish = tokio::time::interval(Duration::from_millis(100));
+        let wall = Instant::now();
+        loop {
+            tokio::select! {
+                m = stream.next() => {
+                    let o = m.unwrap().unwrap().0;
+                    let t = wl_node::convert::secs(&o.header);
+                    series.push((t, o.twist.twist.linear.x));
+                    if t > t0 + predicted + 5.0 { break; }
+                }
+                _ = republish.tick() => wl_node::publish(&vel, twist, &topics::CMD_VEL).await,
+            }
+            assert!(wall.elapsed() < Duration::from_secs(120), "no /odom");
+        }
+        drop(stream);
+        drop((vel, odom));
+        ros.shutdown().await;
+        settling_time(&series, TARGET, t0)
+    });
+    let measured = measured.expect("the node set reaches 9 km/h and stays");
+    eprintln!("9 km/h settling: node set {measured:.2} s, batch {predicted:.2} s");
+    // The Twist reaches the controller within a period or two of t0 and each
+    // command acts up to a period late when the machine is loaded: allow
+    // 0.5 s over the prediction (about 5 % of it).
+    assert!(
+        measured <= predicted + 0.5,
+        "node set settled in {measured:.2} s, batch predicts {predicted:.2} s"
+    );
+    assert!(
+        measured >= predicted - 0.5,
+        "faster than the model allows: {measured:.2} s vs {predicted:.2} s"
+    );
+}
+
+fn launch(domain: u16, extra: &[&str]) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_wheel-loader"))
+        .current_dir(root())
+        .arg("launch")
+        .args(extra)
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("launch starts")
+}
+
+/// Waits for `child` at most `limit`; kills it (by PID) and fails on timeout.
+fn wait_for(child: &mut Child, limit: Duration) -> std::process::ExitStatus {
+    let start = Instant::now();
+    loop {
+        if let Some(st) = child.try_wait().expect("child status") {
+            return st;
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("did not finish within {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+#[test]
+fn nodes_the_ramp_through_the_node_set_takes_as_long_as_in_the_batch_simulator() {
+    let out = std::env::temp_dir().join(format!("wl-nodes-ramp-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let mut child = launch(
+        fresh_domain(),
+        &[
+            "--scenario",
+            "config/scenarios/ramp_10deg.yaml",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    let stderr = child.stderr.take().unwrap();
+    let log = std::thread::spawn(move || {
+        BufReader::new(stderr)
+            .lines()
+            .map_while(Result::ok)
+            .collect::<Vec<_>>()
+    });
+    let st = wait_for(&mut child, Duration::from_secs(240));
+    let log = log.join().unwrap().join("\n");
+    assert!(st.success(), "launch failed:\n{log}");
+
+    let nodes: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let csv = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 6000, "every sample recorded");
+    assert!(out.join("plots/overview.svg").is_file());
+
+    let scn = crate::util::scenario("ramp_10deg");
+    let c = config();
+    let batch = summarize(
+        &scn,
+        &run(&scn, c.plant.plant.model, scn.mode, c.plant.step_s),
+        scn.mode.name(),
+        "elaborated",
+    );
+    let ramp_b = batch.segments.iter().find(|s| s.name == "ramp").unwrap();
+    let ramp_n = nodes["segments"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["name"] == "ramp")
+        .unwrap();
+    let (tb, tn) = (
+        ramp_b.traverse_s.unwrap(),
+        ramp_n["traverse_s"].as_f64().unwrap(),
+    );
+    eprintln!("ramp traverse: node set {tn:.2} s, batch {tb:.2} s");
+    // Tolerance 0.25 s (1 % of the 25 s climb). The node set differs from
+    // the batch run only in timing: each command acts after the real
+    // latency (rounded up to the 1 ms step, up to a 10 ms period when the
+    // machine is loaded) instead of at once, and the pitch may be one 10 ms
+    // reading old. Entry and exit are read at the 10 ms output samples.
+    // Unloaded, the two agree to the sample (24.98 s both).
+    assert!(
+        (tn - tb).abs() <= 0.25,
+        "ramp traverse: node set {tn:.2} s, batch {tb:.2} s\n{log}"
+    );
+    let min_n = ramp_n["min_speed_kmh"].as_f64().unwrap();
+    assert!(
+        (min_n - ramp_b.min_speed_kmh.unwrap()).abs() < 0.3,
+        "{min_n}"
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn nodes_the_launcher_reports_a_killed_node_and_stops_the_others() {
+    let mut child = launch(fresh_domain(), &[]);
+    let stderr = child.stderr.take().unwrap();
+    let (tx, rx) = mpsc::channel::<String>();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    let mut log = Vec::new();
+    let mut pid = None;
+    let mut up = 0;
+    let start = Instant::now();
+    while pid.is_none() || up < 4 {
+        match rx.recv_timeout(Duration::from_secs(1)) {
+            Ok(line) => {
+                if let Some(rest) = line.strip_prefix("launch: started cruise_controller (pid ") {
+                    pid = rest.trim_end_matches(')').parse::<i32>().ok();
+                }
+                if line.contains("INFO  up on domain") {
+                    up += 1;
+                }
+                log.push(line);
+            }
+            Err(_) => assert!(
+                start.elapsed() < Duration::from_secs(60),
+                "the node set did not come up:\n{}",
+                log.join("\n")
+            ),
+        }
+    }
+    let pid = pid.unwrap();
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(pid),
+        nix::sys::signal::Signal::SIGKILL,
+    )
+    .unwrap();
+    let st = wait_for(&mut child, Duration::from_secs(30));
+    log.extend(rx.try_iter());
+    let log = log.join("\n");
+    assert_eq!(st.code(), Some(2), "{log}");
+    assert!(
+        log.contains(&format!(
+            "cruise_controller (pid {pid}) died: signal 9 (SIGKILL)"
+        )),
+        "{log}"
+    );
+    for n in ["plant_sim", "terrain_pitch", "power_optimizer"] {
+        assert!(
+            log.contains(&format!("launch: {n} stopped (exit code 0)")),
+            "{n} not stopped cleanly:\n{log}"
+        );
+    }
+}
+
+#[test]
+fn nodes_a_bad_domain_id_is_refused_before_anything_starts() {
+    let mut child = launch(233, &[]);
+    let st = wait_for(&mut child, Duration::from_secs(30));
+    let mut err = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+    assert_eq!(st.code(), Some(2), "{err}");
+    assert!(err.contains("0..=232"), "{err}");
+    assert!(!err.contains("started"), "{err}");
+}
