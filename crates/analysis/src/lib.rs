@@ -1,11 +1,10 @@
 //! Analysis and figures for the wheel-loader hydrostatic drive.
 //!
 //! This crate turns logged or simulated runs into things an engineer reads:
-//! for now the [`plot`] module, which writes thesis-style SVG figures
-//! (stacked time-series panels, XY characteristics, Bode diagrams with
-//! stability margins). Linearisation of the drive model and step-response
-//! metrics (rise time, overshoot, settling) are planned to live here too,
-//! next to the figures that present them.
+//! the [`plot`] module, which writes thesis-style SVG figures (stacked
+//! time-series panels, XY characteristics, Bode diagrams with stability
+//! margins), and [`linear`], which linearises the drive about steady points
+//! and analyses the closed loop (margins, poles, step metrics).
 //!
 //! The crate has no ROS dependency and does no I/O beyond writing the files
 //! it is asked to write, so it can be used from the CLI, tests and notebooks.

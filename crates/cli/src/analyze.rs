@@ -70,6 +70,8 @@ struct RegionResult {
     margins: linear::Margins,
     closed_loop_poles: Vec<String>,
     step: StepMetrics,
+    /// Feed-forward constant the model inverse gives here, 0 → 10° (for `ff_stroke_per_deg`).
+    ff_stroke_per_deg: f64,
     thesis_step: Option<(f64, f64)>,
     thesis_poles: Vec<String>,
     thesis_zeros: Vec<String>,
@@ -94,6 +96,7 @@ pub fn run(a: &Args) -> Result<()> {
     let ts = c.cruise.period_s;
     let hold = (ts / dt).round().max(1.0) as usize;
     let facts = MachineFacts::from_plant(p);
+    let inverse = wl_control::SteadyInverse::new(p);
     let w = linear::logspace(0.01, 0.95 * std::f64::consts::PI / ts, 600);
     let mut results = Vec::new();
     let mut step_fig = Figure::new(
@@ -189,6 +192,11 @@ pub fn run(a: &Args) -> Result<()> {
             margins,
             closed_loop_poles: cl.poles().iter().take(6).map(fmt_c).collect(),
             step,
+            ff_stroke_per_deg: inverse.pitch_stroke(
+                v,
+                op.state.engine_speed_rad_s,
+                10f64.to_radians(),
+            ) / 10.0,
             thesis_step: thesis.map(|s| (s.overshoot_percent, s.settling_time_2pct_s)),
             thesis_poles: thesis.map(|s| s.poles.clone()).unwrap_or_default(),
             thesis_zeros: thesis.map(|s| s.zeros.clone()).unwrap_or_default(),
@@ -223,7 +231,7 @@ fn opt(v: Option<f64>, unit: &str) -> String {
 
 fn markdown(rs: &[RegionResult]) -> String {
     let mut s = String::from(
-        "| region | point | gain margin | phase margin (at) | overshoot: here / thesis | 2 % settling: here / thesis | dominant closed-loop poles: here / thesis |\n| --- | --- | --- | --- | --- | --- | --- |\n",
+        "| region | point | gain margin | phase margin (at) | overshoot: here / thesis | 2 % settling: here / thesis | dominant closed-loop poles: here / thesis | model-inverse FF |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n",
     );
     for r in rs {
         let (tos, tst) = r.thesis_step.map_or(("–".into(), "–".into()), |(o, t)| {
@@ -243,7 +251,7 @@ fn markdown(rs: &[RegionResult]) -> String {
             .map(String::as_str)
             .collect();
         s.push_str(&format!(
-            "| {} | {:.1} km/h, {:.0} rpm, stroke {:.2}, {:.0} bar | {} | {} ({}) | {:.1} % / {} | {:.2} s / {} | {} / {} |\n",
+            "| {} | {:.1} km/h, {:.0} rpm, stroke {:.2}, {:.0} bar | {} | {} ({}) | {:.1} % / {} | {:.2} s / {} | {} / {} | {:.4}/deg |\n",
             r.region,
             r.speed_kmh,
             r.engine_rpm,
@@ -258,6 +266,7 @@ fn markdown(rs: &[RegionResult]) -> String {
             tst,
             here.join(", "),
             thesis.join(", "),
+            r.ff_stroke_per_deg,
         ));
     }
     s
