@@ -1,1 +1,188 @@
-fn main() {}
+//! Benchmark of the node set (not a timed test): the four release nodes as
+//! processes at 100 Hz for at least 10,000 control cycles, the machine
+//! cruising at 9 km/h on level ground.
+//!
+//! - latency from the plant publishing a state sample to the plant receiving
+//!   the stroke command that answers it (plant → optimiser → controller →
+//!   plant), measured inside `plant_sim` (`--latency-out`): p50, p99, max;
+//! - CPU share (of one core) and resident memory of each node, from
+//!   `/proc/<pid>/stat` and `/proc/<pid>/status` over the measured span.
+//!
+//! Targets: p99 < 1 ms; each node < 3 % of a core and < 30 MB RSS.
+//!
+//! Run it inside a private network namespace:
+//! `scripts/in-netns cargo bench --bench nodes [-- --cycles N]`.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+use wl_msgs::geometry_msgs::{Twist, Vector3};
+use wl_msgs::topics::{self, nodes};
+
+/// /proc reports CPU time in USER_HZ ticks, 100 a second on Linux.
+const USER_HZ: f64 = 100.0;
+
+fn cpu_ticks(pid: u32) -> Option<u64> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // Fields after the parenthesised command name; utime and stime are 14 and 15.
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    Some(f.get(11)?.parse::<u64>().ok()? + f.get(12)?.parse::<u64>().ok()?)
+}
+
+fn status_kib(pid: u32, key: &str) -> Option<u64> {
+    let s = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    s.lines()
+        .find(|l| l.starts_with(key))?
+        .split_whitespace()
+        .nth(1)?
+        .parse()
+        .ok()
+}
+
+fn quantile(sorted: &[u64], q: f64) -> u64 {
+    let n = sorted.len();
+    sorted[((q * n as f64).ceil() as usize).clamp(1, n) - 1]
+}
+
+fn main() -> anyhow::Result<()> {
+    let mut cycles: u64 = 10_000;
+    let mut it = std::env::args().skip(1);
+    while let Some(a) = it.next() {
+        if a == "--cycles" {
+            cycles = it
+                .next()
+                .and_then(|v| v.parse().ok())
+                .ok_or_else(|| anyhow::anyhow!("--cycles needs a number"))?;
+        }
+    }
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let bin_dir = Path::new(env!("CARGO_BIN_EXE_wheel-loader"))
+        .parent()
+        .ok_or_else(|| anyhow::anyhow!("no binary directory"))?
+        .to_path_buf();
+    let domain: u16 = 97;
+    let lat_file =
+        std::env::temp_dir().join(format!("wl-bench-latency-{}.txt", std::process::id()));
+    let mut procs: Vec<(&str, Child)> = Vec::new();
+    for n in nodes::ALL {
+        let mut c = Command::new(bin_dir.join(n));
+        c.current_dir(&root)
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .env("ROS_DISTRO", "jazzy")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null());
+        if n == nodes::PLANT_SIM {
+            c.arg("--latency-out").arg(&lat_file);
+        }
+        procs.push((n, c.spawn()?));
+    }
+
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()?;
+    let result = rt.block_on(async {
+        let mut ros = wl_node::Ros::on_domain("bench", domain)?;
+        let vel = ros.publisher::<Twist>(&topics::CMD_VEL)?;
+        ros.spin()?;
+        ros.wait_until(Duration::from_secs(60), |n| {
+            vel.get_subscription_count(n) >= 3
+        })
+        .await?;
+        let twist = Twist {
+            linear: Vector3::new(2.5, 0.0, 0.0),
+            angular: Vector3::default(),
+        };
+        // Warm up: matched, accelerated and cruising.
+        let warm = Instant::now();
+        while warm.elapsed() < Duration::from_secs(15) {
+            wl_node::publish(&vel, twist, &topics::CMD_VEL).await;
+            tokio::time::sleep(Duration::from_millis(500)).await;
+        }
+        let t0 = Instant::now();
+        let c0: Vec<Option<u64>> = procs.iter().map(|(_, c)| cpu_ticks(c.id())).collect();
+        let span = Duration::from_secs_f64(cycles as f64 * 0.01);
+        eprintln!(
+            "bench: measuring {cycles} cycles ({:.0} s)",
+            span.as_secs_f64()
+        );
+        while t0.elapsed() < span {
+            wl_node::publish(&vel, twist, &topics::CMD_VEL).await;
+            tokio::time::sleep(Duration::from_millis(500)).await;
+        }
+        let wall = t0.elapsed().as_secs_f64();
+        let usage: Vec<(f64, u64, u64)> = procs
+            .iter()
+            .zip(&c0)
+            .map(|((_, c), start)| {
+                let cpu = match (start, cpu_ticks(c.id())) {
+                    (Some(a), Some(b)) => (b - a) as f64 / USER_HZ / wall,
+                    _ => f64::NAN,
+                };
+                (
+                    cpu,
+                    status_kib(c.id(), "VmRSS:").unwrap_or(0),
+                    status_kib(c.id(), "VmHWM:").unwrap_or(0),
+                )
+            })
+            .collect();
+        drop(vel);
+        ros.shutdown().await;
+        anyhow::Ok(usage)
+    });
+
+    // Stop the nodes (the plant writes its latencies on the way out).
+    for (_, c) in &procs {
+        if let Ok(pid) = i32::try_from(c.id()) {
+            let _ = nix::sys::signal::kill(
+                nix::unistd::Pid::from_raw(pid),
+                nix::sys::signal::Signal::SIGINT,
+            );
+        }
+    }
+    for (_, c) in &mut procs {
+        let _ = c.wait();
+    }
+    let usage = result?;
+    let text = std::fs::read_to_string(&lat_file)?;
+    let _ = std::fs::remove_file(&lat_file);
+    let mut lat: Vec<u64> = text.lines().filter_map(|l| l.parse().ok()).collect();
+    // The plant measured from its start; keep the last `cycles` (after warm-up).
+    let skip = lat.len().saturating_sub(cycles as usize);
+    let mut lat = lat.split_off(skip);
+    lat.sort_unstable();
+    if lat.is_empty() {
+        anyhow::bail!("the plant measured no latency");
+    }
+    let (p50, p99, max) = (
+        quantile(&lat, 0.5),
+        quantile(&lat, 0.99),
+        quantile(&lat, 1.0),
+    );
+    println!(
+        "latency state -> stroke command over {} cycles: p50 {p50} us, p99 {p99} us, max {max} us (target p99 < 1000 us: {})",
+        lat.len(),
+        if p99 < 1000 { "met" } else { "missed" }
+    );
+    println!("| node | CPU (% of a core) | RSS (MiB) | peak RSS (MiB) |");
+    println!("| --- | --- | --- | --- |");
+    for ((n, _), (cpu, rss, hwm)) in procs.iter().zip(&usage) {
+        println!(
+            "| {n} | {:.2} | {:.1} | {:.1} |",
+            100.0 * cpu,
+            *rss as f64 / 1024.0,
+            *hwm as f64 / 1024.0
+        );
+    }
+    let cpu_ok = usage.iter().all(|u| u.0 < 0.03);
+    let rss_ok = usage
+        .iter()
+        .all(|u| (u.2 as f64) < 30.0 * 1000.0 * 1000.0 / 1024.0);
+    println!(
+        "targets: CPU < 3 % each: {}; RSS < 30 MB each: {}",
+        if cpu_ok { "met" } else { "missed" },
+        if rss_ok { "met" } else { "missed" }
+    );
+    Ok(())
+}

@@ -321,3 +321,13 @@ fn nodes_a_bad_domain_id_is_refused_before_anything_starts() {
     assert!(err.contains("0..=232"), "{err}");
     assert!(!err.contains("started"), "{err}");
 }
+
+#[test]
+fn nodes_the_readme_shows_the_topic_table() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let table = topics::markdown_table();
+    assert!(
+        readme.contains(&table),
+        "README.md must contain wl_msgs::topics::markdown_table():\n{table}"
+    );
+}

@@ -160,7 +160,7 @@ pub mod nodes {
     /// The four nodes, in start order.
     pub const ALL: [&str; 4] = [PLANT_SIM, TERRAIN_PITCH, POWER_OPTIMIZER, CRUISE_CONTROLLER];
     /// The operator or the launcher driving a scenario.
-    pub const USER: &str = "user";
+    pub const USER: &str = "user (or launch --scenario)";
     /// `wheel-loader launch` recording a scenario run.
     pub const RECORDER: &str = "launch (recorder)";
 }
@@ -291,7 +291,7 @@ pub const PLANT_SAMPLE: Topic = Topic {
     publisher: PLANT_SIM,
     subscribers: &[RECORDER],
     rate: "100 Hz (the scenario's output period)",
-    what: "wl_sim::record::SAMPLE_FIELDS: state, flows, torques, powers, energies, inputs, command stamp",
+    what: "every value of a trace sample, in wl_sim::record::sample_fields() order (state, flows, torques, powers, energies, inputs, command stamp)",
 };
 
 /// Health of each node.

@@ -45,7 +45,7 @@ pub struct Args {
     #[arg(long)]
     pub isolated: bool,
     /// Output directory for the scenario's trace, summary and plots
-    /// (default out/<scenario name>).
+    /// (default `out/<scenario name>`).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Drive mode of the controller when there is no scenario.
