@@ -144,6 +144,8 @@ cruise_controller:
     anti_windup: back_calculation      # back_calculation | conditional | none
     tracking_time_s: 1.0               # assumed: back-calculation tracking time, about sqrt(Ti*Td)
     reference_time_constant_s: 1.0     # assumed: speed-reference low-pass (thesis 5.1 proposes one)
+    reference_max_accel_mps2: 1.0      # assumed: a loader's comfortable acceleration (0 -> 13 km/h in about 4 s); keeps start-up off the relief valve
+    reference_max_jerk_mps3: 2.0       # assumed: operator comfort, the shaped reference reaches full acceleration in 0.5 s
     feed_forward: model_inverse        # model_inverse | region_constants
     region_hysteresis_rpm: 1.0         # assumed: keeps noise from chattering between gain sets
     regions:                           # thesis Table 4; scheduling variable: wheel-motor speed

@@ -4,7 +4,6 @@
 //! limits, a feedback authority limit, a low-pass speed reference and
 //! feed-forward from the measured pitch.
 
-use crate::filters::low_pass;
 use crate::inverse::SteadyInverse;
 use serde::{Deserialize, Serialize};
 
@@ -75,6 +74,10 @@ pub struct CruiseParams {
     pub tracking_time_s: f64,
     /// Time constant of the speed-reference low-pass (thesis 5.1).
     pub reference_time_constant_s: f64,
+    /// Largest |acceleration| of the shaped reference.
+    pub reference_max_accel_mps2: f64,
+    /// Largest |jerk| of the shaped reference.
+    pub reference_max_jerk_mps3: f64,
     /// Feed-forward form.
     pub feed_forward: FeedForward,
     /// Tire radius (speed from motor speed).
@@ -86,6 +89,8 @@ pub struct CruiseParams {
 pub struct CruiseState {
     /// Shaped reference.
     pub reference_mps: f64,
+    /// Its acceleration (the shaper limits its rate of change: jerk).
+    pub reference_accel_mps2: f64,
     /// Integral term (in stroke units).
     pub integral: f64,
     /// Filtered derivative term (in stroke units).
@@ -170,6 +175,7 @@ impl CruiseState {
         let fb = (stroke - open_loop_stroke).clamp(-p.feedback_authority, p.feedback_authority);
         Self {
             reference_mps: speed_mps,
+            reference_accel_mps2: 0.0,
             integral: fb,
             derivative: 0.0,
             last_speed_mps: speed_mps,
@@ -180,8 +186,50 @@ impl CruiseState {
     }
 }
 
-/// The shaped reference after one more tick toward `setpoint_mps`
-/// (the optimiser uses it too, so both act on the same speed).
+/// The state with its reference advanced one tick toward `setpoint_mps`:
+/// a first-order approach (time constant `reference_time_constant_s`) whose
+/// acceleration and jerk are limited, so a step from 0 to full speed is
+/// shaped, not obeyed. The optimiser uses it too, so both act on the same speed.
+pub fn advance_reference(
+    p: &CruiseParams,
+    x: &CruiseState,
+    setpoint_mps: f64,
+    speed_mps: f64,
+    dt_s: f64,
+) -> CruiseState {
+    let mut n = x.clone();
+    let (v, a) = if x.started {
+        (x.reference_mps, x.reference_accel_mps2)
+    } else {
+        (speed_mps.max(0.0), 0.0)
+    };
+    let setpoint = if setpoint_mps.is_finite() {
+        setpoint_mps.max(0.0)
+    } else {
+        v
+    };
+    let gap = setpoint - v;
+    let wanted = if p.reference_time_constant_s > 0.0 {
+        gap / p.reference_time_constant_s
+    } else {
+        gap / dt_s
+    };
+    let wanted = wanted.clamp(-p.reference_max_accel_mps2, p.reference_max_accel_mps2);
+    let jerk = p.reference_max_jerk_mps3 * dt_s;
+    let mut accel = a + (wanted - a).clamp(-jerk, jerk);
+    let mut next = v + accel * dt_s;
+    // Never shoot past the setpoint: arrive and stop accelerating.
+    if gap * (setpoint - next) < 0.0 || gap == 0.0 {
+        next = setpoint;
+        accel = 0.0;
+    }
+    n.reference_mps = next;
+    n.reference_accel_mps2 = accel;
+    n.started = true;
+    n
+}
+
+/// The shaped reference after one more tick (see [`advance_reference`]).
 pub fn next_reference(
     p: &CruiseParams,
     x: &CruiseState,
@@ -189,17 +237,7 @@ pub fn next_reference(
     speed_mps: f64,
     dt_s: f64,
 ) -> f64 {
-    let start = if x.started {
-        x.reference_mps
-    } else {
-        speed_mps.max(0.0)
-    };
-    let setpoint = if setpoint_mps.is_finite() {
-        setpoint_mps.max(0.0)
-    } else {
-        start
-    };
-    low_pass(start, setpoint, p.reference_time_constant_s, dt_s)
+    advance_reference(p, x, setpoint_mps, speed_mps, dt_s).reference_mps
 }
 
 /// One controller tick of length `dt_s`.
@@ -212,7 +250,9 @@ pub fn step(
 ) -> (CruiseState, CruiseOutput) {
     let mut n = x.clone();
     let speed = u.motor_speed_rad_s * p.wheel_radius_m;
-    n.reference_mps = next_reference(p, x, u.setpoint_mps, speed, dt_s);
+    let shaped = advance_reference(p, x, u.setpoint_mps, speed, dt_s);
+    n.reference_mps = shaped.reference_mps;
+    n.reference_accel_mps2 = shaped.reference_accel_mps2;
     if !x.started {
         n.last_speed_mps = speed;
         n.started = true;

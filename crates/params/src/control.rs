@@ -169,6 +169,8 @@ pub fn read_cruise(r: &Reader, plant: &PlantParams) -> Result<CruiseConfig, Para
         )?,
         tracking_time_s: r.f64("tracking_time_s", Range::above(0.0, 1000.0))?,
         reference_time_constant_s: r.f64("reference_time_constant_s", Range::closed(0.0, 100.0))?,
+        reference_max_accel_mps2: r.f64("reference_max_accel_mps2", Range::positive(20.0))?,
+        reference_max_jerk_mps3: r.f64("reference_max_jerk_mps3", Range::positive(1000.0))?,
         feed_forward: r.choice(
             "feed_forward",
             &[

@@ -10,7 +10,7 @@
 
 use crate::runner::{Command, ControlTerms};
 use crate::scenario::Mode;
-use wl_control::cruise::{self, next_reference};
+use wl_control::cruise::{self, advance_reference};
 use wl_control::optimizer;
 use wl_control::{
     CruiseInput, CruiseParams, CruiseState, MachineFacts, OptimizerOutput, OptimizerParams,
@@ -72,15 +72,14 @@ impl OptimizerHalf {
     /// One tick.
     pub fn step(&mut self, u: &StackInput) -> OptimizerOutput {
         let speed = u.mean_motor_speed_rad_s() * self.cruise.wheel_radius_m;
-        let reference = next_reference(
+        self.reference = advance_reference(
             &self.cruise,
             &self.reference,
             u.setpoint_mps,
             speed,
             self.period_s,
         );
-        self.reference.reference_mps = reference;
-        self.reference.started = true;
+        let reference = self.reference.reference_mps;
         let (s, out) = optimizer::step(
             &self.opt,
             &self.facts,
