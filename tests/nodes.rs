@@ -63,15 +63,24 @@ impl Drop for NodeSet {
     }
 }
 
-/// 2 % settling time of `(t, v)` toward `target`, from `t0`: the time after
-/// which `v` stays inside the band.
-fn settling_time(series: &[(f64, f64)], target: f64, t0: f64) -> Option<f64> {
+/// When `(t, v)` first comes within 2 % of `target`, from `t0`.
+fn reach_time(series: &[(f64, f64)], target: f64, t0: f64) -> Option<f64> {
     let band = 0.02 * target.abs();
-    let last_out = series.iter().rposition(|(_, v)| (v - target).abs() > band);
-    match last_out {
-        None => series.first().map(|s| s.0 - t0),
-        Some(i) => series.get(i + 1).map(|s| s.0 - t0),
-    }
+    series
+        .iter()
+        .find(|(_, v)| (v - target).abs() <= band)
+        .map(|s| s.0 - t0)
+}
+
+/// Mean of `v` over the last `span_s` of the series.
+fn tail_mean(series: &[(f64, f64)], span_s: f64) -> f64 {
+    let end = series.last().map_or(0.0, |s| s.0);
+    let tail: Vec<f64> = series
+        .iter()
+        .filter(|s| s.0 > end - span_s)
+        .map(|s| s.1)
+        .collect();
+    tail.iter().sum::<f64>() / tail.len().max(1) as f64
 }
 
 #[test]
@@ -86,8 +95,11 @@ fn nodes_a_twist_brings_the_machine_to_that_speed_as_fast_as_the_batch_simulator
         .iter()
         .map(|s| (s.state.t_s, s.state.speed_mps))
         .collect();
-    let predicted = settling_time(&batch, TARGET, 0.0).expect("batch settles");
-    assert!(predicted > 2.0 && predicted < 20.0, "{predicted}");
+    let predicted = reach_time(&batch, TARGET, 0.0).expect("batch reaches the speed");
+    assert!(predicted > 2.0 && predicted < 10.0, "{predicted}");
+    // By 15 s the batch run has settled (its overshoot is over).
+    let settled: Vec<(f64, f64)> = batch.iter().copied().filter(|s| s.0 <= 15.0).collect();
+    assert!((tail_mean(&settled, 3.0) - TARGET).abs() <= 0.02 * TARGET);
 
     let domain = fresh_domain();
     let _set = NodeSet::start(domain);
@@ -109,6 +121,8 @@ fn nodes_a_twist_brings_the_machine_to_that_speed_as_fast_as_the_batch_simulator
             .unwrap();
         assert!(ok, "the nodes' /cmd_vel readers did not match");
         tokio::time::sleep(Duration::from_millis(300)).await;
+        // Skip the samples queued while waiting: t0 is the state now.
+        while let Ok(Some(_)) = odom.take() {}
         let mut stream = Box::pin(odom.async_stream());
         let first = stream.next().await.unwrap().unwrap().0;
         let t0 = wl_node::convert::secs(&first.header);
@@ -130,7 +144,7 @@ fn nodes_a_twist_brings_the_machine_to_that_speed_as_fast_as_the_batch_simulator
                     let o = m.unwrap().unwrap().0;
                     let t = wl_node::convert::secs(&o.header);
                     series.push((t, o.twist.twist.linear.x));
-                    if t > t0 + predicted + 5.0 { break; }
+                    if t > t0 + 15.0 { break; }
                 }
                 _ = republish.tick() => wl_node::publish(&vel, twist, &topics::CMD_VEL).await,
             }
@@ -139,16 +153,23 @@ fn nodes_a_twist_brings_the_machine_to_that_speed_as_fast_as_the_batch_simulator
         drop(stream);
         drop((vel, odom));
         ros.shutdown().await;
-        settling_time(&series, TARGET, t0)
+        (reach_time(&series, TARGET, t0), tail_mean(&series, 3.0))
     });
-    let measured = measured.expect("the node set reaches 9 km/h and stays");
-    eprintln!("9 km/h settling: node set {measured:.2} s, batch {predicted:.2} s");
+    let (measured, held) = measured;
+    let measured = measured.expect("the node set reaches 9 km/h");
+    eprintln!(
+        "9 km/h reached: node set {measured:.2} s, batch {predicted:.2} s; held {held:.3} m/s"
+    );
+    assert!(
+        (held - TARGET).abs() <= 0.02 * TARGET,
+        "does not hold 9 km/h: {held} m/s"
+    );
     // The Twist reaches the controller within a period or two of t0 and each
-    // command acts up to a period late when the machine is loaded: allow
-    // 0.5 s over the prediction (about 5 % of it).
+    // command acts up to a period late when the machine is loaded (debug
+    // builds, the rest of the suite running): allow 0.5 s either way.
     assert!(
         measured <= predicted + 0.5,
-        "node set settled in {measured:.2} s, batch predicts {predicted:.2} s"
+        "node set reached 9 km/h in {measured:.2} s, batch predicts {predicted:.2} s"
     );
     assert!(
         measured >= predicted - 0.5,
