@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 mod analyze;
+mod compare;
 mod launch;
 mod plots;
 mod simulate;
@@ -23,6 +24,8 @@ enum Cmd {
     Simulate(simulate::Args),
     /// Linearise the drive per gain region: margins, closed-loop poles and step metrics beside the thesis's.
     Analyze(analyze::Args),
+    /// Run one scenario in several modes; one table (markdown, JSON) and overlaid plots.
+    Compare(compare::Args),
     /// Start the four ROS 2 nodes (plant_sim, terrain_pitch, power_optimizer, cruise_controller) over DDS; with a scenario, drive and record it.
     Launch(launch::Args),
 }
@@ -32,6 +35,7 @@ fn main() -> ExitCode {
     let result = match cli.cmd {
         Cmd::Simulate(a) => simulate::run(&a),
         Cmd::Analyze(a) => analyze::run(&a),
+        Cmd::Compare(a) => compare::run(&a),
         Cmd::Launch(a) => launch::run(&a),
     };
     match result {
