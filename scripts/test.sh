@@ -20,3 +20,10 @@ echo "== build tests (network available for crates.io)"
 cargo test --workspace --locked --no-run
 echo "== tests (inside a private network namespace)"
 scripts/in-netns cargo test --workspace --locked --offline
+
+echo "== fuzz (bounded; FUZZ_SECONDS per target, default 60)"
+if command -v cargo-fuzz >/dev/null 2>&1; then
+  scripts/fuzz.sh
+else
+  echo "cargo-fuzz is not installed: fuzzing skipped (cargo install cargo-fuzz --locked; .ci/run does)"
+fi
