@@ -114,12 +114,20 @@ fn bad_parameter_file_exits_2_naming_line_and_key() {
 fn compare_runs_every_mode_on_the_same_scenario() {
     let out = scratch("compare");
     let o = wheel_loader()
-        .args(["compare", "config/scenarios/ramp_10deg.yaml", "--modes", "open_loop,feedback_ff", "--out"])
+        .args([
+            "compare",
+            "config/scenarios/ramp_10deg.yaml",
+            "--modes",
+            "open_loop,feedback_ff",
+            "--out",
+        ])
         .arg(&out)
         .output()
         .expect("runs");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let rows: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).expect("json")).expect("parses");
+    let rows: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).expect("json"))
+            .expect("parses");
     let rows = rows.as_array().expect("rows");
     assert_eq!(rows.len(), 2);
     let dip = |i: usize| rows[i]["max_dip_on_grades_kmh"].as_f64().expect("dip");
