@@ -1,8 +1,9 @@
 //! Lookup maps: the thesis's bilinear efficiency tables (Tables 1-3), its
 //! Appendix B piecewise-constant band maps, and 1-D curves (engine torque).
 //!
-//! Maps are validated once when built, so lookups cannot fail: outside the
-//! table they clamp to the edge, as the thesis's Simulink lookup tables do.
+//! Maps are validated once when built (deserializing runs the same checks),
+//! so lookups cannot fail: outside the table they clamp to the edge, as the
+//! thesis's Simulink lookup tables do.
 
 use serde::{Deserialize, Serialize};
 
@@ -41,45 +42,89 @@ impl std::fmt::Display for MapError {
 
 impl std::error::Error for MapError {}
 
-fn check_axis(name: &'static str, axis: &[f64]) -> Result<(), MapError> {
-    if axis.len() < 2
-        || axis.iter().any(|v| !v.is_finite())
-        || axis.windows(2).any(|w| w[1] <= w[0])
-    {
-        return Err(MapError::BadAxis(name));
-    }
-    Ok(())
+/// A strictly increasing breakpoint axis, with the reciprocal of each
+/// interval kept beside it so a lookup multiplies instead of dividing.
+#[derive(Debug, Clone, PartialEq)]
+struct Axis {
+    points: Vec<f64>,
+    inv_step: Vec<f64>,
 }
 
-/// Index `i` and weight `w` so that `x ≈ axis[i]·(1-w) + axis[i+1]·w`, clamped.
-#[inline]
-fn bracket(axis: &[f64], x: f64) -> (usize, f64) {
-    let n = axis.len();
-    if x.is_nan() || x <= axis[0] {
-        return (0, 0.0);
+impl Axis {
+    fn new(name: &'static str, points: Vec<f64>) -> Result<Self, MapError> {
+        if points.len() < 2
+            || points.iter().any(|v| !v.is_finite())
+            || points.windows(2).any(|w| w[1] <= w[0])
+        {
+            return Err(MapError::BadAxis(name));
+        }
+        let inv_step = points.windows(2).map(|w| 1.0 / (w[1] - w[0])).collect();
+        Ok(Self { points, inv_step })
     }
-    if x >= axis[n - 1] {
-        return (n - 2, 1.0);
+
+    fn len(&self) -> usize {
+        self.points.len()
     }
-    // Tables here have 4-5 points: a linear scan beats a binary search.
-    let mut i = 0;
-    while x > axis[i + 1] {
-        i += 1;
+
+    /// Index `i` and weight `w` so that `x ≈ points[i]·(1-w) + points[i+1]·w`,
+    /// clamped: `w` is 0 below the first point and for NaN, 1 above the last.
+    #[inline]
+    fn bracket(&self, x: f64) -> (usize, f64) {
+        let p = &self.points[..];
+        let last = p.len() - 1;
+        if x.is_nan() || x <= p[0] {
+            return (0, 0.0);
+        }
+        if x >= p[last] {
+            return (last - 1, 1.0);
+        }
+        // Tables here have 4-6 points: a linear scan beats a binary search.
+        // A point equal to `x` starts the next interval (weight 0), so a
+        // lookup on a breakpoint returns its value exactly.
+        let mut i = 0;
+        while x >= p[i + 1] {
+            i += 1;
+        }
+        (i, (x - p[i]) * self.inv_step[i])
     }
-    (i, (x - axis[i]) / (axis[i + 1] - axis[i]))
+}
+
+/// Serialized form of [`Curve`]: the breakpoints and values.
+#[derive(Serialize, Deserialize)]
+struct CurveData {
+    x: Vec<f64>,
+    y: Vec<f64>,
 }
 
 /// A 1-D piecewise-linear curve, clamped at its ends.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "CurveData", into = "CurveData")]
 pub struct Curve {
-    x: Vec<f64>,
+    x: Axis,
     y: Vec<f64>,
+    max_y: f64,
+}
+
+impl TryFrom<CurveData> for Curve {
+    type Error = MapError;
+    fn try_from(d: CurveData) -> Result<Self, MapError> {
+        Self::new(d.x, d.y)
+    }
+}
+
+impl From<Curve> for CurveData {
+    fn from(c: Curve) -> Self {
+        Self {
+            x: c.x.points,
+            y: c.y,
+        }
+    }
 }
 
 impl Curve {
     /// Builds a curve; `x` strictly increasing.
     pub fn new(x: Vec<f64>, y: Vec<f64>) -> Result<Self, MapError> {
-        check_axis("x", &x)?;
+        let x = Axis::new("x", x)?;
         if y.len() != x.len() {
             return Err(MapError::Shape {
                 rows: x.len(),
@@ -89,17 +134,18 @@ impl Curve {
         if y.iter().any(|v| !v.is_finite()) {
             return Err(MapError::NonFinite);
         }
-        Ok(Self { x, y })
+        let max_y = y.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        Ok(Self { x, y, max_y })
     }
     /// Interpolated value at `x`.
     #[inline]
     pub fn eval(&self, x: f64) -> f64 {
-        let (i, w) = bracket(&self.x, x);
+        let (i, w) = self.x.bracket(x);
         self.y[i] * (1.0 - w) + self.y[i + 1] * w
     }
     /// Breakpoints.
     pub fn x(&self) -> &[f64] {
-        &self.x
+        &self.x.points
     }
     /// Values at the breakpoints.
     pub fn y(&self) -> &[f64] {
@@ -107,8 +153,16 @@ impl Curve {
     }
     /// Largest value of the curve (at a breakpoint, since it is piecewise linear).
     pub fn max_y(&self) -> f64 {
-        self.y.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        self.max_y
     }
+}
+
+/// Serialized form of [`Table2`]: both axes and the row-major values.
+#[derive(Serialize, Deserialize)]
+struct Table2Data {
+    rows: Vec<f64>,
+    cols: Vec<f64>,
+    values: Vec<f64>,
 }
 
 /// A 2-D table with bilinear interpolation, clamped at the edges.
@@ -116,17 +170,37 @@ impl Curve {
 /// `values[i][j]` belongs to `rows[i]`, `cols[j]` (the thesis prints its
 /// tables with pressure down the rows).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "Table2Data", into = "Table2Data")]
 pub struct Table2 {
-    rows: Vec<f64>,
-    cols: Vec<f64>,
+    rows: Axis,
+    cols: Axis,
     values: Vec<f64>,
+}
+
+impl TryFrom<Table2Data> for Table2 {
+    type Error = MapError;
+    fn try_from(d: Table2Data) -> Result<Self, MapError> {
+        let nc = d.cols.len().max(1);
+        let rows = d.values.chunks(nc).map(<[f64]>::to_vec).collect();
+        Self::new(d.rows, d.cols, rows)
+    }
+}
+
+impl From<Table2> for Table2Data {
+    fn from(t: Table2) -> Self {
+        Self {
+            rows: t.rows.points,
+            cols: t.cols.points,
+            values: t.values,
+        }
+    }
 }
 
 impl Table2 {
     /// Builds a table from its axes and row-major values.
     pub fn new(rows: Vec<f64>, cols: Vec<f64>, values: Vec<Vec<f64>>) -> Result<Self, MapError> {
-        check_axis("rows", &rows)?;
-        check_axis("cols", &cols)?;
+        let rows = Axis::new("rows", rows)?;
+        let cols = Axis::new("cols", cols)?;
         if values.len() != rows.len() || values.iter().any(|r| r.len() != cols.len()) {
             return Err(MapError::Shape {
                 rows: rows.len(),
@@ -142,8 +216,8 @@ impl Table2 {
     /// Bilinear value at (`row_x`, `col_x`).
     #[inline]
     pub fn eval(&self, row_x: f64, col_x: f64) -> f64 {
-        let (i, wi) = bracket(&self.rows, row_x);
-        let (j, wj) = bracket(&self.cols, col_x);
+        let (i, wi) = self.rows.bracket(row_x);
+        let (j, wj) = self.cols.bracket(col_x);
         let nc = self.cols.len();
         let v00 = self.values[i * nc + j];
         let v01 = self.values[i * nc + j + 1];
@@ -301,6 +375,61 @@ mod tests {
         assert_eq!(m.eval(80.0, 1000.0), 0.9184); // open top band
         assert_eq!(m.eval(120.0, 50.0), 0.66); // outside every speed band
         assert_eq!(m.eval(-6.0, 50.0), 0.66);
+    }
+
+    #[test]
+    fn breakpoints_give_their_values_exactly() {
+        let t = table1();
+        let rows = [20.0, 100.0, 200.0, 300.0, 400.0];
+        let cols = [0.0, 25.0, 50.0, 100.0];
+        let v = [
+            [0.90, 0.9700, 0.9874, 0.9800],
+            [0.85, 0.9489, 0.9744, 0.9872],
+            [0.81, 0.9148, 0.9574, 0.9787],
+            [0.77, 0.8723, 0.9361, 0.9680],
+            [0.75, 0.8297, 0.9148, 0.9581],
+        ];
+        for (i, &r) in rows.iter().enumerate() {
+            for (j, &c) in cols.iter().enumerate() {
+                assert_eq!(t.eval(r, c), v[i][j], "at ({r}, {c})");
+            }
+        }
+        let c = Curve::new(vec![0.0, 0.3, 0.7, 1.1], vec![1.0, 2.0, 5.0, 3.0]).unwrap();
+        for (x, y) in [(0.0, 1.0), (0.3, 2.0), (0.7, 5.0), (1.1, 3.0)] {
+            assert_eq!(c.eval(x), y);
+        }
+    }
+
+    /// Deserializes `T` from named arrays, as a config file would hold them.
+    fn from_arrays<T: Deserialize<'static>>(
+        fields: &[(&'static str, &[f64])],
+    ) -> Result<T, serde::de::value::Error> {
+        use serde::de::value::{MapDeserializer, SeqDeserializer};
+        let fields = fields
+            .iter()
+            .map(|&(k, v)| (k, SeqDeserializer::new(v.iter().copied())));
+        T::deserialize(MapDeserializer::new(fields))
+    }
+
+    #[test]
+    fn deserializing_checks_like_new() {
+        let t: Table2 = from_arrays(&[
+            ("rows", &[1.0, 2.0]),
+            ("cols", &[1.0, 2.0]),
+            ("values", &[1.0, 2.0, 3.0, 4.0]),
+        ])
+        .unwrap();
+        assert_eq!(t.eval(1.5, 1.5), 2.5);
+        let short: Result<Table2, _> = from_arrays(&[
+            ("rows", &[1.0, 2.0]),
+            ("cols", &[1.0, 2.0]),
+            ("values", &[1.0, 2.0, 3.0]),
+        ]);
+        assert!(short.is_err());
+        let unsorted: Result<Curve, _> = from_arrays(&[("x", &[2.0, 1.0]), ("y", &[1.0, 2.0])]);
+        assert!(unsorted.is_err());
+        let c: Curve = from_arrays(&[("x", &[0.0, 1.0]), ("y", &[3.0, 7.0])]).unwrap();
+        assert_eq!((c.eval(0.25), c.max_y()), (4.0, 7.0));
     }
 
     #[test]

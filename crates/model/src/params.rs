@@ -175,6 +175,9 @@ pub struct VehicleParams {
 }
 
 /// Everything the plant step needs.
+///
+/// Built with [`PlantParams::new`]; [`PlantParams::with_step`] then works
+/// out once what the step would otherwise recompute at every call.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlantParams {
     /// Vehicle model to integrate.
@@ -189,6 +192,40 @@ pub struct PlantParams {
     pub circuit: CircuitParams,
     /// Vehicle.
     pub vehicle: VehicleParams,
+    /// Factors for one step size, see [`PlantParams::with_step`].
+    #[serde(skip)]
+    step_factors: StepFactors,
+}
+
+/// The per-step decay `exp(-dt/τ)` of the two first-order lags (governor
+/// setpoint, swash plate) for one step size, stored with the values it was
+/// computed from. [`PlantParams::lag_decays`] uses it only while those still
+/// match, so a changed time constant or step size can never make it stale:
+/// the step then computes the decays itself, as it does without it.
+#[derive(Debug, Clone, Copy, Default)]
+struct StepFactors {
+    dt_s: f64,
+    governor_lag_s: f64,
+    swash_time_constant_s: f64,
+    governor_decay: f64,
+    swash_decay: f64,
+}
+
+/// A cache is not part of what a parameter set is.
+impl PartialEq for StepFactors {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+/// `exp(-dt/τ)` of the governor lag (0 without a lag) and of the swash plate.
+fn lag_decays(e: &EngineParams, pump: &PumpParams, dt_s: f64) -> (f64, f64) {
+    let governor = if e.governor_lag_s > 0.0 {
+        (-dt_s / e.governor_lag_s).exp()
+    } else {
+        0.0
+    };
+    (governor, (-dt_s / pump.swash_time_constant_s).exp())
 }
 
 /// A rule that relates several parameters was broken.
@@ -201,6 +238,58 @@ pub struct Inconsistent {
 }
 
 impl PlantParams {
+    /// Collects the parts; run [`PlantParams::validate`] on the result.
+    pub fn new(
+        model: VehicleModel,
+        engine: EngineParams,
+        pump: PumpParams,
+        motor: MotorParams,
+        circuit: CircuitParams,
+        vehicle: VehicleParams,
+    ) -> Self {
+        Self {
+            model,
+            engine,
+            pump,
+            motor,
+            circuit,
+            vehicle,
+            step_factors: StepFactors::default(),
+        }
+    }
+
+    /// The same parameters, prepared for steps of `dt_s`: the lag decays,
+    /// two exponentials per step otherwise, are computed here once. Steps of
+    /// another size, or after a time constant is changed, still work: they
+    /// compute the decays themselves, so the result never differs.
+    pub fn with_step(mut self, dt_s: f64) -> Self {
+        let (governor_decay, swash_decay) = lag_decays(&self.engine, &self.pump, dt_s);
+        self.step_factors = StepFactors {
+            dt_s,
+            governor_lag_s: self.engine.governor_lag_s,
+            swash_time_constant_s: self.pump.swash_time_constant_s,
+            governor_decay,
+            swash_decay,
+        };
+        self
+    }
+
+    /// `exp(-dt/τ)` of the governor lag and of the swash plate for a step of
+    /// `dt_s`: the prepared values when they were computed from the current
+    /// time constants and this step size, else computed now.
+    #[inline]
+    pub(crate) fn lag_decays(&self, dt_s: f64) -> (f64, f64) {
+        let f = &self.step_factors;
+        if dt_s == f.dt_s
+            && self.engine.governor_lag_s == f.governor_lag_s
+            && self.pump.swash_time_constant_s == f.swash_time_constant_s
+        {
+            (f.governor_decay, f.swash_decay)
+        } else {
+            lag_decays(&self.engine, &self.pump, dt_s)
+        }
+    }
+
     /// Checks the rules between parameters; single-value ranges are checked
     /// where the value is read.
     pub fn validate(&self) -> Result<(), Inconsistent> {

@@ -7,7 +7,7 @@
 //! relief, charge and flushing valves (modelled as flow paths, so their
 //! flow is accounted for), and the governor. docs/model.md explains why.
 
-use crate::params::{MapSource, PlantParams, VehicleModel, VolumetricLoss};
+use crate::params::{MapSource, PlantParams, VehicleModel, VehicleParams, VolumetricLoss};
 use crate::units::GRAVITY_M_S2;
 use serde::{Deserialize, Serialize};
 
@@ -214,6 +214,17 @@ fn finite_or(v: f64, default: f64) -> f64 {
     }
 }
 
+/// `a.sin_cos()`, skipping the library call for an angle of exactly zero
+/// (level ground, a machine that has not turned), where it is `(a, 1)`.
+#[inline]
+fn sin_cos(a: f64) -> (f64, f64) {
+    if a == 0.0 {
+        (a, 1.0)
+    } else {
+        a.sin_cos()
+    }
+}
+
 /// Smooth sign `x/√(x² + w²)`: ±1 away from zero, linear through it over
 /// `width`; returns the value and its derivative. (A square root is several
 /// times cheaper than `tanh`, and this sits in the inner loop.)
@@ -244,14 +255,23 @@ pub fn wheel_speed_ratios(p: &PlantParams, articulation_rad: f64) -> ([f64; 4], 
     (radii.map(|r| r / mean), g.signum() / mean)
 }
 
-/// How many wheels the model tells apart: the simplified model turns all
-/// four alike, so per-wheel work is done once and copied.
-#[inline]
-fn distinct_wheels(p: &PlantParams) -> usize {
-    match p.model {
-        VehicleModel::Simplified => 1,
-        VehicleModel::Elaborated => 4,
-    }
+/// What differs between the two vehicle models. [`step`] is generic over
+/// it, so each model gets its own compiled step: the simplified one does its
+/// per-wheel work once, without branching on the model at every use.
+trait Vehicle {
+    /// How many wheels the model tells apart: the simplified model turns all
+    /// four alike, so per-wheel work is done once and copied.
+    const DISTINCT_WHEELS: usize;
+    /// Advances the wheels and the body by `dt`.
+    fn advance(
+        v: &VehicleParams,
+        x: &PlantState,
+        u: &PlantInput,
+        loads: &Loads,
+        motor_torque: &[f64; 4],
+        ratios: &[f64; 4],
+        dt: f64,
+    ) -> VehicleStep;
 }
 
 struct Efficiencies {
@@ -260,7 +280,12 @@ struct Efficiencies {
     motor_hydromechanical: [f64; 4],
 }
 
-fn efficiencies(p: &PlantParams, stroke: f64, dp_abs: f64, wheel: &[f64; 4]) -> Efficiencies {
+fn efficiencies<V: Vehicle>(
+    p: &PlantParams,
+    stroke: f64,
+    dp_abs: f64,
+    wheel: &[f64; 4],
+) -> Efficiencies {
     let lumped = p.circuit.volumetric_loss == VolumetricLoss::LumpedLeakage;
     let bands = p.circuit.map_source == MapSource::AppendixB;
     let s = stroke.abs();
@@ -273,8 +298,7 @@ fn efficiencies(p: &PlantParams, stroke: f64, dp_abs: f64, wheel: &[f64; 4]) -> 
     };
     let mut mv = [1.0; 4];
     let mut mh = [1.0; 4];
-    let distinct = distinct_wheels(p);
-    for i in 0..distinct {
+    for i in 0..V::DISTINCT_WHEELS {
         let n = wheel[i].abs();
         if !lumped {
             mv[i] = p.motor.volumetric_efficiency.eval(dp_abs, n);
@@ -304,44 +328,208 @@ fn unit_torque(d: f64, dp: f64, eta: f64, motoring: bool) -> f64 {
     }
 }
 
+/// The vehicle after one step: new speeds and what the tires did.
+struct VehicleStep {
+    speed_mps: f64,
+    wheel_speed_rad_s: [f64; 4],
+    slip: [f64; 4],
+    tire_force_n: [f64; 4],
+    normal_force_n: [f64; 4],
+    wheel_ground_speed_mps: [f64; 4],
+}
+
+/// Terrain and body forces common to both vehicle models.
+struct Loads {
+    /// Weight, `m·g`.
+    mg: f64,
+    cos_p: f64,
+    /// Weight component along the path, uphill positive.
+    grade_force: f64,
+    /// Aerodynamic drag at the old speed.
+    drag: f64,
+}
+
+/// The simplified model: one wheel carrying the whole machine, no slip (thesis 2.9).
+struct OneWheel;
+
+impl Vehicle for OneWheel {
+    const DISTINCT_WHEELS: usize = 1;
+
+    #[inline]
+    fn advance(
+        v: &VehicleParams,
+        x: &PlantState,
+        _u: &PlantInput,
+        loads: &Loads,
+        motor_torque: &[f64; 4],
+        _ratios: &[f64; 4],
+        dt: f64,
+    ) -> VehicleStep {
+        let r = v.wheel_radius_m;
+        let j_eq = v.mass_kg * r * r + 4.0 * v.wheel_inertia_kg_m2;
+        let (sg, _) = smooth_sign(x.speed_mps, v.rolling_smoothing_speed_mps);
+        let rolling = v.rolling_resistance * loads.mg * loads.cos_p * sg;
+        let torque: f64 = motor_torque.iter().sum();
+        let w = x.wheel_speed_rad_s[0];
+        let w_new = w + dt / j_eq * (torque - r * (loads.grade_force + rolling + loads.drag));
+        let speed = r * w_new;
+        VehicleStep {
+            speed_mps: speed,
+            wheel_speed_rad_s: [w_new; 4],
+            slip: [0.0; 4],
+            tire_force_n: [(torque / r - rolling) / 4.0; 4],
+            normal_force_n: [loads.mg * loads.cos_p / 4.0; 4],
+            wheel_ground_speed_mps: [speed; 4],
+        }
+    }
+}
+
+/// The elaborated model: four wheels with load transfer, tire slip and
+/// articulated steering (thesis 2.10-2.11), the tire contact linearly implicit.
+struct FourWheels;
+
+impl Vehicle for FourWheels {
+    const DISTINCT_WHEELS: usize = 4;
+
+    #[inline]
+    fn advance(
+        v: &VehicleParams,
+        x: &PlantState,
+        u: &PlantInput,
+        loads: &Loads,
+        motor_torque: &[f64; 4],
+        ratios: &[f64; 4],
+        dt: f64,
+    ) -> VehicleStep {
+        let r = v.wheel_radius_m;
+        let Loads {
+            mg,
+            cos_p,
+            grade_force,
+            drag,
+        } = *loads;
+        let wheelbase = v.cog_to_front_axle_m + v.cog_to_rear_axle_m;
+        let along = grade_force + v.mass_kg * finite_or(x.accel_mps2, 0.0);
+        let fz_front =
+            ((mg * cos_p * v.cog_to_rear_axle_m - along * v.cog_height_m) / wheelbase).max(0.0);
+        let fz_rear =
+            ((mg * cos_p * v.cog_to_front_axle_m + along * v.cog_height_m) / wheelbase).max(0.0);
+        let fz = [0.5 * fz_front, 0.5 * fz_front, 0.5 * fz_rear, 0.5 * fz_rear];
+        let tire = &v.tire;
+        let jw_dt = v.wheel_inertia_kg_m2 / dt;
+        let mut slip = [0.0; 4];
+        let (mut alpha, mut beta) = ([0.0; 4], [0.0; 4]);
+        let (mut f0, mut df, mut dv0) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+        for i in 0..4 {
+            let ground = ratios[i] * x.speed_mps;
+            let slip_dv = r * x.wheel_speed_rad_s[i] - ground;
+            let denom = ground.abs().max(tire.slip_speed_floor_mps);
+            let s = slip_dv / denom;
+            let mu = finite_or(u.friction[i], 0.0).max(0.0);
+            let peak = fz[i] * mu * tire.d;
+            let bs = tire.b * s;
+            let phi = tire.c * bs.atan();
+            f0[i] = peak * phi.sin();
+            // dF/d(slip velocity); the falling branch past the peak is left
+            // explicit, so the implicit denominator never shrinks.
+            df[i] = (peak * phi.cos() * tire.c * tire.b / (1.0 + bs * bs) / denom).max(0.0);
+            dv0[i] = slip_dv;
+            slip[i] = s;
+            let (sg, dsg) = smooth_sign(x.wheel_speed_rad_s[i] * r, v.rolling_smoothing_speed_mps);
+            let t_roll = r * v.rolling_resistance * fz[i] * sg;
+            let dt_roll = r * v.rolling_resistance * fz[i] * dsg * r;
+            let den = jw_dt + dt_roll + r * r * df[i];
+            alpha[i] =
+                ((jw_dt + dt_roll) * x.wheel_speed_rad_s[i] + motor_torque[i] - t_roll - r * f0[i]
+                    + r * df[i] * dv0[i])
+                    / den;
+            beta[i] = r * df[i] * ratios[i] / den;
+        }
+        let m_dt = v.mass_kg / dt;
+        let mut lhs = m_dt;
+        let mut rhs = m_dt * x.speed_mps - grade_force - drag;
+        for i in 0..4 {
+            lhs += ratios[i] * ratios[i] * df[i] - ratios[i] * df[i] * r * beta[i];
+            rhs += ratios[i] * (f0[i] - df[i] * dv0[i] + df[i] * r * alpha[i]);
+        }
+        let speed = rhs / lhs;
+        let mut wheel_speed = [0.0; 4];
+        let (mut tire_force, mut ground_speed) = ([0.0; 4], [0.0; 4]);
+        for i in 0..4 {
+            wheel_speed[i] = alpha[i] + beta[i] * speed;
+            let dv_new = r * wheel_speed[i] - ratios[i] * speed;
+            tire_force[i] = f0[i] + df[i] * (dv_new - dv0[i]);
+            ground_speed[i] = ratios[i] * speed;
+        }
+        VehicleStep {
+            speed_mps: speed,
+            wheel_speed_rad_s: wheel_speed,
+            slip,
+            tire_force_n: tire_force,
+            normal_force_n: fz,
+            wheel_ground_speed_mps: ground_speed,
+        }
+    }
+}
+
 /// Advances the plant by `dt_s`. Never fails: a non-positive or non-finite
 /// `dt_s` returns the state unchanged, non-finite commands are treated as
 /// "hold" (engine) and "zero stroke" (pump).
+///
+/// Each vehicle model has its own compiled copy of the step, with the
+/// per-wheel work of the simplified model done once; the new state and the
+/// output are built once, at the end, rather than cloned and patched, as
+/// both are large. Prepared parameters ([`PlantParams::with_step`]) save the
+/// two exponentials of the lags.
 pub fn step(
     p: &PlantParams,
     x: &PlantState,
     u: &PlantInput,
     dt_s: f64,
 ) -> (PlantState, PlantOutput) {
-    let mut out = PlantOutput::default();
+    match p.model {
+        VehicleModel::Simplified => step_with::<OneWheel>(p, x, u, dt_s),
+        VehicleModel::Elaborated => step_with::<FourWheels>(p, x, u, dt_s),
+    }
+}
+
+fn step_with<V: Vehicle>(
+    p: &PlantParams,
+    x: &PlantState,
+    u: &PlantInput,
+    dt_s: f64,
+) -> (PlantState, PlantOutput) {
     if !(dt_s > 0.0 && dt_s.is_finite()) {
-        out.dp_pa = x.dp_pa();
-        out.engine_stalled = x.engine_stalled;
+        let out = PlantOutput {
+            dp_pa: x.dp_pa(),
+            engine_stalled: x.engine_stalled,
+            ..PlantOutput::default()
+        };
         return (x.clone(), out);
     }
     let dt = dt_s;
-    let mut n = x.clone();
-    n.t_s = x.t_s + dt;
+    // What depends only on the parameters, `dt` and the input comes first:
+    // none of it waits for the state, so the CPU computes it (exponentials,
+    // trigonometry) alongside the state-dependent chain below.
+    let e = &p.engine;
+    let pp = &p.pump;
+    let (governor_decay, swash_decay) = p.lag_decays(dt);
+    let pitch = finite_or(u.pitch_rad, 0.0);
+    let (sin_p, cos_p) = sin_cos(pitch);
+    let (ratios, yaw_per_m) = wheel_speed_ratios(p, finite_or(u.articulation_rad, 0.0));
 
     let dp = x.dp_pa();
     let dp_abs = dp.abs();
     let disp_m = p.motor.displacement_m3_per_rad * u.motor_setting.fraction();
-    let eff = efficiencies(p, x.stroke, dp_abs, &x.wheel_speed_rad_s);
+    let eff = efficiencies::<V>(p, x.stroke, dp_abs, &x.wheel_speed_rad_s);
 
     // ---- Engine and governor ------------------------------------------------
-    let e = &p.engine;
     let cmd = finite_or(u.engine_speed_cmd_rad_s, x.governor_ref_rad_s)
         .clamp(e.speed_min_rad_s, e.speed_max_rad_s);
     let max_change = e.rate_limit_rad_s2 * dt;
-    n.governor_ref_rad_s =
+    let governor_ref =
         x.governor_ref_rad_s + (cmd - x.governor_ref_rad_s).clamp(-max_change, max_change);
-    let lag = if e.governor_lag_s > 0.0 {
-        (-dt / e.governor_lag_s).exp()
-    } else {
-        0.0
-    };
-    n.governor_lagged_rad_s =
-        n.governor_ref_rad_s + (x.governor_lagged_rad_s - n.governor_ref_rad_s) * lag;
+    let governor_lagged = governor_ref + (x.governor_lagged_rad_s - governor_ref) * governor_decay;
 
     let w_e = x.engine_speed_rad_s;
     let pump_motoring = x.stroke * dp * w_e < 0.0;
@@ -355,136 +543,62 @@ pub fn step(
     let load = pump_torque + e.friction_torque_nm * fric_sign;
     let t_max = e.torque_curve_nm.eval(w_e);
     let k_gov = e.governor_gain_nm_s();
-    let j_e = e.inertia_kg_m2;
+    let dt_j = dt / e.inertia_kg_m2;
     let (mut t_e, mut full_load) = (0.0, false);
     let w_e_new = if !x.engine_stalled {
         // Implicit in the governor term: it is the stiffest engine path.
-        let w =
-            (w_e + dt / j_e * (k_gov * n.governor_lagged_rad_s - load)) / (1.0 + dt * k_gov / j_e);
-        t_e = k_gov * (n.governor_lagged_rad_s - w);
+        let implicit = 1.0 / (1.0 + dt_j * k_gov);
+        let w = (w_e + dt_j * (k_gov * governor_lagged - load)) * implicit;
+        t_e = k_gov * (governor_lagged - w);
         if t_e > t_max || t_e < 0.0 {
             full_load = t_e > t_max;
             t_e = t_e.clamp(0.0, t_max);
-            w_e + dt / j_e * (t_e - load)
+            w_e + dt_j * (t_e - load)
         } else {
             w
         }
     } else {
-        w_e - dt / j_e * load
+        w_e - dt_j * load
     };
-    n.engine_speed_rad_s = w_e_new.max(0.0);
-    n.engine_stalled = x.engine_stalled || n.engine_speed_rad_s < e.stall_speed_rad_s;
+    let engine_speed = w_e_new.max(0.0);
+    let engine_stalled = x.engine_stalled || engine_speed < e.stall_speed_rad_s;
 
     // ---- Swash plate ------------------------------------------------------------
-    let pp = &p.pump;
     let stroke_cmd = finite_or(u.stroke_cmd, 0.0).clamp(-1.0, 1.0);
-    let lagged = stroke_cmd + (x.stroke - stroke_cmd) * (-dt / pp.swash_time_constant_s).exp();
+    let lagged = stroke_cmd + (x.stroke - stroke_cmd) * swash_decay;
     let max_ds = pp.swash_rate_limit_per_s * dt;
-    n.stroke = (x.stroke + (lagged - x.stroke).clamp(-max_ds, max_ds)).clamp(-1.0, 1.0);
+    let stroke = (x.stroke + (lagged - x.stroke).clamp(-max_ds, max_ds)).clamp(-1.0, 1.0);
 
     // ---- Motors and vehicle ---------------------------------------------------
     let v = &p.vehicle;
-    let r = v.wheel_radius_m;
-    let pitch = finite_or(u.pitch_rad, 0.0);
     let mut motor_torque = [0.0; 4];
     for i in 0..4 {
         let motoring = dp * x.wheel_speed_rad_s[i] >= 0.0;
         motor_torque[i] = unit_torque(disp_m, dp, eff.motor_hydromechanical[i], motoring);
     }
     let mg = v.mass_kg * GRAVITY_M_S2;
-    let (sin_p, cos_p) = pitch.sin_cos();
-    let grade_force = mg * sin_p;
-    let drag = 0.5 * v.air_density_kg_m3 * v.drag_area_m2 * x.speed_mps * x.speed_mps.abs();
-    let (ratios, yaw_per_m) = wheel_speed_ratios(p, finite_or(u.articulation_rad, 0.0));
-
-    match p.model {
-        VehicleModel::Simplified => {
-            let j_eq = v.mass_kg * r * r + 4.0 * v.wheel_inertia_kg_m2;
-            let (sg, _) = smooth_sign(x.speed_mps, v.rolling_smoothing_speed_mps);
-            let rolling = v.rolling_resistance * mg * cos_p * sg;
-            let torque: f64 = motor_torque.iter().sum();
-            let w = x.wheel_speed_rad_s[0];
-            let w_new = w + dt * (torque - r * (grade_force + rolling + drag)) / j_eq;
-            n.wheel_speed_rad_s = [w_new; 4];
-            n.speed_mps = r * w_new;
-            out.tire_force_n = [(torque / r - rolling) / 4.0; 4];
-            out.normal_force_n = [mg * cos_p / 4.0; 4];
-            out.wheel_ground_speed_mps = [n.speed_mps; 4];
-        }
-        VehicleModel::Elaborated => {
-            let wheelbase = v.cog_to_front_axle_m + v.cog_to_rear_axle_m;
-            let along = grade_force + v.mass_kg * finite_or(x.accel_mps2, 0.0);
-            let fz_front =
-                ((mg * cos_p * v.cog_to_rear_axle_m - along * v.cog_height_m) / wheelbase).max(0.0);
-            let fz_rear = ((mg * cos_p * v.cog_to_front_axle_m + along * v.cog_height_m)
-                / wheelbase)
-                .max(0.0);
-            let fz = [0.5 * fz_front, 0.5 * fz_front, 0.5 * fz_rear, 0.5 * fz_rear];
-            let tire = &v.tire;
-            let jw_dt = v.wheel_inertia_kg_m2 / dt;
-            let (mut alpha, mut beta) = ([0.0; 4], [0.0; 4]);
-            let (mut f0, mut df, mut dv0) = ([0.0; 4], [0.0; 4], [0.0; 4]);
-            for i in 0..4 {
-                let ground = ratios[i] * x.speed_mps;
-                let slip_dv = r * x.wheel_speed_rad_s[i] - ground;
-                let denom = ground.abs().max(tire.slip_speed_floor_mps);
-                let s = slip_dv / denom;
-                let mu = finite_or(u.friction[i], 0.0).max(0.0);
-                let peak = fz[i] * mu * tire.d;
-                let bs = tire.b * s;
-                let phi = tire.c * bs.atan();
-                f0[i] = peak * phi.sin();
-                // dF/d(slip velocity); the falling branch past the peak is left
-                // explicit, so the implicit denominator never shrinks.
-                df[i] = (peak * phi.cos() * tire.c * tire.b / (1.0 + bs * bs) / denom).max(0.0);
-                dv0[i] = slip_dv;
-                out.slip[i] = s;
-                let (sg, dsg) =
-                    smooth_sign(x.wheel_speed_rad_s[i] * r, v.rolling_smoothing_speed_mps);
-                let t_roll = r * v.rolling_resistance * fz[i] * sg;
-                let dt_roll = r * v.rolling_resistance * fz[i] * dsg * r;
-                let den = jw_dt + dt_roll + r * r * df[i];
-                alpha[i] = ((jw_dt + dt_roll) * x.wheel_speed_rad_s[i] + motor_torque[i]
-                    - t_roll
-                    - r * f0[i]
-                    + r * df[i] * dv0[i])
-                    / den;
-                beta[i] = r * df[i] * ratios[i] / den;
-            }
-            let m_dt = v.mass_kg / dt;
-            let mut lhs = m_dt;
-            let mut rhs = m_dt * x.speed_mps - grade_force - drag;
-            for i in 0..4 {
-                lhs += ratios[i] * ratios[i] * df[i] - ratios[i] * df[i] * r * beta[i];
-                rhs += ratios[i] * (f0[i] - df[i] * dv0[i] + df[i] * r * alpha[i]);
-            }
-            n.speed_mps = rhs / lhs;
-            for i in 0..4 {
-                n.wheel_speed_rad_s[i] = alpha[i] + beta[i] * n.speed_mps;
-                let dv_new = r * n.wheel_speed_rad_s[i] - ratios[i] * n.speed_mps;
-                out.tire_force_n[i] = f0[i] + df[i] * (dv_new - dv0[i]);
-                out.wheel_ground_speed_mps[i] = ratios[i] * n.speed_mps;
-            }
-            out.normal_force_n = fz;
-        }
-    }
-    n.accel_mps2 = (n.speed_mps - x.speed_mps) / dt;
-    n.distance_m = x.distance_m + n.speed_mps * dt;
-    let ds = n.speed_mps * dt * cos_p;
-    n.yaw_rad = x.yaw_rad + yaw_per_m * n.speed_mps * dt;
-    n.x_m = x.x_m + ds * n.yaw_rad.cos();
-    n.y_m = x.y_m + ds * n.yaw_rad.sin();
+    let loads = Loads {
+        mg,
+        cos_p,
+        grade_force: mg * sin_p,
+        drag: 0.5 * v.air_density_kg_m3 * v.drag_area_m2 * x.speed_mps * x.speed_mps.abs(),
+    };
+    let veh = V::advance(v, x, u, &loads, &motor_torque, &ratios, dt);
+    let speed = veh.speed_mps;
+    let ds = speed * dt * cos_p;
+    let yaw = x.yaw_rad + yaw_per_m * speed * dt;
+    let (sin_yaw, cos_yaw) = sin_cos(yaw);
 
     // ---- Pressures (with the new speeds) -------------------------------------------
     let c = &p.circuit;
     let a_high = x.p_a_pa >= x.p_b_pa;
-    let q_pump_ideal = n.stroke * pp.displacement_m3_per_rad * n.engine_speed_rad_s;
+    let q_pump_ideal = stroke * pp.displacement_m3_per_rad * engine_speed;
     let pump_leak = (1.0 - eff.pump_volumetric) * q_pump_ideal.abs();
     let mut q_motor_a = [0.0; 4];
     let mut motor_leak_total = 0.0;
-    let distinct = distinct_wheels(p);
+    let distinct = V::DISTINCT_WHEELS;
     for i in 0..distinct {
-        let ideal = disp_m * n.wheel_speed_rad_s[i];
+        let ideal = disp_m * veh.wheel_speed_rad_s[i];
         let leak = (1.0 / eff.motor_volumetric[i] - 1.0) * ideal.abs();
         motor_leak_total += leak;
         q_motor_a[i] = ideal + if a_high { leak } else { 0.0 };
@@ -496,12 +610,12 @@ pub fn step(
         motor_leak_total *= 4.0;
     }
     let lumped_leak = if c.volumetric_loss == VolumetricLoss::LumpedLeakage {
-        let mean_n = n.wheel_speed_rad_s.iter().map(|w| w.abs()).sum::<f64>() / 4.0;
+        let mean_n = veh.wheel_speed_rad_s.iter().map(|w| w.abs()).sum::<f64>() / 4.0;
         c.leakage_coefficient_m3_s_pa.eval(mean_n, dp_abs) * dp_abs
     } else {
         0.0
     };
-    let q_motor_ideal: f64 = n.wheel_speed_rad_s.iter().map(|w| disp_m * w).sum();
+    let q_motor_ideal: f64 = veh.wheel_speed_rad_s.iter().map(|w| disp_m * w).sum();
     // Explicit net flow into each line (leakage leaves from the high line).
     let (leak_a, leak_b) = if a_high {
         (pump_leak + motor_leak_total + lumped_leak, 0.0)
@@ -511,29 +625,51 @@ pub fn step(
     let qa = q_pump_ideal - q_motor_ideal - leak_a;
     let qb = -q_pump_ideal + q_motor_ideal - leak_b;
     let (pa_new, pb_new, valves) = solve_pressures(c, x.p_a_pa, x.p_b_pa, qa, qb, dt);
-    n.p_a_pa = pa_new;
-    n.p_b_pa = pb_new;
 
-    let cap = c.line_capacitance_m3_pa();
-    out.dp_pa = n.dp_pa();
-    out.q_pump_a_m3_s = q_pump_ideal - if a_high { pump_leak } else { 0.0 };
-    out.q_motor_a_m3_s = q_motor_a;
-    out.q_leak_a_m3_s = if a_high { lumped_leak } else { 0.0 };
-    out.q_relief_a_m3_s = valves.relief_a_to_b;
-    out.q_charge_a_m3_s = valves.charge_a;
-    out.q_compress_a_m3_s = cap * (pa_new - x.p_a_pa) / dt;
-    out.relief_flow_m3_s = valves.relief_a_to_b.abs();
-    out.relief_open = out.relief_flow_m3_s > 0.0;
-    out.engine_torque_nm = t_e;
-    out.pump_torque_nm = pump_torque;
-    out.engine_torque_max_nm = t_max;
-    out.engine_power_w = t_e * w_e;
-    out.hydraulic_power_w = dp * (q_pump_ideal - pump_leak);
-    out.relief_power_w = out.relief_flow_m3_s * out.dp_pa.abs();
-    out.engine_stalled = n.engine_stalled;
-    out.engine_at_full_load = full_load;
-    out.motor_torque_nm = motor_torque;
-    (n, out)
+    let dp_new = pa_new - pb_new;
+    let relief_flow = valves.relief_a_to_b.abs();
+    let state = PlantState {
+        t_s: x.t_s + dt,
+        engine_speed_rad_s: engine_speed,
+        governor_ref_rad_s: governor_ref,
+        governor_lagged_rad_s: governor_lagged,
+        engine_stalled,
+        stroke,
+        p_a_pa: pa_new,
+        p_b_pa: pb_new,
+        distance_m: x.distance_m + speed * dt,
+        x_m: x.x_m + ds * cos_yaw,
+        y_m: x.y_m + ds * sin_yaw,
+        yaw_rad: yaw,
+        speed_mps: speed,
+        accel_mps2: (speed - x.speed_mps) / dt,
+        wheel_speed_rad_s: veh.wheel_speed_rad_s,
+    };
+    let out = PlantOutput {
+        dp_pa: dp_new,
+        q_pump_a_m3_s: q_pump_ideal - if a_high { pump_leak } else { 0.0 },
+        q_motor_a_m3_s: q_motor_a,
+        q_leak_a_m3_s: if a_high { lumped_leak } else { 0.0 },
+        q_relief_a_m3_s: valves.relief_a_to_b,
+        q_charge_a_m3_s: valves.charge_a,
+        q_compress_a_m3_s: c.line_capacitance_m3_pa() * (pa_new - x.p_a_pa) / dt,
+        relief_flow_m3_s: relief_flow,
+        relief_open: relief_flow > 0.0,
+        engine_torque_nm: t_e,
+        pump_torque_nm: pump_torque,
+        engine_torque_max_nm: t_max,
+        engine_power_w: t_e * w_e,
+        hydraulic_power_w: dp * (q_pump_ideal - pump_leak),
+        relief_power_w: relief_flow * dp_new.abs(),
+        engine_stalled,
+        engine_at_full_load: full_load,
+        motor_torque_nm: motor_torque,
+        slip: veh.slip,
+        tire_force_n: veh.tire_force_n,
+        normal_force_n: veh.normal_force_n,
+        wheel_ground_speed_mps: veh.wheel_ground_speed_mps,
+    };
+    (state, out)
 }
 
 struct ValveFlows {
@@ -580,9 +716,9 @@ fn solve_pressures(
         let m12 = -g_rel;
         let r1 = cap_dt * pa + qa + ga * pc + g_rel * p_rel;
         let r2 = cap_dt * pb + qb + gb * pc - g_rel * p_rel;
-        let det = m11 * m22 - m12 * m12;
-        let sa = (r1 * m22 - m12 * r2) / det;
-        let sb = (m11 * r2 - m12 * r1) / det;
+        let inv_det = 1.0 / (m11 * m22 - m12 * m12);
+        let sa = (r1 * m22 - m12 * r2) * inv_det;
+        let sb = (m11 * r2 - m12 * r1) * inv_det;
         let same_guess = (ga > 0.0) == (a_low || sa < pc)
             && (gb > 0.0) == (!a_low || sb < pc)
             && (g_rel > 0.0) == ((sa - sb).abs() > pr);

@@ -252,14 +252,7 @@ pub fn read_machine(r: &Reader, model: VehicleModel) -> Result<PlantParams, Para
         },
     };
 
-    let params = PlantParams {
-        model,
-        engine,
-        pump,
-        motor,
-        circuit,
-        vehicle,
-    };
+    let params = PlantParams::new(model, engine, pump, motor, circuit, vehicle);
     params.validate().map_err(|inc| {
         r.error(
             &format!("machine.{}", inc.key),
@@ -293,7 +286,7 @@ pub fn read_plant(r: &Reader) -> Result<PlantConfig, ParamError> {
     let step_s = r.f64("step_s", Range::closed(1.0e-5, 0.01))?;
     let max_articulation_rad = deg_to_rad(r.f64("max_articulation_deg", Range::closed(0.0, 60.0))?);
     Ok(PlantConfig {
-        plant,
+        plant: plant.with_step(step_s),
         step_s,
         max_articulation_rad,
     })
