@@ -309,6 +309,11 @@ fn efficiencies<V: Vehicle>(
             p.motor.hydromechanical_efficiency.eval(dp_abs, n)
         };
     }
+    // The simplified model turns all four wheels alike: copy the one lookup.
+    for i in V::DISTINCT_WHEELS..4 {
+        mv[i] = mv[0];
+        mh[i] = mh[0];
+    }
     Efficiencies {
         pump_volumetric,
         motor_volumetric: mv,
