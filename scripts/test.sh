@@ -20,6 +20,8 @@ echo "== build tests (network available for crates.io)"
 cargo test --workspace --locked --no-run
 echo "== tests (inside a private network namespace)"
 scripts/in-netns cargo test --workspace --locked --offline
+echo "== interop with stock ROS 2 peers (Cyclone DDS, rosbags; own venv; inside a private network namespace)"
+tests/interop/run.sh
 
 echo "== fuzz (bounded; FUZZ_SECONDS per target, default 60)"
 if command -v cargo-fuzz >/dev/null 2>&1; then

@@ -109,8 +109,10 @@ impl Quaternion {
         (roll, self.pitch(), yaw)
     }
 
-    /// Pitch (rotation about y) in radians, in `[-pi/2, pi/2]`: for the
-    /// loader, the grade the machine stands on (nose up is positive).
+    /// Pitch (right-handed rotation about y) in radians, in `[-pi/2, pi/2]`.
+    /// In REP 103 axes (x forward, z up) a nose-up attitude is a *negative*
+    /// pitch: the loader on a climb of grade θ has pitch −θ (the interop
+    /// suite checks `/imu` against the terrain this way).
     ///
     /// Divides by the squared norm, so a slightly non-unit quaternion (as
     /// from a filter) still gives the right angle, and clamps so rounding

@@ -1,0 +1,293 @@
+"""The node set against stock ROS 2 tooling (Cyclone DDS + rosbags), one
+recorded run (harness.run_session) checked from every side a ROS user sees."""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+
+import pytest
+from rosbags.rosbag2 import Reader
+from ruamel.yaml import YAML
+
+import harness
+import peer
+from harness import MATRIX, PHASES, pitch, stamp_s
+
+TS = peer.TS
+NODE_NAMES = {"/plant_sim", "/terrain_pitch", "/power_optimizer", "/cruise_controller"}
+JOINTS = ["wheel_front_left", "wheel_front_right", "wheel_rear_left", "wheel_rear_right",
+          "articulation", "engine", "pump_swash", "hydrostat"]
+PERIOD_S = 0.01  # the node set's 100 Hz
+# Topics stamped once per control period, and where their stamp is.
+PERIODIC = {
+    "/joint_states": lambda m: stamp_s(m.header),
+    "/odom": lambda m: stamp_s(m.header),
+    "/imu": lambda m: stamp_s(m.header),
+    "/power_optimizer/command": lambda m: stamp_s(m.header),
+    "/cruise_controller/command": lambda m: stamp_s(m.header),
+    "/plant_sim/sample": lambda m: float(m.data[0]),  # [t_s, ...]
+    "/cruise_controller/terms": lambda m: float(m.data[0]),  # [stamp_s, ...]
+}
+
+
+def decoded(session, topic):
+    r = session.topics[topic]
+    return [(rec.time_ns, TS.deserialize_cdr(rec.data, r.ros_type)) for rec in r.samples]
+
+
+def terrain():
+    doc = YAML(typ="safe").load(harness.SCENARIO.read_text())
+    segs, s0 = [], 0.0
+    for seg in doc["terrain"]["segments"]:
+        segs.append((s0, s0 + seg["length_m"], math.radians(seg["slope_deg"])))
+        s0 += seg["length_m"]
+    return segs
+
+
+def odom_distance(odoms):
+    """Path distance by stamp: the odometry's speed integrated over its stamps (trapezoids)."""
+    out, s, prev = {}, 0.0, None
+    for _, m in odoms:
+        t, v = stamp_s(m.header), m.twist.twist.linear.x
+        if prev is not None:
+            s += 0.5 * (v + prev[1]) * (t - prev[0])
+        out[round(t, 6)] = s
+        prev = (t, v)
+    return out
+
+
+# ---------------------------------------------------------------- /cmd_vel
+
+
+@pytest.mark.parametrize("phase", range(len(PHASES)), ids=[p[2] for p in PHASES])
+def test_cmd_vel_from_ros2_topic_pub_drives_the_machine(session, phase):
+    """A Twist published as `ros2 topic pub` does (rt/cmd_vel, Twist_, XCDR1,
+    keep last 10), reliable and best-effort: the machine reaches the speed."""
+    _, speed, kind = PHASES[phase]
+    start = session.start_ns if phase == 0 else session.phase_ends_ns[phase - 1]
+    end = session.phase_ends_ns[phase]
+    assert any(k == kind for _, _, k in session.cmd)
+    odom = [m.twist.twist.linear.x for t, m in decoded(session, "/odom") if start <= t < end]
+    assert odom, "no /odom in the phase"
+    last = [v for t, m in decoded(session, "/odom") if end - 1.5e9 <= t < end
+            for v in [m.twist.twist.linear.x]]
+    held = sum(last) / len(last)
+    print(f"{kind}: speed {held:.3f} m/s over the last 1.5 s (setpoint {speed} m/s)")
+    assert abs(held - speed) <= 0.03 * speed, f"{kind} /cmd_vel: held {held:.3f} m/s, wanted {speed}"
+    # It moved there: earlier in the phase it was elsewhere.
+    assert abs(odom[0] - speed) > 0.2
+
+
+# ---------------------------------------------------------------- echo every topic
+
+
+def test_every_topic_of_the_table_is_published_with_its_type(session):
+    table = harness.topic_table()
+    for name, ty in table.items():
+        assert name in session.offered, f"{name} not discovered"
+        assert {d.ros_type for d in session.offered[name]} == {ty}, name
+        if name not in ("/cmd_vel", "/parameter_events"):
+            assert session.topics[name].samples, f"nothing on {name}"
+
+
+def test_every_sample_decodes_with_the_standard_definitions(session):
+    for name, r in session.topics.items():
+        for rec in r.samples:
+            assert rec.data[:4] == b"\x00\x01\x00\x00", f"{name}: not XCDR1 little endian"
+            TS.deserialize_cdr(rec.data, r.ros_type)  # raises on any mismatch
+
+
+def test_periodic_topics_come_every_10_ms_without_gaps(session):
+    for name, stamp in PERIODIC.items():
+        stamps = [stamp(m) for _, m in decoded(session, name)]
+        steps = {round(b - a, 6) for a, b in zip(stamps, stamps[1:])}
+        assert steps == {PERIOD_S}, f"{name}: stamp steps {sorted(steps)[:5]}"
+
+
+def test_joint_states_names_and_lengths_agree(session):
+    js = decoded(session, "/joint_states")
+    odom_stamps = {round(stamp_s(m.header), 6) for _, m in decoded(session, "/odom")}
+    for _, m in js:
+        assert list(m.name) == JOINTS
+        assert len(m.position) == len(m.velocity) == len(m.effort) == len(JOINTS)
+        assert round(stamp_s(m.header), 6) in odom_stamps
+    # Moving forward: the four wheel motors turn forward, the engine runs.
+    _, last = js[-1]
+    assert all(v > 0 for v in last.velocity[:4])
+    assert last.velocity[JOINTS.index("engine")] > 50.0  # rad/s
+
+
+def test_odometry_position_grows_with_speed_times_time(session):
+    odoms = decoded(session, "/odom")
+    dist = odom_distance(odoms)
+    (_, a), (_, b) = odoms[0], odoms[-1]
+    travelled = math.dist((a.pose.pose.position.x, a.pose.pose.position.y, a.pose.pose.position.z),
+                          (b.pose.pose.position.x, b.pose.pose.position.y, b.pose.pose.position.z))
+    integral = dist[round(stamp_s(b.header), 6)]
+    print(f"/odom: {travelled:.3f} m between first and last position, speed x time {integral:.3f} m")
+    assert integral > 20.0
+    assert abs(travelled - integral) <= 0.01 * integral
+    for _, m in odoms:
+        q = m.pose.pose.orientation
+        assert abs(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z - 1.0) < 1e-9
+
+
+def test_imu_is_a_unit_quaternion_whose_pitch_is_the_terrain_slope(session):
+    """REP 103 (x forward, z up): a nose-up grade is a negative rotation about y."""
+    dist = odom_distance(decoded(session, "/odom"))
+    segs = terrain()
+    half_wheelbase = 1.0  # config: cog_to_front/rear_axle_m (both axles on one grade beyond it)
+    seen = set()
+    for _, m in decoded(session, "/imu"):
+        q = m.orientation
+        assert abs(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z - 1.0) < 1e-9
+        s = dist[round(stamp_s(m.header), 6)]
+        for a, b, slope in segs:
+            if a + half_wheelbase + 0.2 <= s <= b - half_wheelbase - 0.2 or (a == 0 and s <= b - 1.2):
+                assert abs(pitch(q) + slope) < math.radians(0.01), f"at {s:.2f} m pitch {math.degrees(pitch(q)):.3f} deg"
+                seen.add(slope)
+    assert seen == {seg[2] for seg in segs}, "the run did not cover every grade"
+
+
+def test_terrain_ahead_is_the_terrain(session):
+    segs = terrain()
+    paths = decoded(session, "/terrain_ahead")
+    assert len(paths) >= 5
+    for _, path in paths:
+        xs = [p.pose.position.x for p in path.poses]
+        assert all(abs((b - a) - 1.0) < 1e-9 for a, b in zip(xs, xs[1:]))
+        for p0, p1 in zip(path.poses, path.poses[1:]):
+            x0, x1 = p0.pose.position.x, p1.pose.position.x
+            for a, b, slope in segs:
+                if a <= x0 and x1 <= b:
+                    dz = p1.pose.position.z - p0.pose.position.z
+                    # Elevation rises by sin(grade) per metre of path.
+                    assert abs(dz - math.sin(slope) * (x1 - x0)) < 1e-6
+                    assert abs(pitch(p0.pose.orientation) + slope) < 1e-9
+
+
+def test_commands_answer_states(session):
+    js = {round(stamp_s(m.header), 6) for _, m in decoded(session, "/joint_states")}
+    for topic in ("/power_optimizer/command", "/cruise_controller/command"):
+        for _, m in decoded(session, topic):
+            assert round(stamp_s(m.header), 6) in js, topic
+            i = list(m.name).index("pump_swash")
+            assert 0.0 <= m.position[i] <= 1.0
+
+
+def test_diagnostics_from_every_node(session):
+    names = defaultdict(int)
+    for _, m in decoded(session, "/diagnostics"):
+        for st in m.status:
+            names[st.name.split(":")[0]] += 1
+            assert st.level in (0, 1, 2, 3)
+            assert st.hardware_id == "iha_wheel_loader"
+    assert set(names) == {n.lstrip("/") for n in NODE_NAMES}, dict(names)
+
+
+def test_rosout_has_each_nodes_start_line(session):
+    logs = [m for _, m in decoded(session, "/rosout")]
+    assert {m.name for m in logs if m.level == 20 and "up on domain" in m.msg} == {n.lstrip("/") for n in NODE_NAMES}
+    assert all(m.level in (10, 20, 30, 40, 50) for m in logs)
+
+
+# ---------------------------------------------------------------- ros2 node list
+
+
+def test_ros2_node_list_finds_the_four_nodes(session):
+    """`ros2 node list` reads ros_discovery_info (rmw_dds_common ParticipantEntitiesInfo):
+    the last message of each participant while the set ran."""
+    latest = {}
+    for msg, src in session.discovery:
+        if src < session.phase_ends_ns[-1]:
+            latest[bytes(msg.gid.data)] = msg
+    listed = set()
+    for msg in latest.values():
+        assert len(msg.gid.data) == 16  # Jazzy's Gid
+        for n in msg.node_entities_info_seq:
+            listed.add(("" if n.node_namespace == "/" else n.node_namespace) + "/" + n.node_name)
+            assert n.writer_gid_seq, f"{n.node_name} lists no writers"
+    print("ros2 node list:", sorted(listed))
+    assert NODE_NAMES <= listed
+
+
+# ---------------------------------------------------------------- ros2 bag record -a
+
+
+@pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
+def test_ros2_bag_record_reads_back(session, storage):
+    path = session.bags[storage]
+    meta = YAML(typ="safe").load((path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["storage_identifier"] == storage and meta["version"] == 9
+    with Reader(path) as reader:
+        counts = defaultdict(int)
+        first_last = {}
+        for conn, t_ns, raw in reader.messages():
+            msg = TS.deserialize_cdr(raw, conn.msgtype)
+            counts[conn.topic] += 1
+            if conn.topic in PERIODIC:
+                first_last.setdefault(conn.topic, []).append((t_ns, PERIODIC[conn.topic](msg)))
+        for c in reader.connections:
+            assert c.msgcount == len(session.topics[c.topic].samples), c.topic
+            assert c.ext.serialization_format == "cdr"
+    for topic, r in session.topics.items():
+        assert counts[topic] == len(r.samples), topic
+    for topic, series in first_last.items():
+        series.sort()
+        stamps = sorted(s for _, s in series)
+        n_expected = round((stamps[-1] - stamps[0]) / PERIOD_S) + 1
+        assert len(stamps) == n_expected, f"{topic}: {len(stamps)} of {n_expected} between first and last"
+        wall = (series[-1][0] - series[0][0]) * 1e-9
+        rate = (len(series) - 1) / wall
+        assert abs(rate - 1 / PERIOD_S) < 5.0, f"{topic}: {rate:.1f} Hz"
+    # Once a second per node, and what was published on /cmd_vel.
+    assert counts["/cmd_vel"] >= 0.9 * len([c for c in session.cmd if c[2] == "reliable"])
+
+
+# ---------------------------------------------------------------- QoS matrix
+
+
+def expected_matrix(session, topic):
+    ds = session.offered[topic]
+    w_rel = all(d.reliable for d in ds)
+    w_tl = all(d.transient_local for d in ds)
+    return {(rel, tl): (w_rel or not rel) and (w_tl or not tl) for rel, tl in MATRIX}
+
+
+def test_qos_matrix_follows_the_offered_qos_and_is_the_readmes(session):
+    rows = []
+    for topic, got in session.matrix.items():
+        exp = expected_matrix(session, topic)
+        for combo, n in got.items():
+            assert (n > 0) == exp[combo], f"{topic} reader {combo}: {n} samples"
+        hist = {k[1:]: v for k, v in session.late_history.items() if k[0] == topic}
+        rows.append(matrix_row(topic, got, hist))
+    table = MATRIX_HEADER + "\n".join(rows) + "\n"
+    (harness.ROOT / "target" / "interop" / "qos_matrix.md").write_text(table)
+    readme = (harness.ROOT / "README.md").read_text()
+    assert table in readme, "README's QoS matrix differs from the measured one:\n" + table
+
+
+MATRIX_HEADER = (
+    "| topic | reliable, volatile | reliable, transient-local | best-effort, volatile | best-effort, transient-local |\n"
+    "| --- | --- | --- | --- | --- |\n"
+)
+
+
+def matrix_row(topic, got, hist):
+    cells = []
+    for combo in MATRIX:
+        if got[combo] == 0:
+            cells.append("no match")
+        elif combo in hist:
+            cells.append("data + last sample on joining" if hist[combo] else "data (no history)")
+        else:
+            cells.append("data")
+    return f"| `{topic}` | " + " | ".join(cells) + " |"
+
+
+def test_latched_topics_give_late_joiners_the_last_sample(session):
+    for topic in ("/terrain_ahead", "/rosout"):
+        assert session.late_history[(topic, True, True)] >= 1, topic
+        assert session.late_history[(topic, True, False)] == 0, topic
