@@ -110,3 +110,21 @@ fn inconsistent_values_are_refused() {
         "{e}"
     );
 }
+
+#[test]
+fn an_overlay_overrides_its_keys_and_its_bad_values_name_the_overlay() {
+    let mut f = ParamFile::parse(&shipped(), "base.yaml").expect("parses");
+    let over = "power_optimizer:\n  ros__parameters:\n    stroke_max: 0.7\n";
+    f.overlay(ParamFile::parse(over, "over.yaml").expect("parses"));
+    let c = MachineConfig::from_file(&f).expect("valid");
+    assert_eq!(c.optimizer.params.stroke_max, 0.7);
+    // Keys the overlay does not name keep the base value.
+    assert_eq!(c.cruise.params.regions.len(), 3);
+
+    let mut f = ParamFile::parse(&shipped(), "base.yaml").expect("parses");
+    let bad = "power_optimizer:\n  ros__parameters:\n    stroke_max: 1.7\n";
+    f.overlay(ParamFile::parse(bad, "over.yaml").expect("parses"));
+    let e = MachineConfig::from_file(&f).unwrap_err();
+    assert_eq!(e.key, "stroke_max");
+    assert_eq!((e.file.as_str(), e.line), ("over.yaml", Some(3)));
+}

@@ -146,3 +146,41 @@ fn anti_windup_keeps_the_ramp_exit_overshoot_below_5_percent() {
     );
     let _ = mps_to_kmh(0.0);
 }
+
+/// Steady peak-to-peak pressure of `appendix_c` with the `overlays` of config/appendix_c/.
+fn appendix_c_ripple_bar(overlays: &[&str]) -> f64 {
+    let root = crate::util::root();
+    let files: Vec<_> = overlays
+        .iter()
+        .map(|o| root.join(format!("config/appendix_c/{o}.yaml")))
+        .collect();
+    let c = wl_params::MachineConfig::load_with(&root.join("config/iha_machine.yaml"), &files)
+        .expect("overlays load");
+    let scn = scenario("appendix_c");
+    let s = summarize(
+        &scn,
+        &run_with(&scn, &c, Mode::Feedback),
+        "feedback",
+        "elaborated",
+    );
+    s.phases[0].steady_dp_ripple_bar
+}
+
+/// Appendix C: the efficiency path (pressure up → assumed efficiency down →
+/// stroke up → flow up → pressure up) is a positive pressure feedback. With
+/// the inverse model linearised on Table 2's 60 % column it oscillates
+/// unfiltered at 4°, 5 km/h (measured ≈100 bar peak-to-peak at 0.9 Hz); the
+/// thesis's G1/G2 filters make it steady (≈0.1 bar). 50 bar / 2 bar leave a
+/// factor 2 and 20 either way; the shipped slope is steady without filters.
+#[test]
+fn appendix_c_unfiltered_pressure_loop_oscillates_and_the_filters_remove_it() {
+    let unfiltered = appendix_c_ripple_bar(&["steep_efficiency", "no_filters"]);
+    let filtered = appendix_c_ripple_bar(&["steep_efficiency"]);
+    let shipped_unfiltered = appendix_c_ripple_bar(&["no_filters"]);
+    assert!(unfiltered > 50.0, "unfiltered ripple {unfiltered} bar");
+    assert!(filtered < 2.0, "filtered ripple {filtered} bar");
+    assert!(
+        shipped_unfiltered < 2.0,
+        "shipped slope, unfiltered: {shipped_unfiltered} bar"
+    );
+}

@@ -17,6 +17,10 @@ pub struct Args {
     /// ROS 2 parameter file with the machine and every node's settings.
     #[arg(long, default_value = "config/iha_machine.yaml")]
     pub params: PathBuf,
+    /// Further parameter files whose values override `--params` (repeatable;
+    /// later wins), e.g. the variants in config/appendix_c/.
+    #[arg(long)]
+    pub overlay: Vec<PathBuf>,
     /// Vehicle model, overriding the scenario and the parameter file.
     #[arg(long, value_parser = ["simplified", "elaborated"])]
     pub model: Option<String>,
@@ -48,10 +52,21 @@ pub fn setup(
     model: Option<&str>,
     mode: Option<&str>,
 ) -> Result<Setup> {
+    setup_with(scenario, params, &[], model, mode)
+}
+
+/// [`setup`] with parameter overlays on top of `params`.
+pub fn setup_with(
+    scenario: &Path,
+    params: &Path,
+    overlays: &[PathBuf],
+    model: Option<&str>,
+    mode: Option<&str>,
+) -> Result<Setup> {
     let text = fs::read_to_string(scenario)
         .with_context(|| format!("cannot read scenario {}", scenario.display()))?;
     let scenario_v = Scenario::parse(&text, &scenario.display().to_string())?;
-    let mut config = MachineConfig::load(params)?;
+    let mut config = MachineConfig::load_with(params, overlays)?;
     let model = match model {
         Some("simplified") => Some(VehicleModel::Simplified),
         Some(_) => Some(VehicleModel::Elaborated),
@@ -117,9 +132,10 @@ pub fn write_outputs(s: &Setup, trace: &Trace, summary: &Summary, out: &Path) ->
 
 /// `wheel-loader simulate`.
 pub fn run(a: &Args) -> Result<()> {
-    let s = setup(
+    let s = setup_with(
         &a.scenario,
         &a.params,
+        &a.overlay,
         a.model.as_deref(),
         a.mode.as_deref(),
     )?;

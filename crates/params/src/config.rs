@@ -37,6 +37,16 @@ impl MachineConfig {
         Self::from_file(&ParamFile::load(path)?)
     }
 
+    /// Loads `base` with `overlays` on top (later files win, as several
+    /// `--params-file` do in rcl).
+    pub fn load_with(base: &Path, overlays: &[std::path::PathBuf]) -> Result<Self, ParamError> {
+        let mut f = ParamFile::load(base)?;
+        for o in overlays {
+            f.overlay(ParamFile::load(o)?);
+        }
+        Self::from_file(&f)
+    }
+
     /// Reads every node from a parsed file; unknown keys and sections that
     /// match no node are errors.
     pub fn from_file(f: &ParamFile) -> Result<Self, ParamError> {

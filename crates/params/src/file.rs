@@ -160,6 +160,13 @@ impl ParamFile {
         })
     }
 
+    /// Appends `other`'s sections: its values override this file's for the
+    /// same node pattern, as a later `--params-file` does in rcl.
+    pub fn overlay(&mut self, other: ParamFile) {
+        self.path = format!("{} + {}", self.path, other.path);
+        self.sections.extend(other.sections);
+    }
+
     /// Parameters for the node `fq_name` (e.g. `/plant_sim`, `/fleet/plant_sim`):
     /// every matching section, later and more specific ones overriding, as rcl does.
     pub fn for_node(&self, fq_name: &str) -> BTreeMap<String, Entry> {

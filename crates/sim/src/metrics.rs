@@ -28,6 +28,9 @@ pub struct Phase {
     pub steady_engine_rpm: f64,
     /// Mean differential pressure in the steady window.
     pub steady_dp_bar: f64,
+    /// Peak-to-peak differential pressure in the steady window: the
+    /// amplitude of a pressure oscillation (Appendix C), ~0 when steady.
+    pub steady_dp_ripple_bar: f64,
     /// Mean |setpoint − speed| in the steady window.
     pub mean_abs_error_kmh: f64,
     /// Largest |setpoint − speed| in the steady window.
@@ -174,6 +177,15 @@ pub fn summarize(scn: &Scenario, trace: &Trace, mode: &str, model: &str) -> Summ
             steady_speed_kmh: mps_to_kmh(mean(win.iter().map(|s| s.state.speed_mps))),
             steady_engine_rpm: rad_s_to_rpm(mean(win.iter().map(|s| s.state.engine_speed_rad_s))),
             steady_dp_bar: pa_to_bar(mean(win.iter().map(|s| s.state.dp_pa()))),
+            steady_dp_ripple_bar: pa_to_bar(
+                win.iter()
+                    .map(|s| s.state.dp_pa())
+                    .fold(f64::NEG_INFINITY, f64::max)
+                    - win
+                        .iter()
+                        .map(|s| s.state.dp_pa())
+                        .fold(f64::INFINITY, f64::min),
+            ),
             mean_abs_error_kmh: mean(win.iter().map(|s| err_kmh(s))),
             max_abs_error_kmh: win.iter().map(|s| err_kmh(s)).fold(0.0, f64::max),
         });
