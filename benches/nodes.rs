@@ -11,7 +11,12 @@
 //! Targets: p99 < 1 ms; each node < 3 % of a core and < 30 MB RSS.
 //!
 //! Run it inside a private network namespace:
-//! `scripts/in-netns cargo bench --bench nodes [-- --cycles N]`.
+//! `scripts/in-netns cargo bench --bench nodes [-- --cycles N] [--realtime PRIO]`.
+//!
+//! `--realtime PRIO` starts every node under `chrt -f PRIO` (SCHED_FIFO, as
+//! ROS 2's real-time guidance does for control loops; needs root or
+//! CAP_SYS_NICE): on a machine shared with other work the tail latency is
+//! then the node set's own, not the scheduler's.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -47,6 +52,7 @@ fn quantile(sorted: &[u64], q: f64) -> u64 {
 
 fn main() -> anyhow::Result<()> {
     let mut cycles: u64 = 10_000;
+    let mut realtime: Option<u8> = None;
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
         if a == "--cycles" {
@@ -54,6 +60,13 @@ fn main() -> anyhow::Result<()> {
                 .next()
                 .and_then(|v| v.parse().ok())
                 .ok_or_else(|| anyhow::anyhow!("--cycles needs a number"))?;
+        } else if a == "--realtime" {
+            realtime = Some(
+                it.next()
+                    .and_then(|v| v.parse().ok())
+                    .filter(|p| (1..=99).contains(p))
+                    .ok_or_else(|| anyhow::anyhow!("--realtime needs a priority 1-99"))?,
+            );
         }
     }
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
@@ -66,7 +79,14 @@ fn main() -> anyhow::Result<()> {
         std::env::temp_dir().join(format!("wl-bench-latency-{}.txt", std::process::id()));
     let mut procs: Vec<(&str, Child)> = Vec::new();
     for n in nodes::ALL {
-        let mut c = Command::new(bin_dir.join(n));
+        let mut c = match realtime {
+            Some(prio) => {
+                let mut c = Command::new("chrt");
+                c.arg("-f").arg(prio.to_string()).arg(bin_dir.join(n));
+                c
+            }
+            None => Command::new(bin_dir.join(n)),
+        };
         c.current_dir(&root)
             .env("ROS_DOMAIN_ID", domain.to_string())
             .env("ROS_DISTRO", "jazzy")
@@ -161,8 +181,9 @@ fn main() -> anyhow::Result<()> {
         quantile(&lat, 1.0),
     );
     println!(
-        "latency state -> stroke command over {} cycles: p50 {p50} us, p99 {p99} us, max {max} us (target p99 < 1000 us: {})",
+        "latency state -> stroke command over {} cycles{}: p50 {p50} us, p99 {p99} us, max {max} us (target p99 < 1000 us: {})",
         lat.len(),
+        realtime.map_or(String::new(), |p| format!(" (SCHED_FIFO {p})")),
         if p99 < 1000 { "met" } else { "missed" }
     );
     println!("| node | CPU (% of a core) | RSS (MiB) | peak RSS (MiB) |");
