@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import os
+import shutil
 import signal
 import subprocess
 import time
@@ -144,7 +145,8 @@ MATRIX = [(True, False), (True, True), (False, False), (False, True)]  # (reliab
 
 
 def run_session(out: Path) -> Session:
-    out.mkdir(parents=True, exist_ok=True)
+    shutil.rmtree(out, ignore_errors=True)
+    out.mkdir(parents=True)
     s = Session()
     p = peer.Peer(DOMAIN)
     pubs = BuiltinDataReader(p.dp, BuiltinTopicDcpsPublication)
@@ -241,9 +243,6 @@ def write_bags(s: Session, out: Path) -> dict[str, Path]:
     bags = {}
     for plugin, name in ((StoragePlugin.MCAP, "mcap"), (StoragePlugin.SQLITE3, "sqlite3")):
         path = out / f"bag_{name}"
-        if path.exists():
-            import shutil
-            shutil.rmtree(path)
         with Writer(path, version=9, storage_plugin=plugin) as w:
             conns = {
                 topic: w.add_connection(topic, r.ros_type, typestore=peer.TS,

@@ -111,7 +111,8 @@ def test_joint_states_names_and_lengths_agree(session):
     for _, m in js:
         assert list(m.name) == JOINTS
         assert len(m.position) == len(m.velocity) == len(m.effort) == len(JOINTS)
-        assert round(stamp_s(m.header), 6) in odom_stamps
+        if stamp_s(m.header) >= min(odom_stamps):
+            assert round(stamp_s(m.header), 6) in odom_stamps
     # Moving forward: the four wheel motors turn forward, the engine runs.
     _, last = js[-1]
     assert all(v > 0 for v in last.velocity[:4])
@@ -135,13 +136,18 @@ def test_odometry_position_grows_with_speed_times_time(session):
 
 def test_imu_is_a_unit_quaternion_whose_pitch_is_the_terrain_slope(session):
     """REP 103 (x forward, z up): a nose-up grade is a negative rotation about y."""
-    dist = odom_distance(decoded(session, "/odom"))
+    odoms = decoded(session, "/odom")
+    # Distance counts from the first recorded /odom: the machine must still be standing there.
+    assert abs(odoms[0][1].twist.twist.linear.x) < 0.01
+    dist = odom_distance(odoms)
     segs = terrain()
     half_wheelbase = 1.0  # config: cog_to_front/rear_axle_m (both axles on one grade beyond it)
     seen = set()
     for _, m in decoded(session, "/imu"):
         q = m.orientation
         assert abs(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z - 1.0) < 1e-9
+        if round(stamp_s(m.header), 6) not in dist:  # before the recorder subscribed to /odom
+            continue
         s = dist[round(stamp_s(m.header), 6)]
         for a, b, slope in segs:
             if a + half_wheelbase + 0.2 <= s <= b - half_wheelbase - 0.2 or (a == 0 and s <= b - 1.2):
@@ -171,6 +177,8 @@ def test_commands_answer_states(session):
     js = {round(stamp_s(m.header), 6) for _, m in decoded(session, "/joint_states")}
     for topic in ("/power_optimizer/command", "/cruise_controller/command"):
         for _, m in decoded(session, topic):
+            if stamp_s(m.header) < min(js):  # before the recorder subscribed to /joint_states
+                continue
             assert round(stamp_s(m.header), 6) in js, topic
             i = list(m.name).index("pump_swash")
             assert 0.0 <= m.position[i] <= 1.0
@@ -291,3 +299,101 @@ def test_latched_topics_give_late_joiners_the_last_sample(session):
     for topic in ("/terrain_ahead", "/rosout"):
         assert session.late_history[(topic, True, True)] >= 1, topic
         assert session.late_history[(topic, True, False)] == 0, topic
+
+
+# ---------------------------------------------------------------- wheel-loader record
+
+
+def wl_bag(session):
+    assert session.record_rc == 0, session.record_log
+    return session.record_dir
+
+
+def test_wheel_loader_record_writes_a_rosbag2_that_rosbags_reads(session):
+    path = wl_bag(session)
+    meta = YAML(typ="safe").load((path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["version"] == 9 and meta["storage_identifier"] == "mcap" and meta["ros_distro"] == "jazzy"
+    table = harness.topic_table()
+    listed = {t["topic_metadata"]["name"]: t for t in meta["topics_with_message_count"]}
+    assert set(listed) == set(table)
+    for name, t in listed.items():
+        tm = t["topic_metadata"]
+        assert tm["type"] == table[name] and tm["serialization_format"] == "cdr"
+        assert tm["type_description_hash"] == TS.hash_rihs01(tm["type"]), name
+        assert tm["offered_qos_profiles"][0]["reliability"] == "reliable"
+    counts = defaultdict(int)
+    series = defaultdict(list)
+    peer_bytes = {topic: {rec.data for rec in r.samples} for topic, r in session.topics.items()}
+    with Reader(path) as reader:
+        for c in reader.connections:
+            full, _ = TS.generate_msgdef(c.msgtype, ros_version=2)
+            assert c.msgdef.data == full, f"{c.topic}: schema differs from the standard definition"
+            assert c.msgdef.format.name == "MSG"  # schema encoding ros2msg
+        for conn, t_ns, raw in reader.messages():
+            msg = TS.deserialize_cdr(raw, conn.msgtype)
+            counts[conn.topic] += 1
+            if conn.topic in PERIODIC:
+                series[conn.topic].append((t_ns, PERIODIC[conn.topic](msg)))
+                # The same bytes the stock peer received off the wire.
+                assert raw in peer_bytes[conn.topic], conn.topic
+    for name, t in listed.items():
+        assert t["message_count"] == counts[name], name
+    assert meta["message_count"] == sum(counts.values())
+    for topic, s in series.items():
+        stamps = sorted(x for _, x in s)
+        assert len(stamps) == round((stamps[-1] - stamps[0]) / PERIOD_S) + 1, f"{topic}: gaps"
+        wall = (s[-1][0] - s[0][0]) * 1e-9
+        assert abs((len(s) - 1) / wall - 1 / PERIOD_S) < 5.0, topic
+        assert len(s) >= 0.9 * harness.RECORD_S / PERIOD_S, f"{topic}: {len(s)} in {harness.RECORD_S} s"
+    print("wheel-loader record:", dict(counts))
+
+
+# ---------------------------------------------------------------- wheel-loader bag-plot
+
+
+def bag_plot(bag, out):
+    import subprocess
+
+    r = subprocess.run([str(harness.BIN / "wheel-loader"), "bag-plot", str(bag), "--out", str(out),
+                        "--scenario", str(harness.SCENARIO)], cwd=harness.ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return r.stderr
+
+
+@pytest.mark.parametrize("which", ["mcap", "sqlite3", "wheel-loader record"])
+def test_bag_plot_draws_the_run_from_a_bag(session, which):
+    bag = wl_bag(session) if which == "wheel-loader record" else session.bags[which]
+    out = harness.ROOT / "target" / "interop" / f"plots_{which.replace(' ', '_')}"
+    print(bag_plot(bag, out))
+    for f in ("overview.svg", "speed.svg", "pressure.svg", "stroke.svg", "engine.svg", "wheels.svg"):
+        assert (out / "plots" / f).stat().st_size > 1000, f
+    # trace.csv holds exactly the bag's plant samples: compare the speed column.
+    with Reader(bag) as reader:
+        samples = sorted(
+            (float(m.data[0]), float(m.data[12]))  # t_s, speed_mps (wl_sim::record::sample_fields)
+            for conn, _, raw in reader.messages()
+            if conn.topic == "/plant_sim/sample"
+            for m in [TS.deserialize_cdr(raw, conn.msgtype)]
+        )
+    lines = (out / "trace.csv").read_text().splitlines()
+    head = lines[0].split(",")
+    t_col, v_col = head.index("t_s"), head.index("speed_mps")
+    rows = [(float(r.split(",")[t_col]), float(r.split(",")[v_col])) for r in lines[1:]]
+    assert len(rows) == len(samples)
+    assert all(abs(a[0] - b[0]) < 1e-9 and abs(a[1] - b[1]) < 1e-9 for a, b in zip(rows, samples))
+
+
+# ---------------------------------------------------------------- msgs/definitions
+
+
+def test_stored_definitions_and_hashes_are_the_standard_ones():
+    """msgs/definitions (the recorder's schemas and type hashes) against the Jazzy type store."""
+    here = harness.ROOT / "msgs" / "definitions"
+    hashes = dict(line.split() for line in (here / "rihs01.txt").read_text().splitlines())
+    msgs = sorted(here.rglob("*.msg"))
+    assert len(msgs) == len(hashes) >= 20
+    for f in msgs:
+        ty = str(f.relative_to(here).with_suffix(""))
+        full, _ = TS.generate_msgdef(ty, ros_version=2)
+        assert f.read_text() == full.split("=" * 80 + "\n")[0], ty
+        assert hashes[ty] == TS.hash_rihs01(ty), ty

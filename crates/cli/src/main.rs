@@ -5,9 +5,12 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 mod analyze;
+mod bag;
+mod bag_plot;
 mod compare;
 mod launch;
 mod plots;
+mod record;
 mod simulate;
 
 /// Simulation and cruise control of a hydrostatic wheel-loader drive.
@@ -28,6 +31,10 @@ enum Cmd {
     Compare(compare::Args),
     /// Start the four ROS 2 nodes (plant_sim, terrain_pitch, power_optimizer, cruise_controller) over DDS; with a scenario, drive and record it.
     Launch(launch::Args),
+    /// Record the node set's topics to a rosbag2 bag (MCAP storage), like `ros2 bag record`, without a ROS install.
+    Record(record::Args),
+    /// Draw simulate's plots from a rosbag2 bag of the node set (MCAP or sqlite3 storage).
+    BagPlot(bag_plot::Args),
 }
 
 fn main() -> ExitCode {
@@ -37,6 +44,8 @@ fn main() -> ExitCode {
         Cmd::Analyze(a) => analyze::run(&a),
         Cmd::Compare(a) => compare::run(&a),
         Cmd::Launch(a) => launch::run(&a),
+        Cmd::Record(a) => record::run(&a),
+        Cmd::BagPlot(a) => bag_plot::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
