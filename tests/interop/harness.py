@@ -137,6 +137,8 @@ class Session:
     record_dir: Path | None = None
     record_rc: int | None = None
     record_log: str = ""
+    # `wheel-loader record` without --duration, stopped by SIGINT / killed by SIGKILL.
+    stopped: dict[str, tuple[Path, int]] = field(default_factory=dict)
     node_codes: list[int] = field(default_factory=list)
     start_ns: int = 0
 
@@ -163,6 +165,7 @@ def run_session(out: Path) -> Session:
     s.start_ns = now_ns()
     recorder = None
     record_started = False
+    stoppable: dict[str, subprocess.Popen] = {}
     try:
         writer = None
         late = {}
@@ -180,7 +183,7 @@ def run_session(out: Path) -> Session:
                     raise RuntimeError("a node died; see " + ", ".join(str(x) for x in nodes.logs.values()))
                 tnow = time.monotonic()
                 if tnow >= next_pub:
-                    writer.write(msg)
+                    peer.write_raw(writer, msg)
                     s.cmd.append((now_ns(), speed, kind))
                     next_pub += 1.0 / CMD_RATE_HZ
                 discovered_writers(pubs, s.offered)
@@ -199,6 +202,12 @@ def run_session(out: Path) -> Session:
                     recorder = start_record(out / "wl_record")
                     s.record_dir = out / "wl_record"
                     record_started = True
+                    stoppable = {sig: start_record(out / f"wl_record_{sig}", None) for sig in ("SIGINT", "SIGKILL")}
+                if stoppable and tnow - t0 > 7.5:
+                    for sig, proc in stoppable.items():
+                        proc.send_signal(getattr(signal, sig))
+                        s.stopped[sig] = (out / f"wl_record_{sig}", proc.wait(timeout=10))
+                    stoppable = {}
                 if not late and tnow - t0 > 6.0:
                     # Latched topics: does a reader that joins late get the last sample?
                     late_ns = now_ns()
@@ -217,6 +226,9 @@ def run_session(out: Path) -> Session:
                 recorder.send_signal(signal.SIGINT)
                 s.record_rc = recorder.wait(timeout=10)
             s.record_log = (out / "wl_record.log").read_text()
+        for proc in stoppable.values():
+            proc.kill()
+            proc.wait()
         s.node_codes = nodes.stop()
         # The nodes' last words (/rosout, /diagnostics) and the final samples.
         for _ in range(50):
@@ -230,11 +242,12 @@ def run_session(out: Path) -> Session:
     return s
 
 
-def start_record(out: Path) -> subprocess.Popen:
+def start_record(out: Path, duration: float | None = RECORD_S) -> subprocess.Popen:
     exe = BIN / "wheel-loader"
     env = dict(os.environ, ROS_DISTRO="jazzy", ROS_DOMAIN_ID=str(DOMAIN))
-    log = out.with_name("wl_record.log").open("w")
-    return subprocess.Popen([str(exe), "record", "--out", str(out), "--duration", str(RECORD_S)],
+    log = out.with_name(out.name + ".log").open("w")
+    extra = ["--duration", str(duration)] if duration else []
+    return subprocess.Popen([str(exe), "record", "--out", str(out)] + extra,
                             cwd=ROOT, env=env, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT)
 
 

@@ -162,26 +162,10 @@ class Peer:
     def reader(self, ros_name: str, ros_type: str, q: Qos, prefix: str = "rt") -> "RawReader":
         return RawReader(DataReader(self.dp, self.topic(prefix + ros_name, ros_type), q), ros_type)
 
-    def message(self, ros_type: str, **values):
-        """A typed sample built from plain values (nested dicts for nested messages)."""
-        return build(ros_type, values)
-
-
-def build(ros_type: str, values: dict):
-    cls = idl_class(ros_type)
-    _consts, fields = TS.fielddefs[ros_type]
-    kwargs = {}
-    for name, (kind, spec) in fields:
-        v = values.get(name)
-        if kind == Nodetype.NAME:
-            kwargs[name] = build(spec, v or {})
-        elif kind == Nodetype.SEQUENCE and spec[0][0] == Nodetype.NAME:
-            kwargs[name] = [build(spec[0][1], x) for x in (v or [])]
-        elif v is None:
-            kwargs[name] = _zero(kind, spec)
-        else:
-            kwargs[name] = v
-    return cls(**kwargs)
+    def message(self, ros_type: str, **values) -> bytes:
+        """A sample serialized with rosbags (XCDR1, little endian), from plain
+        values (nested dicts for nested messages), for write_raw."""
+        return TS.serialize_cdr(build_rosbags(ros_type, values), ros_type)
 
 
 def _zero(kind, spec):
@@ -191,7 +175,7 @@ def _zero(kind, spec):
     if kind == Nodetype.ARRAY:
         inner, n = spec
         if inner[0] == Nodetype.NAME:
-            return [build(inner[1], {}) for _ in range(n)]
+            return [build_rosbags(inner[1], {}) for _ in range(n)]
         return [_zero(*inner) for _ in range(n)]
     return []
 
@@ -245,3 +229,93 @@ class Endpoint:
     transient_local: bool
     participant: str
     key: str = field(default="")
+
+
+def write_raw(writer: DataWriter, data: bytes) -> None:
+    """Publish already-serialized CDR (with its encapsulation header), as `ros2 bag play` does."""
+    from cyclonedds._clayer import ddspy_write
+
+    data = bytes(data)
+    ret = ddspy_write(writer._ref, data.ljust((len(data) + 3) & ~3, b"\0"))
+    if ret is not None and ret < 0:
+        raise RuntimeError(f"write failed: {ret}")
+
+
+_wire: dict[str, type] = {}
+
+
+def _service_wire_class(ros_type: str) -> type[IdlStruct]:
+    """rmw_cyclonedds_cpp's request/reply on the wire: the 16-byte request header
+    (client guid, sequence number) in the payload, then the message's fields."""
+    if ros_type not in _wire:
+        _consts, fields = TS.fielddefs[ros_type]
+        members = {"client_guid": t.uint64, "sequence_number": t.int64}
+        members.update({name: _field_type(node) for name, node in fields})
+        _wire[ros_type] = make_idl_struct(
+            ros_type.replace("/", "_") + "_wire", dds_type_name(ros_type), members
+        )
+    return _wire[ros_type]
+
+
+class ServiceClient:
+    """A service client as rmw_cyclonedds_cpp makes one (`ros2 param` under
+    RMW_IMPLEMENTATION=rmw_cyclonedds_cpp): topics rq/<service>Request and
+    rr/<service>Reply, QoS reliable/volatile/keep last 10 (rmw's services
+    default), replies matched by the client guid and sequence number."""
+
+    def __init__(self, p: Peer, service: str, srv_type: str, guid: int = 0x0123456789ABCDEF):
+        self.srv_type = srv_type
+        q = qos(True, False, depth=10)
+        req_t, rep_t = srv_type + "_Request", srv_type + "_Response"
+        self.req_topic = Topic(p.dp, f"rq{service}Request", _service_wire_class(req_t))
+        self.rep_topic = Topic(p.dp, f"rr{service}Reply", _service_wire_class(rep_t))
+        self.writer = DataWriter(p.dp, self.req_topic, q)
+        self.reader = RawReader(DataReader(p.dp, self.rep_topic, q), rep_t)
+        self.guid = guid
+        self.seq = 0
+
+    def ready(self) -> bool:
+        return (self.writer.get_publication_matched_status().current_count > 0
+                and self.reader.matched() > 0)
+
+    def call(self, timeout_s: float = 5.0, **request):
+        import struct
+        import time
+
+        self.seq += 1
+        body = TS.serialize_cdr(build_rosbags(self.srv_type + "_Request", request), self.srv_type + "_Request")
+        data = body[:4] + struct.pack("<Qq", self.guid, self.seq) + body[4:]
+        write_raw(self.writer, data)
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            self.reader.poll(time.time_ns())
+            for s in self.reader.samples:
+                guid, seq = struct.unpack_from("<Qq", s.data, 4)
+                if guid == self.guid and seq == self.seq:
+                    return TS.deserialize_cdr(s.data[:4] + s.data[20:], self.srv_type + "_Response")
+            time.sleep(0.01)
+        raise TimeoutError(f"no reply from {self.req_topic.name} within {timeout_s} s")
+
+
+def build_rosbags(ros_type: str, values: dict):
+    """A rosbags message object from plain values (nested dicts / lists of dicts)."""
+    cls = TS.types[ros_type]
+    _consts, fields = TS.fielddefs[ros_type]
+    kwargs = {}
+    import numpy as np
+
+    for name, (kind, spec) in fields:
+        v = values.get(name)
+        if kind == Nodetype.NAME:
+            kwargs[name] = build_rosbags(spec, v or {})
+        elif kind == Nodetype.SEQUENCE and spec[0][0] == Nodetype.NAME:
+            kwargs[name] = [build_rosbags(spec[0][1], x) for x in (v or [])]
+        elif kind in (Nodetype.SEQUENCE, Nodetype.ARRAY) and spec[0][0] == Nodetype.BASE and spec[0][1][0] != "string":
+            dtype = {"float64": np.float64, "float32": np.float32, "bool": np.bool_, "int64": np.int64,
+                     "uint8": np.uint8, "byte": np.uint8, "char": np.uint8}.get(spec[0][1][0], np.int64)
+            kwargs[name] = np.array(v if v is not None else _zero(kind, spec), dtype=dtype)
+        elif v is None:
+            kwargs[name] = _zero(kind, spec)
+        else:
+            kwargs[name] = v
+    return cls(**kwargs)

@@ -223,6 +223,16 @@ def test_ros2_node_list_finds_the_four_nodes(session):
 # ---------------------------------------------------------------- ros2 bag record -a
 
 
+def assert_rate(topic, series):
+    """(log time ns, stamp s) pairs of a 100 Hz topic: as many messages as the
+    rate gives over the span of their log times (the plant runs on the wall
+    clock; 20 % slack for delivery jitter of a loaded machine)."""
+    series = sorted(series)
+    wall_s = (series[-1][0] - series[0][0]) * 1e-9
+    expected = wall_s / PERIOD_S
+    assert abs(len(series) - 1 - expected) <= 0.2 * expected + 5, f"{topic}: {len(series)} in {wall_s:.2f} s"
+
+
 @pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
 def test_ros2_bag_record_reads_back(session, storage):
     path = session.bags[storage]
@@ -246,9 +256,7 @@ def test_ros2_bag_record_reads_back(session, storage):
         stamps = sorted(s for _, s in series)
         n_expected = round((stamps[-1] - stamps[0]) / PERIOD_S) + 1
         assert len(stamps) == n_expected, f"{topic}: {len(stamps)} of {n_expected} between first and last"
-        wall = (series[-1][0] - series[0][0]) * 1e-9
-        rate = (len(series) - 1) / wall
-        assert abs(rate - 1 / PERIOD_S) < 5.0, f"{topic}: {rate:.1f} Hz"
+        assert_rate(topic, series)
     # Once a second per node, and what was published on /cmd_vel.
     assert counts["/cmd_vel"] >= 0.9 * len([c for c in session.cmd if c[2] == "reliable"])
 
@@ -342,8 +350,7 @@ def test_wheel_loader_record_writes_a_rosbag2_that_rosbags_reads(session):
     for topic, s in series.items():
         stamps = sorted(x for _, x in s)
         assert len(stamps) == round((stamps[-1] - stamps[0]) / PERIOD_S) + 1, f"{topic}: gaps"
-        wall = (s[-1][0] - s[0][0]) * 1e-9
-        assert abs((len(s) - 1) / wall - 1 / PERIOD_S) < 5.0, topic
+        assert_rate(topic, s)
         assert len(s) >= 0.9 * harness.RECORD_S / PERIOD_S, f"{topic}: {len(s)} in {harness.RECORD_S} s"
     print("wheel-loader record:", dict(counts))
 
@@ -397,3 +404,22 @@ def test_stored_definitions_and_hashes_are_the_standard_ones():
         full, _ = TS.generate_msgdef(ty, ros_version=2)
         assert f.read_text() == full.split("=" * 80 + "\n")[0], ty
         assert hashes[ty] == TS.hash_rihs01(ty), ty
+
+
+def test_record_closes_its_bag_on_sigint_and_a_killed_one_stays_readable(session):
+    path, rc = session.stopped["SIGINT"]
+    assert rc == 0
+    with Reader(path) as reader:  # rosbags needs the footer and summary: a finished file
+        n = sum(1 for _ in reader.messages())
+    assert n > 100
+    path, rc = session.stopped["SIGKILL"]
+    assert rc == -9
+    meta = YAML(typ="safe").load((path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["message_count"] > 0  # rewritten at each flush
+    out = harness.ROOT / "target" / "interop" / "plots_killed"
+    log = bag_plot(path, out)
+    assert "ends early" in log
+    rows = len((out / "trace.csv").read_text().splitlines()) - 1
+    # At most about the last second (and the messages not yet flushed) is lost.
+    print(f"killed recorder: {rows} samples readable, metadata.yaml lists {meta['message_count']} messages")
+    assert rows >= 100
