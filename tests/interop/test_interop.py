@@ -423,3 +423,46 @@ def test_record_closes_its_bag_on_sigint_and_a_killed_one_stays_readable(session
     # At most about the last second (and the messages not yet flushed) is lost.
     print(f"killed recorder: {rows} samples readable, metadata.yaml lists {meta['message_count']} messages")
     assert rows >= 100
+
+
+# ---------------------------------------------------------------- controller terms
+
+
+def machine_config():
+    return YAML(typ="safe").load((harness.ROOT / "config" / "iha_machine.yaml").read_text())
+
+
+def configured_kp():
+    """kp_per_mps of each gain region, in order (region index = position)."""
+    regions = machine_config()["cruise_controller"]["ros__parameters"]["regions"]
+    return [r["kp_per_mps"] for r in regions.values()]
+
+
+def kp_estimates(session, t_from_ns=0, t_to_ns=None):
+    """(region, p / (reference - speed)) per controller step, the speed being what the
+    controller measures: the mean wheel-motor speed of the /joint_states it answers
+    times the wheel radius."""
+    cfg = machine_config()
+    radius = cfg["/**"]["ros__parameters"]["machine"]["vehicle"]["wheel_radius_m"]
+    speed = {round(stamp_s(m.header), 6): sum(m.velocity[:4]) / 4 * radius
+             for _, m in decoded(session, "/joint_states")}
+    out = []
+    for t_ns, m in decoded(session, "/cruise_controller/terms"):
+        if t_ns < t_from_ns or (t_to_ns is not None and t_ns >= t_to_ns):
+            continue
+        stamp, ref, _ol, p = (float(x) for x in m.data[:4])
+        region = int(m.data[7])
+        v = speed.get(round(stamp, 6))
+        if v is None or abs(ref - v) < 1e-3 or region < 0:
+            continue
+        out.append((region, p / (ref - v)))
+    return out
+
+
+def test_controller_p_term_is_the_configured_gain_times_the_error(session):
+    kp = configured_kp()
+    est = kp_estimates(session)
+    assert len(est) > 200
+    for region, k in est:
+        assert abs(k - kp[region]) <= 1e-9 * kp[region] + 1e-9, f"region {region}: {k} vs {kp[region]}"
+    assert {r for r, _ in est} >= {0, 1}  # 1.5 m/s is the low band, 2.5 m/s the intermediate
