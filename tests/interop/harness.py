@@ -33,7 +33,11 @@ SCENARIO = ROOT / "tests" / "interop" / "slope.yaml"
 DOMAIN = int(os.environ.get("ROS_DOMAIN_ID", "0"))
 
 # Driving phases: (seconds, speed m/s, publisher QoS as `ros2 topic pub --qos-reliability`).
-PHASES = [(14.0, 2.5, "reliable"), (12.0, 1.5, "best_effort")]
+PHASES = [(14.0, 2.5, "reliable"), (12.0, 1.5, "best_effort"), (5.0, 1.5, "best_effort")]
+# `ros2 param set /cruise_controller regions.low.kp_per_mps 1.5` one second into the last phase.
+PARAM_NODE = "/cruise_controller"
+PARAM_NAME = "regions.low.kp_per_mps"
+PARAM_VALUE = 1.5
 CMD_RATE_HZ = 10.0  # `ros2 topic pub --rate 10`
 RECORD_S = 8.0  # `wheel-loader record --duration`
 
@@ -139,6 +143,8 @@ class Session:
     record_log: str = ""
     # `wheel-loader record` without --duration, stopped by SIGINT / killed by SIGKILL.
     stopped: dict[str, tuple[Path, int]] = field(default_factory=dict)
+    # The parameter calls: get before, set, get after, and when the set was answered.
+    params: dict = field(default_factory=dict)
     node_codes: list[int] = field(default_factory=list)
     start_ns: int = 0
 
@@ -161,6 +167,8 @@ def run_session(out: Path) -> Session:
         for name, ty in table.items() if name != "/cmd_vel"
         for rel, tl in MATRIX
     }
+    get_client = peer.ServiceClient(p, PARAM_NODE + "/get_parameters", "rcl_interfaces/srv/GetParameters")
+    set_client = peer.ServiceClient(p, PARAM_NODE + "/set_parameters", "rcl_interfaces/srv/SetParameters")
     nodes = NodeSet(log_dir=out)
     s.start_ns = now_ns()
     recorder = None
@@ -215,6 +223,8 @@ def run_session(out: Path) -> Session:
                             for n in ("/terrain_ahead", "/rosout") for rel, tl in MATRIX}
                 for r in late.values():
                     r.poll(now_ns())
+                if phase == len(PHASES) - 1 and not s.params and end - time.monotonic() < dur - 1.0:
+                    s.params = call_parameters(get_client, set_client)
                 time.sleep(0.004)
             s.phase_ends_ns.append(now_ns())
         s.late_history = {k: sum(1 for x in r.samples if x.source_ns < late_ns) for k, r in late.items()}
@@ -240,6 +250,21 @@ def run_session(out: Path) -> Session:
     s.discovery = [(peer.TS.deserialize_cdr(x.data, info.ros_type), x.source_ns) for x in info.samples]
     s.bags = write_bags(s, out)
     return s
+
+
+def call_parameters(get_client: peer.ServiceClient, set_client: peer.ServiceClient) -> dict:
+    """`ros2 param get`, `ros2 param set`, `ros2 param get` over rmw_cyclonedds' service mapping."""
+    if not (get_client.ready() and set_client.ready()):
+        return {"missing": f"no {PARAM_NODE} get_parameters/set_parameters service (Cyclone mapping) matched"}
+    try:
+        before = get_client.call(names=[PARAM_NAME])
+    except TimeoutError as e:
+        return {"missing": f"{e}: the server does not answer rmw_cyclonedds' service mapping"}
+    sent_ns = now_ns()
+    result = set_client.call(parameters=[{"name": PARAM_NAME, "value": {"type": 3, "double_value": PARAM_VALUE}}])
+    answered_ns = now_ns()
+    after = get_client.call(names=[PARAM_NAME])
+    return {"before": before, "set": result, "after": after, "sent_ns": sent_ns, "answered_ns": answered_ns}
 
 
 def start_record(out: Path, duration: float | None = RECORD_S) -> subprocess.Popen:

@@ -283,7 +283,7 @@ class ServiceClient:
         import time
 
         self.seq += 1
-        body = TS.serialize_cdr(build_rosbags(self.srv_type + "_Request", request), self.srv_type + "_Request")
+        body = bytes(TS.serialize_cdr(build_rosbags(self.srv_type + "_Request", request), self.srv_type + "_Request"))
         data = body[:4] + struct.pack("<Qq", self.guid, self.seq) + body[4:]
         write_raw(self.writer, data)
         end = time.monotonic() + timeout_s
