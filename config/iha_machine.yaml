@@ -29,6 +29,20 @@
         droop: 0.04                    # assumed: 4 % speed droop at rated torque (typical 3-8 %)
         friction_torque_nm: 20.0       # assumed: friction, fan and charge pump drag
         stall_speed_rpm: 600.0         # assumed: below this the engine dies
+        bsfc:                          # assumed: brake-specific fuel consumption [g/kWh] over speed and brake torque (friction included);
+          # the usual shape of a turbocharged DI diesel map (J. B. Heywood, Internal Combustion Engine
+          # Fundamentals, McGraw-Hill 1988, ch. 15): best ~209 g/kWh at 1400-1600 rpm and 80 % load,
+          # rising toward high speed (friction) and steeply at light load (idle at 20 N·m: ~1.5 kg/h).
+          # Used for the fuel figures and power_optimizer.strategy: min_fuel; it does not act on the physics.
+          speed_rpm: [1000.0, 1200.0, 1400.0, 1600.0, 1800.0, 2000.0, 2200.0]
+          torque_nm: [20.0, 50.0, 100.0, 200.0, 300.0, 400.0, 480.0]
+          values_g_per_kwh: [720.0, 360.0, 265.0, 228.0, 218.0, 216.0, 220.0,
+                             740.0, 370.0, 268.0, 226.0, 214.0, 211.0, 214.0,
+                             770.0, 385.0, 272.0, 227.0, 213.0, 209.0, 212.0,
+                             800.0, 400.0, 279.0, 231.0, 215.0, 210.0, 213.0,
+                             840.0, 420.0, 289.0, 237.0, 220.0, 214.0, 217.0,
+                             890.0, 445.0, 302.0, 245.0, 227.0, 221.0, 224.0,
+                             950.0, 475.0, 318.0, 255.0, 236.0, 229.0, 232.0]
       pump:
         displacement_cc: 69.0          # derived: 25 km/h at full stroke and 2200 rpm (docs/model.md)
         swash_time_constant_s: 0.1     # assumed: servo-controlled swash plate (model.md: order 0.1 s)
@@ -125,6 +139,7 @@ power_optimizer:
     motor_volumetric_efficiency: 0.95  # assumed: constant inverse model (thesis); catalogue value
     pump_hydromechanical_efficiency: 0.92  # assumed: as machine.pump.hydromechanical_efficiency
     power_reserve: 0.85                # assumed: the pump may draw 85 % of the full-load power (torque) before rpm is raised (stroke is capped)
+    strategy: lowest_rpm               # lowest_rpm (thesis 5.3: rpm as low, stroke as high as possible) | min_fuel (least fuel rate on machine.engine.bsfc; docs/control.md)
     torque_limit: true                 # thesis Appendix C "minimizer": cap the stroke at the engine's torque reserve (the thesis removed it; with the filters it can stay)
     filters:
       enabled: true                    # thesis Appendix C; false feeds raw pressure to both paths (shows the oscillation)
@@ -148,6 +163,12 @@ cruise_controller:
     reference_max_jerk_mps3: 2.0       # assumed: operator comfort, the shaped reference reaches full acceleration in 0.5 s
     feed_forward: model_inverse        # model_inverse | region_constants
     region_hysteresis_rpm: 1.0         # assumed: keeps noise from chattering between gain sets
+    predictive:                        # mode predictive (beyond the thesis, its 5.3 proposal; docs/control.md)
+      horizon_s: 3.0                   # derived: engine spin-up 1000 -> 2200 rpm at 500 rpm/s (2.4 s) plus governor lag and margin
+      sample_s: 0.1                    # assumed: spacing of the engine plan's points along the horizon
+      stroke_lead_s: 0.1               # assumed: how far ahead the stroke feed-forward reads the pitch (swash lag 0.1 s and the pressure build-up); tuned on ramp_10deg
+      engine_margin_s: 0.5             # assumed: extra time the engine is given beyond its rate limit and lag
+      nominal_friction: 0.8            # assumed: surface friction the slip estimate uses (the scenarios' default surface)
     regions:                           # thesis Table 4; scheduling variable: wheel-motor speed
       low:
         motor_speed_min_rpm: 0.0

@@ -8,5 +8,6 @@ mod nodes;
 mod params;
 mod scenario_control;
 mod scenario_facts;
+mod scenario_predictive;
 mod util;
 mod world;

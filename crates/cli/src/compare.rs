@@ -20,7 +20,7 @@ pub struct Args {
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "open_loop,feedback,feedback_ff"
+        default_value = "open_loop,feedback,feedback_ff,predictive"
     )]
     pub modes: Vec<String>,
     /// ROS 2 parameter file.
@@ -57,8 +57,10 @@ pub struct Row {
     pub engine_rpm_min: f64,
     /// Time the stroke command sat at its limit.
     pub stroke_saturated_s: f64,
-    /// Energy delivered by the engine (fuel proxy).
+    /// Energy delivered by the engine.
     pub engine_energy_mj: f64,
+    /// Fuel burnt over the run (BSFC map).
+    pub fuel_g: f64,
     /// The engine stalled.
     pub engine_stalled: bool,
 }
@@ -75,23 +77,7 @@ fn row(mode: &str, s: &Summary, trace: &Trace) -> Row {
             .filter_map(|g| f(g))
             .reduce(if max { f64::max } else { f64::min })
     };
-    let on_grade = |x: &Sample| {
-        grades.iter().any(|g| {
-            g.entry_s.is_some_and(|a| x.state.t_s >= a) && g.exit_s.is_none_or(|b| x.state.t_s < b)
-        })
-    };
-    let dips: Vec<f64> = trace
-        .samples
-        .iter()
-        .filter(|x| on_grade(x))
-        .map(|x| mps_to_kmh(x.setpoint_mps - x.state.speed_mps))
-        .collect();
-    let errs: Vec<f64> = trace
-        .samples
-        .iter()
-        .filter(|x| on_grade(x))
-        .map(|x| mps_to_kmh((x.setpoint_mps - x.state.speed_mps).abs()))
-        .collect();
+    let on_grades = wl_sim::metrics::grade_metrics(s, trace);
     let all: Vec<f64> = trace
         .samples
         .iter()
@@ -99,9 +85,8 @@ fn row(mode: &str, s: &Summary, trace: &Trace) -> Row {
         .collect();
     Row {
         mode: mode.into(),
-        max_dip_on_grades_kmh: dips.iter().copied().reduce(f64::max),
-        mean_abs_error_on_grades_kmh: (!errs.is_empty())
-            .then(|| errs.iter().sum::<f64>() / errs.len() as f64),
+        max_dip_on_grades_kmh: on_grades.max_dip_kmh,
+        mean_abs_error_on_grades_kmh: on_grades.mean_abs_error_kmh,
         max_exit_overshoot_percent: fold(&|g| g.exit_overshoot_percent, true),
         traverse_s: grades.iter().map(|g| g.traverse_s).collect(),
         min_speed_on_grades_kmh: fold(&|g| g.min_speed_kmh, false),
@@ -110,6 +95,7 @@ fn row(mode: &str, s: &Summary, trace: &Trace) -> Row {
         engine_rpm_min: s.engine_rpm_min,
         stroke_saturated_s: s.stroke_saturated_s,
         engine_energy_mj: s.engine_energy_mj,
+        fuel_g: s.fuel_g,
         engine_stalled: s.engine_stalled,
     }
 }
@@ -121,12 +107,12 @@ fn cell(v: Option<f64>, digits: usize) -> String {
 /// The comparison as a markdown table.
 pub fn markdown(scenario: &str, rows: &[Row]) -> String {
     let mut s = format!(
-        "Scenario `{scenario}`\n\n| mode | max dip on grades [km/h] | mean \\|error\\| on grades [km/h] | exit overshoot [%] | traverse [s] | min speed on grades [km/h] | mean \\|error\\| [km/h] | peak Δp [bar] | min engine [rpm] | stroke saturated [s] | engine energy [MJ] | stalled |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n"
+        "Scenario `{scenario}`\n\n| mode | max dip on grades [km/h] | mean \\|error\\| on grades [km/h] | exit overshoot [%] | traverse [s] | min speed on grades [km/h] | mean \\|error\\| [km/h] | peak Δp [bar] | min engine [rpm] | stroke saturated [s] | engine energy [MJ] | fuel [g] | stalled |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n"
     );
     for r in rows {
         let trav: Vec<String> = r.traverse_s.iter().map(|t| cell(*t, 1)).collect();
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {:.3} | {:.0} | {:.0} | {:.1} | {:.3} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {:.3} | {:.0} | {:.0} | {:.1} | {:.3} | {:.1} | {} |\n",
             r.mode,
             cell(r.max_dip_on_grades_kmh, 2),
             cell(r.mean_abs_error_on_grades_kmh, 3),
@@ -142,6 +128,7 @@ pub fn markdown(scenario: &str, rows: &[Row]) -> String {
             r.engine_rpm_min,
             r.stroke_saturated_s,
             r.engine_energy_mj,
+            r.fuel_g,
             if r.engine_stalled { "yes" } else { "no" },
         ));
     }

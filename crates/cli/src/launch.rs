@@ -49,7 +49,7 @@ pub struct Args {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Drive mode of the controller when there is no scenario.
-    #[arg(long, default_value = "feedback_ff", value_parser = ["open_loop", "feedback", "feedback_ff"])]
+    #[arg(long, default_value = "feedback_ff", value_parser = ["open_loop", "feedback", "feedback_ff", "predictive"])]
     pub mode: String,
 }
 

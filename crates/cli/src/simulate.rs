@@ -25,7 +25,7 @@ pub struct Args {
     #[arg(long, value_parser = ["simplified", "elaborated"])]
     pub model: Option<String>,
     /// Drive mode, overriding the scenario.
-    #[arg(long, value_parser = ["fixed", "open_loop", "feedback", "feedback_ff"])]
+    #[arg(long, value_parser = ["fixed", "open_loop", "feedback", "feedback_ff", "predictive"])]
     pub mode: Option<String>,
     /// Output directory (created).
     #[arg(long)]

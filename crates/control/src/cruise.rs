@@ -82,6 +82,8 @@ pub struct CruiseParams {
     pub feed_forward: FeedForward,
     /// Tire radius (speed from motor speed).
     pub wheel_radius_m: f64,
+    /// Look-ahead settings (mode `predictive`).
+    pub preview: crate::preview::PreviewParams,
 }
 
 /// Controller state.
@@ -122,6 +124,9 @@ pub struct CruiseInput {
     pub feedback: bool,
     /// Add feed-forward.
     pub feed_forward: bool,
+    /// A feed-forward stroke made outside (the look-ahead's); when given it
+    /// replaces the pitch feed-forward.
+    pub feed_forward_stroke: Option<f64>,
 }
 
 /// One tick's outputs, every term visible.
@@ -265,7 +270,13 @@ pub fn step(
 
     // Feed-forward.
     let region_now = region_for(p, x.region, u.motor_speed_rad_s);
-    let ff = if u.feed_forward {
+    let ff = if let (true, Some(s)) = (u.feed_forward, u.feed_forward_stroke) {
+        if s.is_finite() {
+            s
+        } else {
+            0.0
+        }
+    } else if u.feed_forward {
         match p.feed_forward {
             FeedForward::RegionConstants => p
                 .regions

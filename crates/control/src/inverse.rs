@@ -3,8 +3,38 @@
 //! feed-forward uses the difference between the grade and level ground, so
 //! it adds only what the pitch costs.
 
+use wl_model::map::Table2;
 use wl_model::units::GRAVITY_M_S2;
 use wl_model::PlantParams;
+
+/// The stroke ε at which the pump delivers `ratio` of its ideal full-stroke
+/// flow against `dp_pa`: ε·η_vp(Δp, ε) = ratio, from Table 2 (`eta_vp`,
+/// pressure × stroke); 1 when even full stroke falls short.
+///
+/// Both factors rise with ε, so bisection on [0, 1] (20 halvings: 1e-6). A
+/// fixed-point iteration converges with a factor of about −0.6 at high
+/// pressure (η_vp rises steeply with stroke) and is still 0.02 off after
+/// six passes.
+pub fn stroke_for_flow(eta_vp: &Table2, dp_pa: f64, ratio: f64) -> f64 {
+    let dp = dp_pa.abs();
+    let delivered = |eps: f64| eps * eta_vp.eval(dp, eps);
+    if ratio.is_nan() || ratio <= 0.0 {
+        return 0.0;
+    }
+    if delivered(1.0) <= ratio {
+        return 1.0;
+    }
+    let (mut a, mut b) = (0.0, 1.0);
+    for _ in 0..20 {
+        let mid = 0.5 * (a + b);
+        if delivered(mid) < ratio {
+            a = mid;
+        } else {
+            b = mid;
+        }
+    }
+    0.5 * (a + b)
+}
 
 /// Steady-state inverse of the drive (Tables 1-3, rolling resistance, grade).
 #[derive(Debug, Clone, PartialEq)]
@@ -18,6 +48,85 @@ impl SteadyInverse {
         Self {
             plant: plant.clone(),
         }
+    }
+
+    /// The machine it models.
+    pub fn plant(&self) -> &PlantParams {
+        &self.plant
+    }
+
+    /// Lowest engine speed *command* at which the steady state holds `v_mps`
+    /// on `pitch_rad` with at most `stroke_max` and a pump torque within
+    /// `reserve` of the full-load torque; the governor's droop at that load
+    /// is added. The governed maximum when nothing suffices.
+    pub fn engine_speed_for(
+        &self,
+        v_mps: f64,
+        pitch_rad: f64,
+        stroke_max: f64,
+        reserve: f64,
+    ) -> f64 {
+        let e = &self.plant.engine;
+        let dp = self.load_pressure_pa(v_mps, pitch_rad).max(0.0);
+        let per_stroke = self.plant.pump.displacement_m3_per_rad * dp
+            / self.plant.pump.hydromechanical_efficiency;
+        let torque = |w: f64| self.steady_stroke(v_mps, w, pitch_rad) * per_stroke;
+        let ok = |w: f64| {
+            self.steady_stroke(v_mps, w, pitch_rad) <= stroke_max
+                && torque(w) <= reserve * e.torque_curve_nm.eval(w)
+        };
+        let (lo, hi) = (e.speed_min_rad_s, e.speed_max_rad_s);
+        let w = if ok(lo) {
+            lo
+        } else if !ok(hi) {
+            hi
+        } else {
+            // 12 halvings of the 1200 rpm range: 0.3 rpm.
+            let (mut a, mut b) = (lo, hi);
+            for _ in 0..12 {
+                let mid = 0.5 * (a + b);
+                if ok(mid) {
+                    b = mid;
+                } else {
+                    a = mid;
+                }
+            }
+            b
+        };
+        let load = torque(w) + e.friction_torque_nm;
+        (w + load / e.governor_gain_nm_s()).min(hi)
+    }
+
+    /// Mean wheel speed over ground speed, `mean(1 + slip)`, when the tires
+    /// carry the grade force on `pitch_rad` at surface friction `friction`
+    /// (steady state: equal motor torques, the axle loads shifted by the
+    /// grade, the tire curve inverted). 1 for the simplified model, which
+    /// has no slip. The encoders see wheel speed; this turns it into speed
+    /// over ground.
+    pub fn slip_factor(&self, pitch_rad: f64, friction: f64) -> f64 {
+        let p = &self.plant;
+        if p.model == wl_model::VehicleModel::Simplified || !pitch_rad.is_finite() {
+            return 1.0;
+        }
+        let v = &p.vehicle;
+        let t = &v.tire;
+        let mg = v.mass_kg * GRAVITY_M_S2;
+        let (sin, cos) = pitch_rad.sin_cos();
+        let along = mg * sin;
+        let wheelbase = v.cog_to_front_axle_m + v.cog_to_rear_axle_m;
+        let front = 0.5 * (mg * cos * v.cog_to_rear_axle_m - along * v.cog_height_m) / wheelbase;
+        let rear = 0.5 * (mg * cos * v.cog_to_front_axle_m + along * v.cog_height_m) / wheelbase;
+        let force = along / 4.0;
+        let slip = |fz: f64| {
+            let peak = fz * friction * t.d;
+            if peak <= 0.0 {
+                return 0.0;
+            }
+            // F = peak sin(C atan(B s)), below the peak (the working branch).
+            let f = (force / peak).clamp(-0.999, 0.999);
+            (f.asin() / t.c).tan() / t.b
+        };
+        1.0 + 0.5 * (slip(front) + slip(rear))
     }
 
     /// Differential pressure that holds speed `v_mps` on `pitch_rad`.
@@ -48,13 +157,7 @@ impl SteadyInverse {
         let q =
             4.0 * p.motor.displacement_m3_per_rad * w / p.motor.volumetric_efficiency.eval(dp, w);
         let ideal_per_stroke = p.pump.displacement_m3_per_rad * engine_rad_s.max(1.0);
-        // ε = Q/(D_p ω_e η_vp(ε, Δp)); η_vp rises with ε, so iterate from ε = Q/(D_p ω_e).
-        let mut eps = (q / ideal_per_stroke).min(1.0);
-        for _ in 0..6 {
-            let eta = p.pump.volumetric_efficiency.eval(dp, eps).max(0.05);
-            eps = (q / (ideal_per_stroke * eta)).min(1.0);
-        }
-        eps
+        stroke_for_flow(&p.pump.volumetric_efficiency, dp, q / ideal_per_stroke)
     }
 
     /// Extra stroke the grade needs over level ground at this operating point.

@@ -18,9 +18,11 @@ pub mod cruise;
 pub mod filters;
 pub mod inverse;
 pub mod optimizer;
+pub mod preview;
 
 pub use cruise::{
     AntiWindup, CruiseInput, CruiseOutput, CruiseParams, CruiseState, FeedForward, PidGains, Region,
 };
 pub use inverse::SteadyInverse;
-pub use optimizer::{MachineFacts, OptimizerOutput, OptimizerParams, OptimizerState};
+pub use optimizer::{MachineFacts, OptimizerOutput, OptimizerParams, OptimizerState, Strategy};
+pub use preview::{ElevationProfile, LookAhead, PlanLimits, PreviewInput, PreviewParams};

@@ -6,8 +6,22 @@
 //! measured, filtered pressure needs it.
 
 use crate::filters::FirstOrderZ;
+use crate::inverse::stroke_for_flow;
 use serde::{Deserialize, Serialize};
-use wl_model::map::Curve;
+use wl_model::map::{Curve, Table2};
+
+/// How the engine speed is chosen for a demanded flow and power.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Strategy {
+    /// The thesis's heuristic: the lowest speed at which the capped stroke
+    /// delivers the flow (raised for power when needed).
+    LowestRpm,
+    /// The speed, from that one up, with the least fuel rate: the BSFC map
+    /// at the pump's torque (Table 2 for the stroke the flow takes there)
+    /// plus the engine's drag.
+    MinFuel,
+}
 
 /// Optimiser settings (SI).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -38,6 +52,8 @@ pub struct OptimizerParams {
     /// torque at the measured engine speed. It protects the engine from
     /// stalling, and it closes the pressure loop that oscillates unfiltered.
     pub torque_limit: bool,
+    /// Engine-speed strategy.
+    pub strategy: Strategy,
 }
 
 /// Machine facts the inverse model needs (from `machine.*`).
@@ -55,6 +71,14 @@ pub struct MachineFacts {
     pub engine_speed_max_rad_s: f64,
     /// Full-load torque curve.
     pub engine_torque_curve_nm: Curve,
+    /// Engine drag torque.
+    pub engine_friction_torque_nm: f64,
+    /// Brake-specific fuel consumption map (speed × torque).
+    pub bsfc_g_per_kwh: Table2,
+    /// Pump volumetric efficiency, Table 2 (pressure × stroke).
+    pub pump_volumetric_efficiency: Table2,
+    /// Pump hydro-mechanical efficiency.
+    pub pump_hydromechanical_efficiency: f64,
 }
 
 impl MachineFacts {
@@ -67,6 +91,10 @@ impl MachineFacts {
             engine_speed_min_rad_s: p.engine.speed_min_rad_s,
             engine_speed_max_rad_s: p.engine.speed_max_rad_s,
             engine_torque_curve_nm: p.engine.torque_curve_nm.clone(),
+            engine_friction_torque_nm: p.engine.friction_torque_nm,
+            bsfc_g_per_kwh: p.engine.bsfc_g_per_kwh.clone(),
+            pump_volumetric_efficiency: p.pump.volumetric_efficiency.clone(),
+            pump_hydromechanical_efficiency: p.pump.hydromechanical_efficiency,
         }
     }
 }
@@ -110,6 +138,47 @@ pub struct OptimizerOutput {
 /// Full-load power at `w` (rad/s).
 fn max_power_w(m: &MachineFacts, w: f64) -> f64 {
     m.engine_torque_curve_nm.eval(w) * w
+}
+
+/// Fuel rate (g/s) at engine speed `w` when the pump delivers `flow`
+/// against `dp` (the stroke it takes there from Table 2) without exceeding
+/// the capped stroke and the torque reserve; `None` when it cannot. (The
+/// lowest-rpm choice itself is always a candidate: its speed comes from the
+/// optimiser's linearised efficiency, so Table 2 may put it a little above
+/// the cap.)
+fn fuel_rate_at(p: &OptimizerParams, m: &MachineFacts, w: f64, flow: f64, dp: f64) -> Option<f64> {
+    let ideal = m.pump_displacement_m3_per_rad * w;
+    let eps = stroke_for_flow(&m.pump_volumetric_efficiency, dp, flow / ideal);
+    let pump_torque = eps * m.pump_displacement_m3_per_rad * dp / m.pump_hydromechanical_efficiency;
+    if eps > p.stroke_max || pump_torque > p.power_reserve * m.engine_torque_curve_nm.eval(w) {
+        return None;
+    }
+    let torque = pump_torque + m.engine_friction_torque_nm;
+    Some(m.bsfc_g_per_kwh.eval(w, torque) * torque * w / 3.6e6)
+}
+
+/// The least-fuel engine speed at or above `w_lo` (25 rpm grid to the
+/// governed maximum); `w_lo` itself when nothing above it burns less.
+fn min_fuel_speed(p: &OptimizerParams, m: &MachineFacts, w_lo: f64, flow: f64, dp: f64) -> f64 {
+    let step = 25.0 * std::f64::consts::PI / 30.0;
+    let ideal = m.pump_displacement_m3_per_rad * w_lo;
+    let eps = stroke_for_flow(&m.pump_volumetric_efficiency, dp, flow / ideal);
+    let torque = eps * m.pump_displacement_m3_per_rad * dp / m.pump_hydromechanical_efficiency
+        + m.engine_friction_torque_nm;
+    let mut best = (
+        w_lo,
+        m.bsfc_g_per_kwh.eval(w_lo, torque) * torque * w_lo / 3.6e6,
+    );
+    let mut w = w_lo + step;
+    while w <= m.engine_speed_max_rad_s + 1e-9 {
+        if let Some(f) = fuel_rate_at(p, m, w, flow, dp) {
+            if f < best.1 {
+                best = (w, f);
+            }
+        }
+        w += step;
+    }
+    best.0
 }
 
 /// One optimiser tick for the desired speed `v_mps`, the measured `dp_pa`
@@ -176,6 +245,9 @@ pub fn step(
         }
         power_limited = true;
     }
+    if p.strategy == Strategy::MinFuel && flow > 0.0 {
+        w_e = min_fuel_speed(p, m, w_e, flow, dp_pump.max(0.0));
+    }
     // Stroke for the engine speed the pump actually turns at: while the
     // governor is still moving toward `w_e` (2 s for 1000 rpm) the command
     // would otherwise over- or under-deliver the flow it computed.
@@ -206,4 +278,74 @@ pub fn step(
             torque_limited,
         },
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use wl_model::map::Curve;
+
+    fn facts(bsfc_low_speed: f64) -> MachineFacts {
+        let rpm = std::f64::consts::PI / 30.0;
+        MachineFacts {
+            wheel_radius_m: 0.65,
+            motor_displacement_m3_per_rad: 350e-6 / std::f64::consts::TAU,
+            pump_displacement_m3_per_rad: 69e-6 / std::f64::consts::TAU,
+            engine_speed_min_rad_s: 1000.0 * rpm,
+            engine_speed_max_rad_s: 2200.0 * rpm,
+            engine_torque_curve_nm: Curve::new(vec![0.0, 300.0], vec![450.0, 450.0]).unwrap(),
+            engine_friction_torque_nm: 20.0,
+            bsfc_g_per_kwh: Table2::new(
+                vec![1000.0 * rpm, 2200.0 * rpm],
+                vec![0.0, 500.0],
+                vec![vec![bsfc_low_speed; 2], vec![220.0; 2]],
+            )
+            .unwrap(),
+            pump_volumetric_efficiency: Table2::new(
+                vec![0.0, 4e7],
+                vec![0.0, 1.0],
+                vec![vec![0.9, 0.9], vec![0.9, 0.9]],
+            )
+            .unwrap(),
+            pump_hydromechanical_efficiency: 0.92,
+        }
+    }
+
+    #[test]
+    fn min_fuel_leaves_the_lowest_speed_only_when_the_map_pays_for_it() {
+        let p = OptimizerParams {
+            stroke_max: 0.8,
+            pump_volumetric_efficiency: 0.9,
+            pump_efficiency_slope_per_pa: 0.0,
+            motor_volumetric_efficiency: 0.95,
+            pump_hydromechanical_efficiency: 0.92,
+            power_reserve: 0.85,
+            pump_filter: FirstOrderZ {
+                num: 1.0,
+                pole: 0.0,
+            },
+            engine_filter: FirstOrderZ {
+                num: 1.0,
+                pole: 0.0,
+            },
+            engine_demand_above_pa: 2e7,
+            filters_enabled: false,
+            torque_limit: false,
+            strategy: Strategy::MinFuel,
+        };
+        let x = OptimizerState::default();
+        let lowest = OptimizerParams {
+            strategy: Strategy::LowestRpm,
+            ..p.clone()
+        };
+        // Flat BSFC: the drag makes every extra rpm cost fuel.
+        let m = facts(220.0);
+        let a = step(&lowest, &m, &x, 2.0, 5e6, 110.0).1.engine_speed_rad_s;
+        let b = step(&p, &m, &x, 2.0, 5e6, 110.0).1.engine_speed_rad_s;
+        assert_eq!(a, b);
+        // A map that punishes low speed: min_fuel runs faster.
+        let m = facts(400.0);
+        let b = step(&p, &m, &x, 2.0, 5e6, 110.0).1.engine_speed_rad_s;
+        assert!(b > a + 10.0, "{b} vs {a}");
+    }
 }

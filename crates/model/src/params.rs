@@ -58,6 +58,22 @@ pub struct EngineParams {
     pub friction_torque_nm: f64,
     /// Below this speed the engine stalls and stays stalled.
     pub stall_speed_rad_s: f64,
+    /// Brake-specific fuel consumption, g/kWh, over (engine speed rad/s,
+    /// brake torque N·m): an assumed map of the usual diesel shape, for the
+    /// fuel figures and the fuel-aware optimiser (it does not act on the physics).
+    pub bsfc_g_per_kwh: Table2,
+}
+
+impl EngineParams {
+    /// Fuel mass flow (g/s) at speed `w` delivering brake torque `torque_nm`
+    /// (no fuel when the engine is motored or stopped).
+    pub fn fuel_rate_g_s(&self, w_rad_s: f64, torque_nm: f64) -> f64 {
+        let power_w = (torque_nm * w_rad_s).max(0.0);
+        if !power_w.is_finite() {
+            return 0.0;
+        }
+        self.bsfc_g_per_kwh.eval(w_rad_s, torque_nm) * power_w / 3.6e6
+    }
 }
 
 impl EngineParams {

@@ -3,7 +3,10 @@
 use crate::error::{ParamError, ParamErrorKind};
 use crate::reader::{Range, Reader};
 use wl_control::filters::FirstOrderZ;
-use wl_control::{AntiWindup, CruiseParams, FeedForward, OptimizerParams, PidGains, Region};
+use wl_control::{
+    AntiWindup, CruiseParams, FeedForward, OptimizerParams, PidGains, PreviewParams, Region,
+    Strategy,
+};
 use wl_model::units::{bar_to_pa, deg_to_rad, rpm_to_rad_s};
 use wl_model::PlantParams;
 
@@ -87,6 +90,13 @@ pub fn read_optimizer(r: &Reader, plant: &PlantParams) -> Result<OptimizerConfig
         )?),
         filters_enabled: r.bool("filters.enabled")?,
         torque_limit: r.bool("torque_limit")?,
+        strategy: r.choice(
+            "strategy",
+            &[
+                ("lowest_rpm", Strategy::LowestRpm),
+                ("min_fuel", Strategy::MinFuel),
+            ],
+        )?,
     };
     if params.power_reserve * plant.engine.torque_curve_nm.max_y() <= 0.0 {
         return Err(r.error(
@@ -179,6 +189,13 @@ pub fn read_cruise(r: &Reader, plant: &PlantParams) -> Result<CruiseConfig, Para
             ],
         )?,
         wheel_radius_m: plant.vehicle.wheel_radius_m,
+        preview: PreviewParams {
+            horizon_s: r.f64("predictive.horizon_s", Range::closed(0.0, 30.0))?,
+            sample_s: r.f64("predictive.sample_s", Range::above(0.0, 10.0))?,
+            stroke_lead_s: r.f64("predictive.stroke_lead_s", Range::closed(0.0, 10.0))?,
+            engine_margin_s: r.f64("predictive.engine_margin_s", Range::closed(0.0, 10.0))?,
+            nominal_friction: r.f64("predictive.nominal_friction", Range::above(0.0, 2.0))?,
+        },
     };
     Ok(CruiseConfig { params, period_s })
 }

@@ -67,6 +67,24 @@ fn bands(
     .map_err(|e| r.error(&vals_key, ParamErrorKind::Invalid(e.to_string())))
 }
 
+/// The engine's fuel map: speed (rpm) down the rows, brake torque across.
+fn bsfc(r: &Reader, key: &str) -> Result<Table2, ParamError> {
+    let rows = r.f64_array(&format!("{key}.speed_rpm"), None, SPEED_AXIS_RPM)?;
+    let cols = r.f64_array(&format!("{key}.torque_nm"), None, Range::closed(0.0, 1.0e4))?;
+    let vals_key = format!("{key}.values_g_per_kwh");
+    let vals = r.f64_array(
+        &vals_key,
+        Some(rows.len() * cols.len()),
+        Range::positive(1.0e4),
+    )?;
+    let grid = vals
+        .chunks(cols.len().max(1))
+        .map(<[f64]>::to_vec)
+        .collect();
+    Table2::new(rows.iter().map(|&n| rpm_to_rad_s(n)).collect(), cols, grid)
+        .map_err(|e| r.error(&vals_key, ParamErrorKind::Invalid(e.to_string())))
+}
+
 /// Reads `machine.*` into plant parameters with the given vehicle model.
 pub fn read_machine(r: &Reader, model: VehicleModel) -> Result<PlantParams, ParamError> {
     let rpm = rpm_to_rad_s(1.0);
@@ -106,6 +124,7 @@ pub fn read_machine(r: &Reader, model: VehicleModel) -> Result<PlantParams, Para
         stall_speed_rad_s: rpm_to_rad_s(
             r.f64(&format!("{e}.stall_speed_rpm"), Range::closed(0.0, 5000.0))?,
         ),
+        bsfc_g_per_kwh: bsfc(r, &format!("{e}.bsfc"))?,
     };
 
     let p = "machine.pump";

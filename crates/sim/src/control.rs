@@ -25,8 +25,14 @@ impl ControlStack {
     ) -> Self {
         Self {
             optimizer: OptimizerHalf::new(plant, opt, cruise, period_s),
-            cruise: CruiseHalf::new(mode, plant, cruise, period_s),
+            cruise: CruiseHalf::new(mode, plant, opt, cruise, period_s),
         }
+    }
+
+    /// Gives the look-ahead its map of the route (mode `predictive`).
+    pub fn with_map(mut self, terrain: &crate::Terrain) -> Self {
+        self.cruise.set_map(terrain.profile());
+        self
     }
 }
 
@@ -38,6 +44,7 @@ impl Driver for ControlStack {
             engine_speed_rad_s: obs.engine_speed_rad_s,
             dp_pa: obs.dp_pa,
             pitch_rad: obs.pitch_rad,
+            distance_m: obs.distance_m,
         };
         let oo = self.optimizer.step(&u);
         self.cruise.step(&u, &oo)
@@ -81,7 +88,8 @@ pub fn simulate(
                 stack.optimizer,
                 stack.cruise,
                 stack.timing.control_period_s,
-            );
+            )
+            .with_map(&scn.map_terrain);
             crate::run(scn, stack.plant, stack.timing, &mut d, progress)
         }
     })

@@ -118,6 +118,8 @@ pub struct Summary {
     pub engine_energy_mj: f64,
     /// Energy burnt in the relief valves.
     pub relief_energy_kj: f64,
+    /// Fuel burnt (engine BSFC map, `machine.engine.bsfc`).
+    pub fuel_g: f64,
     /// Distance travelled.
     pub distance_m: f64,
     /// Speed at the end.
@@ -320,8 +322,44 @@ pub fn summarize(scn: &Scenario, trace: &Trace, mode: &str, model: &str) -> Summ
         relief_open_s: ss.iter().filter(|s| s.out.relief_open).count() as f64 * out_dt,
         engine_energy_mj: last.map_or(0.0, |s| s.engine_energy_j * 1e-6),
         relief_energy_kj: last.map_or(0.0, |s| s.relief_energy_j * 1e-3),
+        fuel_g: last.map_or(0.0, |s| s.fuel_g),
         distance_m: last.map_or(0.0, |s| s.state.distance_m),
         final_speed_kmh: last.map_or(0.0, |s| mps_to_kmh(s.state.speed_mps)),
         engine_stalled: last.is_some_and(|s| s.state.engine_stalled),
+    }
+}
+
+/// How the machine did on the sloped segments, over the time its CoG was
+/// on one (the compare table's grade columns).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GradeMetrics {
+    /// Largest setpoint − speed (the entry dip); `None` without grades.
+    pub max_dip_kmh: Option<f64>,
+    /// Mean |setpoint − speed|.
+    pub mean_abs_error_kmh: Option<f64>,
+}
+
+/// The grade metrics of a run from its summary and trace.
+pub fn grade_metrics(s: &Summary, trace: &Trace) -> GradeMetrics {
+    let grades: Vec<&SegmentMetric> = s
+        .segments
+        .iter()
+        .filter(|g| g.slope_deg.abs() > 1e-9)
+        .collect();
+    let on_grade = |x: &Sample| {
+        grades.iter().any(|g| {
+            g.entry_s.is_some_and(|a| x.state.t_s >= a) && g.exit_s.is_none_or(|b| x.state.t_s < b)
+        })
+    };
+    let errs: Vec<f64> = trace
+        .samples
+        .iter()
+        .filter(|x| on_grade(x))
+        .map(|x| mps_to_kmh(x.setpoint_mps - x.state.speed_mps))
+        .collect();
+    GradeMetrics {
+        max_dip_kmh: errs.iter().copied().reduce(f64::max),
+        mean_abs_error_kmh: (!errs.is_empty())
+            .then(|| errs.iter().map(|e| e.abs()).sum::<f64>() / errs.len() as f64),
     }
 }

@@ -87,6 +87,7 @@ pub fn sample_fields() -> Vec<String> {
         "command_stroke",
         "engine_energy_j",
         "relief_energy_j",
+        "fuel_g",
         "command_stamp_s",
     ] {
         f.push(n.into());
@@ -161,6 +162,7 @@ pub fn encode_sample(s: &Sample, command_stamp_s: f64) -> Vec<f64> {
         s.command.stroke,
         s.engine_energy_j,
         s.relief_energy_j,
+        s.fuel_g,
         command_stamp_s,
     ]);
     v
@@ -258,6 +260,7 @@ pub fn decode_sample(v: &[f64]) -> Option<(Sample, f64)> {
         command,
         engine_energy_j: c.f()?,
         relief_energy_j: c.f()?,
+        fuel_g: c.f()?,
     };
     Some((sample, c.f()?))
 }
@@ -417,6 +420,7 @@ mod tests {
             },
             engine_energy_j: 1e6,
             relief_energy_j: 2.0,
+            fuel_g: 3.5,
         }
     }
 

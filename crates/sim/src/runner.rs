@@ -94,6 +94,8 @@ pub struct Sample {
     pub engine_energy_j: f64,
     /// Energy dumped through the relief valves so far.
     pub relief_energy_j: f64,
+    /// Fuel burnt so far (the engine's BSFC map at its speed and torque).
+    pub fuel_g: f64,
 }
 
 /// A whole run.

@@ -19,6 +19,9 @@ pub enum Mode {
     Feedback,
     /// Feedback plus feed-forward from the measured pitch.
     FeedbackFf,
+    /// Feedback and feed-forward with look-ahead: engine raised and stroke
+    /// fed forward from the terrain map ahead (beyond the thesis).
+    Predictive,
 }
 
 impl Mode {
@@ -29,6 +32,7 @@ impl Mode {
             Mode::OpenLoop => "open_loop",
             Mode::Feedback => "feedback",
             Mode::FeedbackFf => "feedback_ff",
+            Mode::Predictive => "predictive",
         }
     }
     /// Parses a name.
@@ -38,6 +42,7 @@ impl Mode {
             Mode::OpenLoop,
             Mode::Feedback,
             Mode::FeedbackFf,
+            Mode::Predictive,
         ]
         .into_iter()
         .find(|m| m.name() == s)
@@ -88,6 +93,15 @@ struct RawTerrain {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
+struct RawMapError {
+    #[serde(default)]
+    slope_error_deg: f64,
+    #[serde(default)]
+    shift_m: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
 struct RawCommands {
     engine_rpm: Vec<RawStep>,
     stroke_percent: Vec<RawStep>,
@@ -121,6 +135,7 @@ struct RawScenario {
     #[serde(default)]
     friction_patches: Vec<RawPatch>,
     motor_setting: Option<MotorSetting>,
+    controller_map: Option<RawMapError>,
 }
 
 /// A piecewise-constant profile: each value holds from its time on.
@@ -199,6 +214,9 @@ pub struct Scenario {
     pub output_period_s: f64,
     /// Terrain.
     pub terrain: Terrain,
+    /// The terrain as the controller's map has it (mode `predictive`): the
+    /// true terrain unless `controller_map` makes it wrong on purpose.
+    pub map_terrain: Terrain,
     /// Surface friction away from patches.
     pub friction: f64,
     /// Friction patches.
@@ -211,6 +229,42 @@ pub struct Scenario {
     pub articulation_rad: Profile,
     /// Motor displacement setting.
     pub motor_setting: MotorSetting,
+}
+
+/// The controller's wrong map: every sloped segment `slope_error_rad`
+/// steeper (in its own direction), and everything `shift_m` further along
+/// the path (a longer or shorter first segment, or a level lead-in).
+fn map_parts(
+    parts: &[(String, f64, f64)],
+    slope_error_rad: f64,
+    shift_m: f64,
+) -> Vec<(String, f64, f64)> {
+    let mut out: Vec<(String, f64, f64)> = parts
+        .iter()
+        .map(|(n, l, s)| {
+            let s = if *s == 0.0 {
+                0.0
+            } else {
+                s + slope_error_rad * s.signum()
+            };
+            (n.clone(), *l, s)
+        })
+        .collect();
+    if shift_m > 0.0 {
+        out.insert(0, ("map_shift".into(), shift_m, 0.0));
+    } else if shift_m < 0.0 {
+        let mut cut = -shift_m;
+        while cut > 0.0 && !out.is_empty() {
+            if out[0].1 > cut {
+                out[0].1 -= cut;
+                cut = 0.0;
+            } else {
+                cut -= out[0].1;
+                out.remove(0);
+            }
+        }
+    }
+    out
 }
 
 struct Ctx<'a> {
@@ -280,6 +334,7 @@ impl Scenario {
             mode: Mode::FeedbackFf,
             output_period_s: 0.01,
             terrain: Terrain::flat(),
+            map_terrain: Terrain::flat(),
             friction: 0.8,
             friction_patches: Vec::new(),
             setpoint_mps: Profile { steps: Vec::new() },
@@ -310,8 +365,8 @@ impl Scenario {
             10.0,
         )?;
 
-        let (friction, terrain) = match &raw.terrain {
-            None => (0.8, Terrain::flat()),
+        let (friction, terrain, map_terrain) = match &raw.terrain {
+            None => (0.8, Terrain::flat(), Terrain::flat()),
             Some(t) => {
                 let friction = ctx.num("terrain.friction", t.friction.unwrap_or(0.8), 0.0, 2.0)?;
                 let mut parts = Vec::new();
@@ -334,7 +389,20 @@ impl Scenario {
                         deg_to_rad(slope),
                     ));
                 }
-                (friction, Terrain::new(&parts))
+                let map = match &raw.controller_map {
+                    None => parts.clone(),
+                    Some(m) => {
+                        let err = deg_to_rad(ctx.num(
+                            "controller_map.slope_error_deg",
+                            m.slope_error_deg,
+                            -20.0,
+                            20.0,
+                        )?);
+                        let shift = ctx.num("controller_map.shift_m", m.shift_m, -1e3, 1e3)?;
+                        map_parts(&parts, err, shift)
+                    }
+                };
+                (friction, Terrain::new(&parts), Terrain::new(&map))
             }
         };
 
@@ -446,6 +514,7 @@ impl Scenario {
             mode,
             output_period_s,
             terrain,
+            map_terrain,
             friction,
             friction_patches,
             setpoint_mps,

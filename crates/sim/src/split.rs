@@ -12,6 +12,7 @@ use crate::runner::{Command, ControlTerms};
 use crate::scenario::Mode;
 use wl_control::cruise::{self, advance_reference};
 use wl_control::optimizer;
+use wl_control::preview::{self, ElevationProfile, LookAhead, PlanLimits, PreviewInput};
 use wl_control::{
     CruiseInput, CruiseParams, CruiseState, MachineFacts, OptimizerOutput, OptimizerParams,
     OptimizerState, SteadyInverse,
@@ -31,6 +32,8 @@ pub struct StackInput {
     pub dp_pa: f64,
     /// Measured pitch.
     pub pitch_rad: f64,
+    /// Path position (odometry); NaN when unknown (the look-ahead then rests).
+    pub distance_m: f64,
 }
 
 impl StackInput {
@@ -99,21 +102,56 @@ impl OptimizerHalf {
 pub struct CruiseHalf {
     mode: Mode,
     cruise: CruiseParams,
+    limits: PlanLimits,
     inverse: SteadyInverse,
     state: CruiseState,
+    map: Option<ElevationProfile>,
+    last_look: LookAhead,
+    capacitance_m3_pa: f64,
+    motor_displacement_m3_per_rad: f64,
     period_s: f64,
 }
 
 impl CruiseHalf {
-    /// The controller in `mode` (not `Fixed`) ticking every `period_s`.
-    pub fn new(mode: Mode, plant: &PlantParams, cruise: &CruiseParams, period_s: f64) -> Self {
+    /// The controller in `mode` (not `Fixed`) ticking every `period_s`;
+    /// `opt` gives the stroke cap and torque reserve the look-ahead plans with.
+    pub fn new(
+        mode: Mode,
+        plant: &PlantParams,
+        opt: &OptimizerParams,
+        cruise: &CruiseParams,
+        period_s: f64,
+    ) -> Self {
         Self {
             mode,
             cruise: cruise.clone(),
+            limits: PlanLimits {
+                stroke_max: opt.stroke_max,
+                power_reserve: opt.power_reserve,
+            },
             inverse: SteadyInverse::new(plant),
             state: CruiseState::default(),
+            map: None,
+            last_look: LookAhead::default(),
+            capacitance_m3_pa: plant.circuit.line_capacitance_m3_pa(),
+            motor_displacement_m3_per_rad: plant.motor.displacement_m3_per_rad,
             period_s,
         }
+    }
+
+    /// The map of the route ahead the look-ahead reads (mode `predictive`).
+    pub fn set_map(&mut self, map: Option<ElevationProfile>) {
+        self.map = map;
+    }
+
+    /// The map in use.
+    pub fn map(&self) -> Option<&ElevationProfile> {
+        self.map.as_ref()
+    }
+
+    /// What the look-ahead asked for at the last tick.
+    pub fn look_ahead(&self) -> LookAhead {
+        self.last_look
     }
 
     /// The mode it runs in.
@@ -123,14 +161,75 @@ impl CruiseHalf {
 
     /// One tick.
     pub fn step(&mut self, u: &StackInput, opt: &OptimizerOutput) -> Command {
+        let predictive =
+            self.mode == Mode::Predictive && self.map.is_some() && u.distance_m.is_finite();
+        let look = match (&self.map, predictive) {
+            (Some(map), true) => preview::plan(
+                &self.cruise.preview,
+                &self.limits,
+                &self.inverse,
+                map,
+                &PreviewInput {
+                    distance_m: u.distance_m,
+                    speed_mps: self.state.reference_mps,
+                    pitch_rad: u.pitch_rad,
+                    engine_speed_rad_s: u.engine_speed_rad_s,
+                },
+            ),
+            _ => LookAhead {
+                ff_pitch_rad: u.pitch_rad,
+                ..LookAhead::default()
+            },
+        };
+        self.last_look = look;
+        // The look-ahead also knows the tractive force the grade takes, so
+        // it tracks speed over ground: wheel speed less the tire slip the
+        // model expects at the nominal friction (1 % on 10°).
+        let mu = self.cruise.preview.nominal_friction;
+        let (slip_now, slip_ahead) = if predictive {
+            (
+                self.inverse.slip_factor(u.pitch_rad, mu),
+                self.inverse.slip_factor(look.ff_pitch_rad, mu),
+            )
+        } else {
+            (1.0, 1.0)
+        };
         let input = CruiseInput {
             setpoint_mps: u.setpoint_mps,
-            motor_speed_rad_s: u.mean_motor_speed_rad_s(),
-            pitch_rad: u.pitch_rad,
+            motor_speed_rad_s: u.mean_motor_speed_rad_s() / slip_now,
+            pitch_rad: look.ff_pitch_rad,
             engine_speed_rad_s: u.engine_speed_rad_s,
             open_loop_stroke: opt.stroke,
-            feedback: matches!(self.mode, Mode::Feedback | Mode::FeedbackFf),
-            feed_forward: self.mode == Mode::FeedbackFf,
+            feedback: matches!(
+                self.mode,
+                Mode::Feedback | Mode::FeedbackFf | Mode::Predictive
+            ),
+            feed_forward: matches!(self.mode, Mode::FeedbackFf | Mode::Predictive),
+            // The look-ahead feeds forward the whole open-loop stroke the
+            // model needs on the previewed pitch, less what the optimiser
+            // gives: the optimiser's constant efficiencies already follow
+            // the pressure, so adding the grade's stroke on top would count
+            // the leakage twice (the feedback then winds against it).
+            feed_forward_stroke: predictive.then(|| {
+                let steady = self.inverse.steady_stroke(
+                    self.state.reference_mps * slip_ahead,
+                    u.engine_speed_rad_s,
+                    look.ff_pitch_rad,
+                );
+                // Compressing the line for the coming pressure rise takes
+                // flow beyond the motors' (6 % during a 10° ramp-in): the
+                // same stroke per flow, linearised about the steady point.
+                let v = self.state.reference_mps * slip_ahead;
+                let q_motors =
+                    4.0 * self.motor_displacement_m3_per_rad * v / self.cruise.wheel_radius_m;
+                let q_compress = self.capacitance_m3_pa * look.ff_pressure_rate_pa_s.max(0.0);
+                let compress = if q_motors > 0.0 {
+                    steady * q_compress / q_motors
+                } else {
+                    0.0
+                };
+                steady + compress - opt.stroke
+            }),
         };
         let (s, co) = cruise::step(
             &self.cruise,
@@ -141,7 +240,7 @@ impl CruiseHalf {
         );
         self.state = s;
         Command {
-            engine_speed_rad_s: opt.engine_speed_rad_s,
+            engine_speed_rad_s: opt.engine_speed_rad_s.max(look.engine_speed_rad_s),
             stroke: co.stroke,
             terms: ControlTerms {
                 reference_mps: co.reference_mps,

@@ -87,6 +87,23 @@ impl Terrain {
             .position(|seg| s_m >= seg.start_m && s_m < seg.start_m + seg.length_m)
     }
 
+    /// The terrain as the look-ahead's elevation profile: its vertices,
+    /// level ground 1 km before and after.
+    pub fn profile(&self) -> Option<wl_control::ElevationProfile> {
+        let end = self.length_m();
+        let mut pts = vec![(-1000.0, 0.0)];
+        pts.extend(
+            self.segments
+                .iter()
+                .zip(&self.elevation_m)
+                .map(|(s, &z)| (s.start_m, z)),
+        );
+        pts.push((end, self.elevation_m(end)));
+        pts.push((end + 1000.0, self.elevation_m(end)));
+        pts.dedup_by(|a, b| a.0 <= b.0);
+        wl_control::ElevationProfile::new(&pts)
+    }
+
     /// Pitch of a machine whose reference point is at `s_m`, with axles
     /// `ahead_m` in front and `behind_m` behind it.
     pub fn machine_pitch(&self, s_m: f64, ahead_m: f64, behind_m: f64) -> f64 {

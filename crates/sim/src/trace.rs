@@ -47,6 +47,7 @@ pub fn columns() -> Vec<String> {
         "engine_power_w",
         "engine_energy_j",
         "relief_energy_j",
+        "fuel_g",
         "relief_open",
         "engine_stalled",
         "ol_stroke",
@@ -96,6 +97,7 @@ fn row(s: &Sample) -> Vec<f64> {
         o.engine_power_w,
         s.engine_energy_j,
         s.relief_energy_j,
+        s.fuel_g,
         f64::from(u8::from(o.relief_open)),
         f64::from(u8::from(o.engine_stalled)),
         s.command.terms.open_loop_stroke,
@@ -142,6 +144,7 @@ mod tests {
             },
             engine_energy_j: 0.0,
             relief_energy_j: 0.0,
+            fuel_g: 0.0,
         };
         assert_eq!(super::columns().len(), super::row(&s).len());
     }

@@ -83,6 +83,7 @@ pub struct World {
     max_articulation_rad: f64,
     engine_energy_j: f64,
     relief_energy_j: f64,
+    fuel_g: f64,
     wheel_angle_rad: [f64; 4],
     articulation_rate_rad_s: f64,
     swash_rate_per_s: f64,
@@ -124,6 +125,7 @@ impl World {
             max_articulation_rad: 0.0,
             engine_energy_j: 0.0,
             relief_energy_j: 0.0,
+            fuel_g: 0.0,
             wheel_angle_rad: [0.0; 4],
             articulation_rate_rad_s: 0.0,
             swash_rate_per_s: 0.0,
@@ -191,6 +193,11 @@ impl World {
     /// Swash-plate rate over the last step, fraction of stroke per second.
     pub fn swash_rate_per_s(&self) -> f64 {
         self.swash_rate_per_s
+    }
+
+    /// Fuel burnt so far.
+    pub fn fuel_g(&self) -> f64 {
+        self.fuel_g
     }
 
     /// Engine energy delivered so far.
@@ -274,6 +281,11 @@ impl World {
         let (nx, o) = step(&self.plant, x, &input, self.dt);
         self.engine_energy_j += o.engine_power_w * self.dt;
         self.relief_energy_j += o.relief_power_w * self.dt;
+        self.fuel_g += self
+            .plant
+            .engine
+            .fuel_rate_g_s(x.engine_speed_rad_s, o.engine_torque_nm)
+            * self.dt;
         for i in 0..4 {
             self.wheel_angle_rad[i] += nx.wheel_speed_rad_s[i] * self.dt;
         }
@@ -293,6 +305,7 @@ impl World {
                     command: self.cmd,
                     engine_energy_j: self.engine_energy_j,
                     relief_energy_j: self.relief_energy_j,
+                    fuel_g: self.fuel_g,
                 },
                 command_stamp_s: self.cmd_stamp_s,
             });

@@ -109,6 +109,7 @@ pub fn stack_input(js: &JointState, setpoint_mps: f64, pitch_rad: f64) -> Option
         engine_speed_rad_s: at(&js.velocity, joint(js, joints::ENGINE)?)?,
         dp_pa: at(&js.effort, joint(js, joints::HYDROSTAT)?)?,
         pitch_rad,
+        distance_m: f64::NAN,
     })
 }
 

@@ -32,7 +32,7 @@ pub struct NodeArgs {
     #[arg(long)]
     pub scenario: Option<PathBuf>,
     /// Drive mode of cruise_controller when there is no scenario.
-    #[arg(long, default_value = "feedback_ff", value_parser = ["open_loop", "feedback", "feedback_ff"])]
+    #[arg(long, default_value = "feedback_ff", value_parser = ["open_loop", "feedback", "feedback_ff", "predictive"])]
     pub mode: String,
     /// plant_sim: hold the world at t = 0 until every endpoint of the node
     /// set (and the launcher's recorder) is matched (the launcher sets it).

@@ -29,6 +29,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let mut half = CruiseHalf::new(
         setup.mode,
         &c.plant.plant,
+        &c.optimizer.params,
         &c.cruise.params,
         c.cruise.period_s,
     );
