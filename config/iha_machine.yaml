@@ -177,7 +177,7 @@ cruise_controller:
         ti_s: 3.0538                   # thesis
         td_s: 0.3196                   # thesis
         tf_s: 0.04                     # thesis ("filter coefficient")
-        ff_stroke_per_deg: 0.0106      # derived: `wheel-loader analyze`, model inverse at the region centre (3.1 km/h, 995 rpm), 0 -> 10 deg; used with feed_forward: region_constants
+        ff_stroke_per_deg: 0.0281      # derived: `wheel-loader analyze`, model inverse at the region centre (3.1 km/h, 994 rpm), 0 -> 10 deg; used with feed_forward: region_constants
       intermediate:
         motor_speed_min_rpm: 25.0
         motor_speed_max_rpm: 50.0
@@ -185,7 +185,7 @@ cruise_controller:
         ti_s: 4.65538                  # thesis
         td_s: 0.25396                  # thesis
         tf_s: 0.04                     # thesis
-        ff_stroke_per_deg: 0.0237      # derived: as above at 9.2 km/h, 1105 rpm
+        ff_stroke_per_deg: 0.0238      # derived: as above at 9.2 km/h, 1104 rpm
       high:
         motor_speed_min_rpm: 50.0
         motor_speed_max_rpm: 100.0
@@ -193,7 +193,7 @@ cruise_controller:
         ti_s: 4.8505538                # thesis
         td_s: 0.3096                   # thesis
         tf_s: 0.04                     # thesis
-        ff_stroke_per_deg: 0.0209      # derived: as above at 18.4 km/h, 2192 rpm
+        ff_stroke_per_deg: 0.0212      # derived: as above at 18.4 km/h, 2192 rpm
 
 terrain_pitch:
   ros__parameters:

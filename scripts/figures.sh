@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Regenerates every figure and table in docs/figures/ (used by docs/control.md):
-# flat_steps and the ramps in all three modes, Appendix C, and `analyze`. Batch
+# flat_steps and the ramps in all three modes, Appendix C, the look-ahead and
+# fuel comparisons (`compare`, issue 8), and `analyze`. Batch
 # simulator only: no DDS. Run from anywhere: scripts/figures.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --release --quiet
-wl=target/release/wheel-loader
+# WL_BIN=path uses that build instead (the figures are the same in a debug build).
+[ -n "${WL_BIN:-}" ] || cargo build --release --quiet
+wl=${WL_BIN:-target/release/wheel-loader}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 dest=docs/figures
@@ -25,6 +27,27 @@ for v in filtered unfiltered; do
   "$wl" simulate config/scenarios/appendix_c.yaml "${extra[@]}" --out "$work/appendix_c-$v" --quiet
   cp "$work/appendix_c-$v/plots/overview.svg" "$dest/appendix_c-$v.svg"
   cp "$work/appendix_c-$v/summary.json" "$dest/appendix_c-$v.summary.json"
+done
+# Look-ahead control and fuel (docs/control.md "Beyond the thesis"): every
+# mode on the ramps at 5, 9, 13, 18 and 22 km/h and on the mixed grades; the
+# wrong maps; the fuel strategies (lowest_rpm, then min_fuel by overlay).
+compare() { # scenario modes name [overlay...]
+  local scn=$1 modes=$2 name=$3
+  shift 3
+  local extra=()
+  for o in "$@"; do extra+=(--overlay "$o"); done
+  "$wl" compare "config/scenarios/$scn.yaml" --modes "$modes" "${extra[@]}" --out "$work/cmp-$name" > /dev/null
+  for f in md json svg; do cp "$work/cmp-$name/compare.$f" "$dest/compare-$name.$f"; done
+}
+all=open_loop,feedback,feedback_ff,predictive
+for scn in ramp_10deg_low ramp_10deg_mid ramp_10deg ramp_10deg_fast ramp_10deg_high grades; do
+  compare "$scn" "$all" "$scn"
+done
+for scn in ramp_10deg_map_steep ramp_10deg_map_shallow ramp_10deg_map_late ramp_10deg_map_early; do
+  compare "$scn" feedback_ff,predictive "$scn"
+done
+for scn in flat_steps ramp_10deg; do
+  compare "$scn" feedback_ff,predictive "$scn-min_fuel" config/fuel/min_fuel.yaml
 done
 "$wl" analyze --model simplified --out "$work/analyze" > /dev/null
 for f in analysis.md analysis.json step.svg bode_low.svg bode_intermediate.svg bode_high.svg; do

@@ -206,15 +206,17 @@ fn wait_for(child: &mut Child, limit: Duration) -> std::process::ExitStatus {
     }
 }
 
-#[test]
-fn nodes_the_ramp_through_the_node_set_takes_as_long_as_in_the_batch_simulator() {
-    let out = std::env::temp_dir().join(format!("wl-nodes-ramp-{}", std::process::id()));
+/// Runs `scenario` (a ramp_10deg variant) through the launcher and checks the
+/// ramp traverse and its slowest speed against the batch simulator.
+#[allow(clippy::unwrap_used)] // the body of two #[test]s: a panic is the failure
+fn ramp_through_the_node_set_matches_the_batch(scenario: &str) {
+    let out = std::env::temp_dir().join(format!("wl-nodes-{scenario}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let mut child = launch(
         fresh_domain(),
         &[
             "--scenario",
-            "config/scenarios/ramp_10deg.yaml",
+            &format!("config/scenarios/{scenario}.yaml"),
             "--out",
             out.to_str().unwrap(),
         ],
@@ -236,7 +238,7 @@ fn nodes_the_ramp_through_the_node_set_takes_as_long_as_in_the_batch_simulator()
     assert_eq!(csv.lines().count(), 1 + 6000, "every sample recorded");
     assert!(out.join("plots/overview.svg").is_file());
 
-    let scn = crate::util::scenario("ramp_10deg");
+    let scn = crate::util::scenario(scenario);
     let c = config();
     let batch = summarize(
         &scn,
@@ -272,6 +274,16 @@ fn nodes_the_ramp_through_the_node_set_takes_as_long_as_in_the_batch_simulator()
         "{min_n}"
     );
     let _ = std::fs::remove_dir_all(&out);
+}
+
+/// feedback_ff (the scenario's mode), then the look-ahead, whose map comes
+/// from the latched /terrain_ahead path and position from /odom. One after
+/// the other: two real-time node sets at once load the 2-core CI machine
+/// enough to break the timing both are compared on.
+#[test]
+fn nodes_the_ramp_through_the_node_set_takes_as_long_as_in_the_batch_simulator() {
+    ramp_through_the_node_set_matches_the_batch("ramp_10deg");
+    ramp_through_the_node_set_matches_the_batch("ramp_10deg_predictive");
 }
 
 #[test]

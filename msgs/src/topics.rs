@@ -217,7 +217,7 @@ pub const ODOM: Topic = Topic {
     type_name: "Odometry",
     qos: Qos::state(10),
     publisher: PLANT_SIM,
-    subscribers: &[TERRAIN_PITCH],
+    subscribers: &[TERRAIN_PITCH, CRUISE_CONTROLLER],
     rate: "100 Hz",
     what: "pose (x, y, yaw) in odom, speed along the path and yaw rate in base_link",
 };
@@ -241,7 +241,7 @@ pub const TERRAIN_AHEAD: Topic = Topic {
     type_name: "Path",
     qos: Qos::latched(),
     publisher: TERRAIN_PITCH,
-    subscribers: &[],
+    subscribers: &[CRUISE_CONTROLLER],
     rate: "1 Hz, latched",
     what: "poses every 1 m along the path ahead: x = path position, z = elevation, pitch = grade",
 };

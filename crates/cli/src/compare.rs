@@ -2,7 +2,7 @@
 //! table (markdown and JSON) and overlaid SVG plots, so modes are judged on
 //! the same terrain, setpoints and parameters.
 
-use crate::simulate::{execute, setup, summary};
+use crate::simulate::{execute, setup_with, summary};
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::fs;
@@ -26,6 +26,10 @@ pub struct Args {
     /// ROS 2 parameter file.
     #[arg(long, default_value = "config/iha_machine.yaml")]
     pub params: PathBuf,
+    /// Further parameter files whose values override `--params` (repeatable;
+    /// later wins), e.g. config/fuel/min_fuel.yaml.
+    #[arg(long)]
+    pub overlay: Vec<PathBuf>,
     /// Vehicle model override.
     #[arg(long, value_parser = ["simplified", "elaborated"])]
     pub model: Option<String>,
@@ -142,7 +146,13 @@ pub fn run(a: &Args) -> Result<()> {
     let mut runs = Vec::new();
     let mut name = String::new();
     for mode in &a.modes {
-        let s = setup(&a.scenario, &a.params, a.model.as_deref(), Some(mode))?;
+        let s = setup_with(
+            &a.scenario,
+            &a.params,
+            &a.overlay,
+            a.model.as_deref(),
+            Some(mode),
+        )?;
         let trace = execute(&s, &mut |_| {})?;
         let sum = summary(&s, &trace);
         rows.push(row(mode, &sum, &trace));

@@ -92,6 +92,40 @@ pub struct Reading {
     pub measured_pitch_rad: f64,
 }
 
+/// Path position from odometry speed samples (trapezoidal): what the IMU
+/// and the look-ahead of the node set both locate the machine by.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Odometer {
+    last: Option<(f64, f64)>,
+    distance_m: f64,
+}
+
+impl Odometer {
+    /// A speed sample at `t_s` (path speed, m/s): advances the position. A
+    /// sample older than the last one is ignored (the position does not go back).
+    pub fn observe(&mut self, t_s: f64, speed_mps: f64) -> f64 {
+        if let Some((t0, v0)) = self.last {
+            if t_s > t0 {
+                self.distance_m += 0.5 * (v0 + speed_mps) * (t_s - t0);
+            }
+        }
+        if self.last.is_none_or(|(t0, _)| t_s >= t0) {
+            self.last = Some((t_s, speed_mps));
+        }
+        self.distance_m
+    }
+
+    /// Path position reached so far.
+    pub fn distance_m(&self) -> f64 {
+        self.distance_m
+    }
+
+    /// Whether any sample arrived.
+    pub fn started(&self) -> bool {
+        self.last.is_some()
+    }
+}
+
 /// The IMU's state: path position, the pitch history for the delay and the
 /// noise generator.
 #[derive(Debug, Clone)]
@@ -100,8 +134,7 @@ pub struct ImuSim {
     terrain: Terrain,
     ahead_m: f64,
     behind_m: f64,
-    last: Option<(f64, f64)>,
-    distance_m: f64,
+    odometer: Odometer,
     history: VecDeque<(f64, f64)>,
     rng: SplitMix64,
 }
@@ -116,8 +149,7 @@ impl ImuSim {
             terrain,
             ahead_m,
             behind_m,
-            last: None,
-            distance_m: 0.0,
+            odometer: Odometer::default(),
             history: VecDeque::new(),
         }
     }
@@ -129,24 +161,17 @@ impl ImuSim {
 
     /// Path position reached so far.
     pub fn distance_m(&self) -> f64 {
-        self.distance_m
+        self.odometer.distance_m()
     }
 
     /// A speed sample at `t_s` (path speed, m/s): advances the position and
     /// returns the reading for `t_s`. A sample older than the last one only
     /// reads (the position does not go back).
     pub fn observe(&mut self, t_s: f64, speed_mps: f64) -> Reading {
-        if let Some((t0, v0)) = self.last {
-            if t_s > t0 {
-                self.distance_m += 0.5 * (v0 + speed_mps) * (t_s - t0);
-            }
-        }
-        if self.last.is_none_or(|(t0, _)| t_s >= t0) {
-            self.last = Some((t_s, speed_mps));
-        }
+        let distance_m = self.odometer.observe(t_s, speed_mps);
         let truth = self
             .terrain
-            .machine_pitch(self.distance_m, self.ahead_m, self.behind_m);
+            .machine_pitch(distance_m, self.ahead_m, self.behind_m);
         self.history.push_back((t_s, truth));
         // The reading reports the latest pitch at least `delay_s` old; keep
         // just enough history for that.
@@ -162,7 +187,7 @@ impl ImuSim {
         };
         Reading {
             t_s,
-            distance_m: self.distance_m,
+            distance_m,
             true_pitch_rad: truth,
             measured_pitch_rad: delayed + self.params.bias_rad + noise,
         }

@@ -200,6 +200,17 @@ pub fn terrain_path(
     Path { header, poses }
 }
 
+/// The look-ahead's map from a terrain path (x = path position, z =
+/// elevation); `None` unless it has two or more increasing poses.
+pub fn terrain_profile(path: &Path) -> Option<wl_control::ElevationProfile> {
+    let points: Vec<(f64, f64)> = path
+        .poses
+        .iter()
+        .map(|p| (p.pose.position.x, p.pose.position.z))
+        .collect();
+    wl_control::ElevationProfile::new(&points)
+}
+
 /// A labelled vector for the recording topics.
 pub fn array(label: &str, data: Vec<f64>) -> Float64MultiArray {
     Float64MultiArray::vector(label, data)
@@ -287,5 +298,9 @@ mod tests {
         assert_eq!(last.position.x, 25.0);
         assert!((last.position.z - 15.0 * 0.2f64.sin()).abs() < 1e-12);
         assert!((grade(&last.orientation) - 0.2).abs() < 1e-12);
+        let map = terrain_profile(&p).unwrap();
+        assert_eq!(map.span_m(), (5.0, 25.0));
+        assert!((map.elevation_m(20.0) - t.elevation_m(20.0)).abs() < 1e-12);
+        assert!(terrain_profile(&Path::default()).is_none());
     }
 }

@@ -4,6 +4,11 @@
 //! latest `/imu` grade and `/cmd_vel` setpoint, and publishes the stroke
 //! and engine speed on `/cruise_controller/command` (stamped with the same
 //! state) and its P/I/D/FF terms on `/cruise_controller/terms`.
+//!
+//! In mode `predictive` the look-ahead reads its map from the latched
+//! `/terrain_ahead` path and the path position from `/odom` (speed
+//! integrated as `terrain_pitch` does); until both have arrived it runs as
+//! `feedback_ff`.
 
 use anyhow::Result;
 use futures::StreamExt;
@@ -11,10 +16,12 @@ use std::collections::VecDeque;
 use std::time::Duration;
 use wl_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use wl_msgs::geometry_msgs::Twist;
+use wl_msgs::nav_msgs::{Odometry, Path};
 use wl_msgs::sensor_msgs::{Imu, JointState};
 use wl_msgs::std_msgs::Float64MultiArray;
 use wl_msgs::topics::{self, nodes};
 use wl_node::{convert, publish, NodeArgs, Ros, Setup};
+use wl_sim::imu::Odometer;
 use wl_sim::record::encode_terms;
 use wl_sim::CruiseHalf;
 
@@ -42,6 +49,8 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let js_sub = ros.subscription::<JointState>(&topics::JOINT_STATES)?;
     let imu_sub = ros.subscription::<Imu>(&topics::IMU)?;
     let vel_sub = ros.subscription::<Twist>(&topics::CMD_VEL)?;
+    let path_sub = ros.subscription::<Path>(&topics::TERRAIN_AHEAD)?;
+    let odom_sub = ros.subscription::<Odometry>(&topics::ODOM)?;
     ros.spin()?;
     log::info!(
         "up on domain {}: mode {}, period {} s",
@@ -54,6 +63,9 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let mut js_stream = Box::pin(js_sub.async_stream());
     let mut imu_stream = Box::pin(imu_sub.async_stream());
     let mut vel_stream = Box::pin(vel_sub.async_stream());
+    let mut path_stream = Box::pin(path_sub.async_stream());
+    let mut odom_stream = Box::pin(odom_sub.async_stream());
+    let mut odometer = Odometer::default();
     let stop = wl_node::shutdown_signal();
     tokio::pin!(stop);
     let mut diag = tokio::time::interval(Duration::from_secs(1));
@@ -74,6 +86,24 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             m = imu_stream.next() => match m {
                 Some(Ok((imu, _))) => { grade = convert::grade(&imu.orientation); imu_seen = true; }
                 Some(Err(e)) => log::warn!("bad {} sample: {e}", topics::IMU.name),
+                None => break,
+            },
+            m = odom_stream.next() => match m {
+                Some(Ok((odom, _))) => {
+                    odometer.observe(convert::secs(&odom.header), odom.twist.twist.linear.x);
+                }
+                Some(Err(e)) => log::warn!("bad {} sample: {e}", topics::ODOM.name),
+                None => break,
+            },
+            m = path_stream.next() => match m {
+                Some(Ok((path, _))) => {
+                    let map = convert::terrain_profile(&path);
+                    if map.is_none() {
+                        log::warn!("{}: fewer than two increasing poses, map dropped", topics::TERRAIN_AHEAD.name);
+                    }
+                    half.set_map(map);
+                }
+                Some(Err(e)) => log::warn!("bad {} sample: {e}", topics::TERRAIN_AHEAD.name),
                 None => break,
             },
             m = js_stream.next() => match m {
@@ -97,10 +127,13 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                             match states.back() { Some(j) => j, None => continue }
                         }
                     };
-                    let Some(u) = convert::stack_input(js, setpoint, grade) else {
+                    let Some(mut u) = convert::stack_input(js, setpoint, grade) else {
                         bad += 1;
                         continue;
                     };
+                    if odometer.started() {
+                        u.distance_m = odometer.distance_m();
+                    }
                     let opt = wl_control::OptimizerOutput {
                         stroke,
                         engine_speed_rad_s: engine,
@@ -131,6 +164,8 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                     KeyValue::new("bad_samples", bad),
                     KeyValue::new("setpoint_mps", setpoint),
                     KeyValue::new("grade_rad", grade),
+                    KeyValue::new("distance_m", odometer.distance_m()),
+                    KeyValue::new("map", half.map().is_some()),
                 ];
                 if let Some((_, c)) = &last {
                     values.extend([
@@ -145,8 +180,15 @@ pub async fn run(args: NodeArgs) -> Result<()> {
         }
     }
     log::info!("stopping after {ticks} ticks ({unmatched} unmatched, {bad} bad)");
-    drop((opt_stream, js_stream, imu_stream, vel_stream));
-    drop((opt_sub, js_sub, imu_sub, vel_sub));
+    drop((
+        opt_stream,
+        js_stream,
+        imu_stream,
+        vel_stream,
+        path_stream,
+        odom_stream,
+    ));
+    drop((opt_sub, js_sub, imu_sub, vel_sub, path_sub, odom_sub));
     drop((cmd_pub, terms_pub, diag_pub));
     ros.shutdown().await;
     Ok(())

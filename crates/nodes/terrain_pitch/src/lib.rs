@@ -6,7 +6,8 @@
 //! publishes the terrain ahead of the machine on the latched
 //! `/terrain_ahead` path.
 //!
-//! The terrain is the scenario's (`--scenario`), else level ground.
+//! The terrain is the scenario's (`--scenario`), else level ground; the
+//! path is the scenario's map of it (`controller_map`, normally the same).
 
 use anyhow::Result;
 use futures::StreamExt;
@@ -72,8 +73,10 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                 None => break,
             },
             _ = slow.tick() => {
+                // The route as the map has it (the scenario's
+                // `controller_map` may make it wrong on purpose).
                 let path = convert::terrain_path(
-                    imu.terrain(),
+                    &setup.scenario.map_terrain,
                     imu.distance_m(),
                     tp.path_horizon_m,
                     tp.path_spacing_m,
