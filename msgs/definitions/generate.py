@@ -25,6 +25,8 @@ TOP = [
     "std_msgs/msg/Float64MultiArray",
     "diagnostic_msgs/msg/DiagnosticArray",
     "rcl_interfaces/msg/Log",
+    "rosgraph_msgs/msg/Clock",
+    "rcl_interfaces/msg/ParameterEvent",
 ]
 SEP = "=" * 80 + "\n"
 

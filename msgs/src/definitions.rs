@@ -79,6 +79,22 @@ const MSG: &[(&str, &str)] = &[
         include_str!("../definitions/rcl_interfaces/msg/Log.msg"),
     ),
     (
+        "rcl_interfaces/msg/Parameter",
+        include_str!("../definitions/rcl_interfaces/msg/Parameter.msg"),
+    ),
+    (
+        "rcl_interfaces/msg/ParameterEvent",
+        include_str!("../definitions/rcl_interfaces/msg/ParameterEvent.msg"),
+    ),
+    (
+        "rcl_interfaces/msg/ParameterValue",
+        include_str!("../definitions/rcl_interfaces/msg/ParameterValue.msg"),
+    ),
+    (
+        "rosgraph_msgs/msg/Clock",
+        include_str!("../definitions/rosgraph_msgs/msg/Clock.msg"),
+    ),
+    (
         "sensor_msgs/msg/Imu",
         include_str!("../definitions/sensor_msgs/msg/Imu.msg"),
     ),
@@ -194,6 +210,28 @@ mod tests {
         for ty in types() {
             assert!(rihs01(ty).is_some(), "{ty}");
         }
+    }
+
+    #[test]
+    fn every_stored_definition_is_listed() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("definitions");
+        let mut files = Vec::new();
+        for pkg in std::fs::read_dir(&root).into_iter().flatten().flatten() {
+            for f in std::fs::read_dir(pkg.path().join("msg"))
+                .into_iter()
+                .flatten()
+                .flatten()
+            {
+                let name = f
+                    .file_name()
+                    .to_string_lossy()
+                    .trim_end_matches(".msg")
+                    .to_string();
+                files.push(format!("{}/msg/{name}", pkg.file_name().to_string_lossy()));
+            }
+        }
+        files.sort();
+        assert_eq!(files, types().collect::<Vec<_>>());
     }
 
     #[test]

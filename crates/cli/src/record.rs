@@ -92,6 +92,7 @@ any_subscription! {
     Float64MultiArray => wl_msgs::std_msgs::Float64MultiArray,
     DiagnosticArray => wl_msgs::diagnostic_msgs::DiagnosticArray,
     Log => wl_msgs::rcl_interfaces::Log,
+    Clock => wl_msgs::rosgraph_msgs::Clock,
 }
 
 fn now_ns() -> u64 {
