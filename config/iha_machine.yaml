@@ -162,6 +162,21 @@ cruise_controller:
     reference_max_accel_mps2: 1.0      # assumed: a loader's comfortable acceleration (0 -> 13 km/h in about 4 s); keeps start-up off the relief valve
     reference_max_jerk_mps3: 2.0       # assumed: operator comfort, the shaped reference reaches full acceleration in 0.5 s
     feed_forward: model_inverse        # model_inverse | region_constants
+    guard:                             # input validation and fault reactions (docs/safety.md)
+      setpoint_min_kmh: 0.0            # assumed: forward drive only (stroke_min 0); lower /cmd_vel values are rejected
+      setpoint_max_kmh: 25.0           # derived: top speed at full stroke and 2200 rpm (machine.pump.displacement_cc, docs/model.md)
+      deadman_timeout_s: 0.5           # assumed: no valid /cmd_vel for 0.5 s ramps to standstill (issue 7 default)
+      imu_timeout_s: 0.1               # assumed: 10 missed /imu readings at 100 Hz
+      ff_fade_time_s: 1.0              # assumed: feed-forward fades out (and back in) over 1 s, slower than the loop's settling of a pitch step
+      state_timeout_s: 0.2             # assumed: 20 missed /joint_states at 100 Hz; shorter would trip on scheduling jitter of a loaded host
+      safe_stroke: 0.0                 # assumed: pump to zero while blind (issue 7 default)
+      safe_stroke_rate_per_s: 0.25     # assumed: full stroke to zero in 4 s, so the hydrostatic braking does not overspeed the engine
+      droop_fraction: 0.1              # assumed: 2.5x the governor droop at rated torque (machine.engine.droop 4 %); at 1000 rpm it trips at 900, above the torque curve's fall toward the stall
+      droop_backoff_per_s: 2.0         # assumed: the stroke backs off at the swash rate limit (machine.pump.swash_rate_limit_per_s) while drooping, and is released as fast
+      relief_margin_bar: 10.0          # assumed: within 10 bar of machine.circuit.relief_bar counts as relief open
+      relief_warn_s: 1.0               # assumed: longer than a start-up or ramp-entry pressure peak
+      overspeed_start_rpm: 2200.0      # assumed: just above the governed maximum (machine.engine.speed_max_rpm); engine braking starts to be cut here
+      overspeed_hold_rpm: 2280.0       # assumed: no deceleration at all at this engine speed (a diesel of this class has its high idle near 2400 rpm)
     region_hysteresis_rpm: 1.0         # assumed: keeps noise from chattering between gain sets
     predictive:                        # mode predictive (beyond the thesis, its 5.3 proposal; docs/control.md)
       horizon_s: 3.0                   # derived: engine spin-up 1000 -> 2200 rpm at 500 rpm/s (2.4 s) plus governor lag and margin

@@ -128,3 +128,53 @@ fn an_overlay_overrides_its_keys_and_its_bad_values_name_the_overlay() {
     assert_eq!(e.key, "stroke_max");
     assert_eq!((e.file.as_str(), e.line), ("over.yaml", Some(3)));
 }
+
+/// Each hostile value: the key it is reported against and its line.
+fn refused_at(t: &str, needle: &str, key: &str) -> wl_params::ParamError {
+    let e = load(t).expect_err("refused");
+    assert_eq!(e.key, key, "{e}");
+    assert_eq!(e.line, Some(line_of(t, needle)), "{e}");
+    assert!(
+        e.to_string()
+            .starts_with(&format!("bad.yaml:{}: ", line_of(t, needle))),
+        "{e}"
+    );
+    e
+}
+
+#[test]
+fn hostile_values_name_file_line_and_key() {
+    // A NaN gain.
+    let t = shipped().replacen("kp_per_mps: 0.7267", "kp_per_mps: .nan", 1);
+    let e = refused_at(&t, "kp_per_mps: .nan", "regions.low.kp_per_mps");
+    assert!(matches!(e.kind, ParamErrorKind::NonFinite(_)), "{e}");
+    // A negative mass.
+    let t = shipped().replace("mass_kg: 4000.0", "mass_kg: -4000.0");
+    refused_at(&t, "mass_kg: -4000.0", "machine.vehicle.mass_kg");
+    // Overlapping bands.
+    let t = shipped().replacen("motor_speed_min_rpm: 50.0", "motor_speed_min_rpm: 45.0", 1);
+    let e = refused_at(
+        &t,
+        "motor_speed_min_rpm: 45.0",
+        "regions.high.motor_speed_min_rpm",
+    );
+    assert!(e.to_string().contains("overlap"), "{e}");
+    // A wrong type and an unknown key among the guard's settings.
+    let t = shipped().replace("deadman_timeout_s: 0.5", "deadman_timeout_s: [0.5]");
+    let e = refused_at(&t, "deadman_timeout_s: [0.5]", "guard.deadman_timeout_s");
+    assert!(matches!(e.kind, ParamErrorKind::WrongType { .. }), "{e}");
+    let t = shipped().replace(
+        "      deadman_timeout_s: 0.5",
+        "      deadman_timeout_s: 0.5\n      deadmen_timeout_s: 0.5",
+    );
+    let e = refused_at(&t, "deadmen_timeout_s", "guard.deadmen_timeout_s");
+    assert_eq!(e.kind, ParamErrorKind::Unknown);
+    // Inverted limits.
+    let t = shipped().replace("setpoint_max_kmh: 25.0", "setpoint_max_kmh: -1.0");
+    refused_at(&t, "setpoint_max_kmh: -1.0", "guard.setpoint_max_kmh");
+    let t = shipped().replace("overspeed_hold_rpm: 2280.0", "overspeed_hold_rpm: 2100.0");
+    refused_at(&t, "overspeed_hold_rpm: 2100.0", "guard.overspeed_hold_rpm");
+    // A negative timeout.
+    let t = shipped().replace("imu_timeout_s: 0.1", "imu_timeout_s: -0.1");
+    refused_at(&t, "imu_timeout_s: -0.1", "guard.imu_timeout_s");
+}

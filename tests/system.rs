@@ -6,6 +6,7 @@ mod analysis;
 mod cli;
 mod nodes;
 mod params;
+mod safety;
 mod scenario_control;
 mod scenario_facts;
 mod scenario_predictive;

@@ -4,6 +4,7 @@
 //! limits, a feedback authority limit, a low-pass speed reference and
 //! feed-forward from the measured pitch.
 
+use crate::guard::{overspeed_decel_scale, GuardParams};
 use crate::inverse::SteadyInverse;
 use serde::{Deserialize, Serialize};
 
@@ -84,6 +85,8 @@ pub struct CruiseParams {
     pub wheel_radius_m: f64,
     /// Look-ahead settings (mode `predictive`).
     pub preview: crate::preview::PreviewParams,
+    /// Input validation and fault reactions.
+    pub guard: GuardParams,
 }
 
 /// Controller state.
@@ -114,7 +117,7 @@ pub struct CruiseInput {
     pub setpoint_mps: f64,
     /// Mean wheel-motor speed.
     pub motor_speed_rad_s: f64,
-    /// Measured pitch (already faded to zero if the IMU is stale).
+    /// Measured pitch (the last reading while the IMU is stale).
     pub pitch_rad: f64,
     /// Measured engine speed (for the model-inverse feed-forward).
     pub engine_speed_rad_s: f64,
@@ -127,6 +130,9 @@ pub struct CruiseInput {
     /// A feed-forward stroke made outside (the look-ahead's); when given it
     /// replaces the pitch feed-forward.
     pub feed_forward_stroke: Option<f64>,
+    /// Share of the feed-forward applied (1; the guard fades it to 0 while
+    /// the IMU is stale).
+    pub ff_weight: f64,
 }
 
 /// One tick's outputs, every term visible.
@@ -202,6 +208,23 @@ pub fn advance_reference(
     speed_mps: f64,
     dt_s: f64,
 ) -> CruiseState {
+    advance_reference_guarded(p, x, setpoint_mps, speed_mps, f64::NAN, dt_s)
+}
+
+/// [`advance_reference`] with the overspeed guard: at engine speed
+/// `engine_speed_rad_s` the deceleration limit is scaled by
+/// [`overspeed_decel_scale`] (NaN: no guard), so the pump cannot drive the
+/// engine past its limit while the machine slows down.
+pub fn advance_reference_guarded(
+    p: &CruiseParams,
+    x: &CruiseState,
+    setpoint_mps: f64,
+    speed_mps: f64,
+    engine_speed_rad_s: f64,
+    dt_s: f64,
+) -> CruiseState {
+    let decel_max =
+        p.reference_max_accel_mps2 * overspeed_decel_scale(&p.guard, engine_speed_rad_s);
     let mut n = x.clone();
     let (v, a) = if x.started {
         (x.reference_mps, x.reference_accel_mps2)
@@ -219,9 +242,10 @@ pub fn advance_reference(
     } else {
         gap / dt_s
     };
-    let wanted = wanted.clamp(-p.reference_max_accel_mps2, p.reference_max_accel_mps2);
+    let wanted = wanted.clamp(-decel_max, p.reference_max_accel_mps2);
     let jerk = p.reference_max_jerk_mps3 * dt_s;
     let mut accel = a + (wanted - a).clamp(-jerk, jerk);
+
     let mut next = v + accel * dt_s;
     // Never shoot past the setpoint: arrive and stop accelerating.
     if gap * (setpoint - next) < 0.0 || gap == 0.0 {
@@ -255,7 +279,7 @@ pub fn step(
 ) -> (CruiseState, CruiseOutput) {
     let mut n = x.clone();
     let speed = u.motor_speed_rad_s * p.wheel_radius_m;
-    let shaped = advance_reference(p, x, u.setpoint_mps, speed, dt_s);
+    let shaped = advance_reference_guarded(p, x, u.setpoint_mps, speed, u.engine_speed_rad_s, dt_s);
     n.reference_mps = shaped.reference_mps;
     n.reference_accel_mps2 = shaped.reference_accel_mps2;
     if !x.started {
@@ -288,7 +312,7 @@ pub fn step(
         }
     } else {
         0.0
-    };
+    } * u.ff_weight.clamp(0.0, 1.0);
 
     let mut out = CruiseOutput {
         reference_mps: n.reference_mps,

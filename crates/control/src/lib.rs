@@ -16,6 +16,7 @@
 
 pub mod cruise;
 pub mod filters;
+pub mod guard;
 pub mod inverse;
 pub mod optimizer;
 pub mod preview;
@@ -23,6 +24,7 @@ pub mod preview;
 pub use cruise::{
     AntiWindup, CruiseInput, CruiseOutput, CruiseParams, CruiseState, FeedForward, PidGains, Region,
 };
+pub use guard::{CruiseGuard, Fault, Faults, GuardParams, SetpointGuard};
 pub use inverse::SteadyInverse;
 pub use optimizer::{MachineFacts, OptimizerOutput, OptimizerParams, OptimizerState, Strategy};
 pub use preview::{ElevationProfile, LookAhead, PlanLimits, PreviewInput, PreviewParams};

@@ -4,10 +4,10 @@ use crate::error::{ParamError, ParamErrorKind};
 use crate::reader::{Range, Reader};
 use wl_control::filters::FirstOrderZ;
 use wl_control::{
-    AntiWindup, CruiseParams, FeedForward, OptimizerParams, PidGains, PreviewParams, Region,
-    Strategy,
+    AntiWindup, CruiseParams, FeedForward, GuardParams, OptimizerParams, PidGains, PreviewParams,
+    Region, Strategy,
 };
-use wl_model::units::{bar_to_pa, deg_to_rad, rpm_to_rad_s};
+use wl_model::units::{bar_to_pa, deg_to_rad, kmh_to_mps, rpm_to_rad_s};
 use wl_model::PlantParams;
 
 /// Optimiser settings with its period.
@@ -196,6 +196,47 @@ pub fn read_cruise(r: &Reader, plant: &PlantParams) -> Result<CruiseConfig, Para
             engine_margin_s: r.f64("predictive.engine_margin_s", Range::closed(0.0, 10.0))?,
             nominal_friction: r.f64("predictive.nominal_friction", Range::above(0.0, 2.0))?,
         },
+        guard: read_guard(r, plant)?,
     };
     Ok(CruiseConfig { params, period_s })
+}
+
+/// Reads `guard.*` of the cruise_controller (docs/safety.md); the engine's
+/// rate limit and the relief pressure come from the machine.
+pub fn read_guard(r: &Reader, plant: &PlantParams) -> Result<GuardParams, ParamError> {
+    let k = |f: &str| format!("guard.{f}");
+    let sp_min = r.f64(&k("setpoint_min_kmh"), Range::closed(-50.0, 50.0))?;
+    let sp_max = r.f64(&k("setpoint_max_kmh"), Range::closed(-50.0, 50.0))?;
+    if sp_max <= sp_min {
+        return Err(r.error(
+            &k("setpoint_max_kmh"),
+            ParamErrorKind::Invalid("must be above guard.setpoint_min_kmh".into()),
+        ));
+    }
+    let start = r.f64(&k("overspeed_start_rpm"), Range::positive(10_000.0))?;
+    let hold = r.f64(&k("overspeed_hold_rpm"), Range::positive(10_000.0))?;
+    if hold <= start {
+        return Err(r.error(
+            &k("overspeed_hold_rpm"),
+            ParamErrorKind::Invalid("must be above guard.overspeed_start_rpm".into()),
+        ));
+    }
+    Ok(GuardParams {
+        setpoint_min_mps: kmh_to_mps(sp_min),
+        setpoint_max_mps: kmh_to_mps(sp_max),
+        deadman_timeout_s: r.f64(&k("deadman_timeout_s"), Range::positive(60.0))?,
+        imu_timeout_s: r.f64(&k("imu_timeout_s"), Range::positive(60.0))?,
+        ff_fade_time_s: r.f64(&k("ff_fade_time_s"), Range::closed(0.0, 60.0))?,
+        state_timeout_s: r.f64(&k("state_timeout_s"), Range::positive(60.0))?,
+        safe_stroke: r.f64(&k("safe_stroke"), Range::closed(-1.0, 1.0))?,
+        safe_stroke_rate_per_s: r.f64(&k("safe_stroke_rate_per_s"), Range::positive(100.0))?,
+        droop_fraction: r.f64(&k("droop_fraction"), Range::above(0.0, 1.0))?,
+        droop_backoff_per_s: r.f64(&k("droop_backoff_per_s"), Range::positive(100.0))?,
+        engine_rate_limit_rad_s2: plant.engine.rate_limit_rad_s2,
+        relief_pressure_pa: plant.circuit.relief_pressure_pa,
+        relief_margin_pa: bar_to_pa(r.f64(&k("relief_margin_bar"), Range::closed(0.0, 100.0))?),
+        relief_warn_s: r.f64(&k("relief_warn_s"), Range::positive(3600.0))?,
+        overspeed_start_rad_s: rpm_to_rad_s(start),
+        overspeed_hold_rad_s: rpm_to_rad_s(hold),
+    })
 }

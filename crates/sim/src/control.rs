@@ -4,14 +4,18 @@
 use crate::runner::{Command, Driver, Observation};
 use crate::scenario::Mode;
 use crate::split::{CruiseHalf, OptimizerHalf, StackInput};
-use wl_control::{CruiseParams, OptimizerParams};
+use wl_control::{CruiseParams, Faults, GuardParams, OptimizerParams, SetpointGuard};
 use wl_model::PlantParams;
 
 /// Optimiser + cruise controller at one period: the two halves the
-/// `power_optimizer` and `cruise_controller` nodes run, back to back.
+/// `power_optimizer` and `cruise_controller` nodes run, back to back,
+/// behind the setpoint guard each node runs on `/cmd_vel`.
 pub struct ControlStack {
     optimizer: OptimizerHalf,
     cruise: CruiseHalf,
+    guard: GuardParams,
+    setpoint: SetpointGuard,
+    log: Vec<(f64, Faults)>,
 }
 
 impl ControlStack {
@@ -26,7 +30,20 @@ impl ControlStack {
         Self {
             optimizer: OptimizerHalf::new(plant, opt, cruise, period_s),
             cruise: CruiseHalf::new(mode, plant, opt, cruise, period_s),
+            guard: cruise.guard.clone(),
+            setpoint: SetpointGuard::default(),
+            log: Vec::new(),
         }
+    }
+
+    /// Every change of the active faults: (time, faults from then on).
+    pub fn fault_log(&self) -> &[(f64, Faults)] {
+        &self.log
+    }
+
+    /// Setpoints rejected so far.
+    pub fn setpoints_rejected(&self) -> u64 {
+        self.setpoint.rejected()
     }
 
     /// Gives the look-ahead its map of the route (mode `predictive`).
@@ -38,16 +55,31 @@ impl ControlStack {
 
 impl Driver for ControlStack {
     fn command(&mut self, obs: &Observation) -> Command {
+        if obs.setpoint_received {
+            // A rejected setpoint is counted and reported by the guard.
+            let _ = self
+                .setpoint
+                .receive(&self.guard, obs.setpoint_mps, obs.t_s);
+        }
         let u = StackInput {
-            setpoint_mps: obs.setpoint_mps,
+            t_s: obs.t_s,
+            setpoint_mps: self.setpoint.tick(&self.guard, obs.t_s),
             motor_speed_rad_s: obs.motor_speed_rad_s,
             engine_speed_rad_s: obs.engine_speed_rad_s,
             dp_pa: obs.dp_pa,
             pitch_rad: obs.pitch_rad,
             distance_m: obs.distance_m,
+            stroke: obs.stroke,
+            imu_age_s: obs.imu_age_s,
+            state_fresh: obs.state_fresh,
         };
         let oo = self.optimizer.step(&u);
-        self.cruise.step(&u, &oo)
+        let c = self.cruise.step(&u, &oo);
+        let f = self.setpoint.take_faults().union(self.cruise.faults());
+        if self.log.last().is_none_or(|l| l.1 != f) {
+            self.log.push((obs.t_s, f));
+        }
+        c
     }
 }
 

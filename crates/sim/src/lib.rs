@@ -14,6 +14,7 @@
 #![deny(missing_docs)]
 
 pub mod control;
+pub mod faults;
 pub mod imu;
 pub mod metrics;
 pub mod record;
@@ -25,6 +26,7 @@ pub mod trace;
 pub mod world;
 
 pub use control::{simulate, ControlStack, Stack};
+pub use faults::{FaultInjector, FaultKind, FaultWindow};
 pub use metrics::{summarize, Summary};
 pub use runner::{
     run, Command, ControlTerms, Driver, FixedDriver, Observation, Sample, Timing, Trace,

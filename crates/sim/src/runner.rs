@@ -23,6 +23,14 @@ pub struct Observation {
     pub pitch_rad: f64,
     /// Path position (odometry).
     pub distance_m: f64,
+    /// Measured pump stroke (swash-plate position).
+    pub stroke: f64,
+    /// Age of the pitch reading (0: fresh; grows while the IMU is out).
+    pub imu_age_s: f64,
+    /// A setpoint message arrived for this tick.
+    pub setpoint_received: bool,
+    /// The plant state is a fresh measurement (false: the last one, held).
+    pub state_fresh: bool,
 }
 
 /// Internal terms of the control stack, recorded in the trace.
@@ -131,9 +139,10 @@ pub fn run(
     let ctrl_every = ((timing.control_period_s / dt).round() as u64).max(1);
     let progress_every = (n_steps / 100).max(1);
     let mut world = World::new(scn.clone(), plant.clone(), dt);
+    let mut faults = crate::faults::FaultInjector::new(&scn.faults);
     for k in 0..n_steps {
         if k % ctrl_every == 0 {
-            let obs = world.observation();
+            let obs = faults.apply(world.observation());
             let cmd = driver.command(&obs);
             world.set_command(cmd, obs.t_s);
         }

@@ -2,6 +2,7 @@
 //! commands, duration and model. Parsed from YAML text (the caller reads
 //! the file), checked once, and turned into SI.
 
+use crate::faults::{FaultKind, FaultWindow};
 use crate::terrain::Terrain;
 use serde::Deserialize;
 use wl_model::units::{deg_to_rad, kmh_to_mps, rpm_to_rad_s};
@@ -118,6 +119,15 @@ struct RawPatch {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
+struct RawFault {
+    kind: FaultKind,
+    from_s: f64,
+    to_s: f64,
+    value_kmh: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
 struct RawScenario {
     name: String,
     #[serde(default)]
@@ -136,6 +146,8 @@ struct RawScenario {
     friction_patches: Vec<RawPatch>,
     motor_setting: Option<MotorSetting>,
     controller_map: Option<RawMapError>,
+    #[serde(default)]
+    faults: Vec<RawFault>,
 }
 
 /// A piecewise-constant profile: each value holds from its time on.
@@ -229,6 +241,8 @@ pub struct Scenario {
     pub articulation_rad: Profile,
     /// Motor displacement setting.
     pub motor_setting: MotorSetting,
+    /// Injected faults (see [`crate::faults`]).
+    pub faults: Vec<FaultWindow>,
 }
 
 /// The controller's wrong map: every sloped segment `slope_error_rad`
@@ -341,6 +355,7 @@ impl Scenario {
             commands: None,
             articulation_rad: Profile::constant(0.0),
             motor_setting: MotorSetting::default(),
+            faults: Vec::new(),
         }
     }
 
@@ -505,6 +520,32 @@ impl Scenario {
             });
         }
 
+        let mut faults = Vec::new();
+        for (i, f) in raw.faults.iter().enumerate() {
+            let key = format!("faults[{i}]");
+            let from_s = ctx.num(&format!("{key}.from_s"), f.from_s, 0.0, duration_s)?;
+            let to_s = ctx.num(&format!("{key}.to_s"), f.to_s, 0.0, f64::MAX)?;
+            if to_s <= from_s {
+                return Err(ctx.err(format!("{key}.to_s"), "must be after from_s"));
+            }
+            let value_mps = match (f.kind, f.value_kmh) {
+                (FaultKind::SetpointInvalid, v) => kmh_to_mps(v.unwrap_or(f64::NAN)),
+                (_, None) => f64::NAN,
+                (k, Some(_)) => {
+                    return Err(ctx.err(
+                        format!("{key}.value_kmh"),
+                        format!("only `setpoint_invalid` takes a value, not `{}`", k.name()),
+                    ))
+                }
+            };
+            faults.push(FaultWindow {
+                kind: f.kind,
+                from_s,
+                to_s,
+                value_mps,
+            });
+        }
+
         let scenario = Self {
             file: file.into(),
             name: raw.name,
@@ -521,6 +562,7 @@ impl Scenario {
             commands,
             articulation_rad,
             motor_setting: raw.motor_setting.unwrap_or_default(),
+            faults,
         };
         scenario.check_mode(mode)?;
         Ok(scenario)
@@ -607,6 +649,30 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.reason.contains("finite"), "{e}");
+    }
+
+    #[test]
+    fn fault_windows_are_parsed_and_checked() {
+        let text = format!("{GOOD}faults:\n  - {{kind: imu_dropout, from_s: 1, to_s: 2}}\n  - {{kind: setpoint_invalid, from_s: 3, to_s: 4, value_kmh: .inf}}\n  - {{kind: setpoint_invalid, from_s: 5, to_s: 6}}\n");
+        let s = Scenario::parse(&text, "f.yaml").unwrap();
+        assert_eq!(s.faults.len(), 3);
+        assert_eq!(s.faults[0].kind, FaultKind::ImuDropout);
+        assert!(s.faults[0].active(1.5) && !s.faults[0].active(2.0));
+        assert_eq!(s.faults[1].value_mps, f64::INFINITY);
+        assert!(s.faults[2].value_mps.is_nan());
+        let e = Scenario::parse(&text.replace("to_s: 2", "to_s: 0.5"), "f.yaml").unwrap_err();
+        assert_eq!(e.key, "faults[0].to_s");
+        let e = Scenario::parse(
+            &text.replace(
+                "imu_dropout, from_s: 1",
+                "imu_dropout, value_kmh: 3, from_s: 1",
+            ),
+            "f.yaml",
+        )
+        .unwrap_err();
+        assert_eq!(e.key, "faults[0].value_kmh");
+        let e = Scenario::parse(&text.replace("imu_dropout", "gremlins"), "f.yaml").unwrap_err();
+        assert!(e.to_string().contains("gremlins"), "{e}");
     }
 
     #[test]

@@ -10,19 +10,23 @@
 
 use crate::runner::{Command, ControlTerms};
 use crate::scenario::Mode;
-use wl_control::cruise::{self, advance_reference};
+use wl_control::cruise::{self, advance_reference_guarded};
+use wl_control::guard::GuardInput;
 use wl_control::optimizer;
 use wl_control::preview::{self, ElevationProfile, LookAhead, PlanLimits, PreviewInput};
 use wl_control::{
-    CruiseInput, CruiseParams, CruiseState, MachineFacts, OptimizerOutput, OptimizerParams,
-    OptimizerState, SteadyInverse,
+    CruiseGuard, CruiseInput, CruiseParams, CruiseState, Faults, MachineFacts, OptimizerOutput,
+    OptimizerParams, OptimizerState, SteadyInverse,
 };
 use wl_model::PlantParams;
 
 /// What both halves read from the plant at a tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StackInput {
-    /// Operator's speed setpoint.
+    /// Time of the plant state (the guards' clock).
+    pub t_s: f64,
+    /// Operator's speed setpoint, already validated (see
+    /// `wl_control::SetpointGuard`).
     pub setpoint_mps: f64,
     /// Wheel-motor speeds.
     pub motor_speed_rad_s: [f64; 4],
@@ -34,6 +38,12 @@ pub struct StackInput {
     pub pitch_rad: f64,
     /// Path position (odometry); NaN when unknown (the look-ahead then rests).
     pub distance_m: f64,
+    /// Measured pump stroke (a restarted controller starts from it).
+    pub stroke: f64,
+    /// Age of the pitch reading (∞: none yet).
+    pub imu_age_s: f64,
+    /// The plant values are a fresh measurement (false: the last ones, held).
+    pub state_fresh: bool,
 }
 
 impl StackInput {
@@ -41,6 +51,13 @@ impl StackInput {
     pub fn mean_motor_speed_rad_s(&self) -> f64 {
         self.motor_speed_rad_s.iter().sum::<f64>() / 4.0
     }
+}
+
+/// When the state comes back after more than the timeout (or at the first
+/// tick), both halves restart from the measured state; they apply the same
+/// rule to the same stamps, so they restart on the same tick.
+fn state_gap(last_fresh_s: Option<f64>, u: &StackInput, timeout_s: f64) -> bool {
+    last_fresh_s.is_none_or(|t| u.t_s - t > timeout_s)
 }
 
 /// The optimiser half: shaped reference in, open-loop stroke and engine speed out.
@@ -52,6 +69,9 @@ pub struct OptimizerHalf {
     reference: CruiseState,
     state: OptimizerState,
     period_s: f64,
+    last_fresh_s: Option<f64>,
+    last: OptimizerOutput,
+    engine_ramp_rad_s: Option<f64>,
 }
 
 impl OptimizerHalf {
@@ -69,17 +89,40 @@ impl OptimizerHalf {
             reference: CruiseState::default(),
             state: OptimizerState::default(),
             period_s,
+            last_fresh_s: None,
+            last: OptimizerOutput::default(),
+            engine_ramp_rad_s: None,
         }
     }
 
-    /// One tick.
+    /// One tick. A stale state holds the last output; a state back after a
+    /// gap (or the first) restarts the reference at the measured speed and
+    /// the filters at the measured pressure, and the engine-speed command
+    /// at the measured engine speed, from where it moves to the optimiser's
+    /// at the engine's rate limit (bumpless).
     pub fn step(&mut self, u: &StackInput) -> OptimizerOutput {
+        if !u.state_fresh {
+            return self.last;
+        }
+        if state_gap(self.last_fresh_s, u, self.cruise.guard.state_timeout_s) {
+            self.reference = CruiseState::default();
+            self.state = OptimizerState::settled(&self.opt, u.dp_pa);
+            // From the command in force if this half gave one, else (a
+            // restarted node) from the measured engine speed.
+            self.engine_ramp_rad_s = Some(if self.last_fresh_s.is_some() {
+                self.last.engine_speed_rad_s
+            } else {
+                u.engine_speed_rad_s
+            });
+        }
+        self.last_fresh_s = Some(u.t_s);
         let speed = u.mean_motor_speed_rad_s() * self.cruise.wheel_radius_m;
-        self.reference = advance_reference(
+        self.reference = advance_reference_guarded(
             &self.cruise,
             &self.reference,
             u.setpoint_mps,
             speed,
+            u.engine_speed_rad_s,
             self.period_s,
         );
         let reference = self.reference.reference_mps;
@@ -92,6 +135,14 @@ impl OptimizerHalf {
             u.engine_speed_rad_s,
         );
         self.state = s;
+        let mut out = out;
+        if let Some(e) = self.engine_ramp_rad_s {
+            let step = self.cruise.guard.engine_rate_limit_rad_s2 * self.period_s;
+            let next = e + (out.engine_speed_rad_s - e).clamp(-step, step);
+            self.engine_ramp_rad_s = (next != out.engine_speed_rad_s).then_some(next);
+            out.engine_speed_rad_s = next;
+        }
+        self.last = out;
         out
     }
 }
@@ -110,6 +161,9 @@ pub struct CruiseHalf {
     capacitance_m3_pa: f64,
     motor_displacement_m3_per_rad: f64,
     period_s: f64,
+    guard: CruiseGuard,
+    last: Option<Command>,
+    faults: Faults,
 }
 
 impl CruiseHalf {
@@ -136,7 +190,15 @@ impl CruiseHalf {
             capacitance_m3_pa: plant.circuit.line_capacitance_m3_pa(),
             motor_displacement_m3_per_rad: plant.motor.displacement_m3_per_rad,
             period_s,
+            guard: CruiseGuard::default(),
+            last: None,
+            faults: Faults::default(),
         }
+    }
+
+    /// Faults the guard saw at the last tick.
+    pub fn faults(&self) -> Faults {
+        self.faults
     }
 
     /// The map of the route ahead the look-ahead reads (mode `predictive`).
@@ -159,8 +221,42 @@ impl CruiseHalf {
         self.mode
     }
 
-    /// One tick.
+    /// One tick, supervised by [`CruiseGuard`]: a lost state ramps the
+    /// stroke to the safe stroke; the state's return (and the first tick)
+    /// restarts the controller bumpless from the stroke in force; a stale
+    /// IMU fades the feed-forward; engine droop caps the stroke.
     pub fn step(&mut self, u: &StackInput, opt: &OptimizerOutput) -> Command {
+        let g = &self.cruise.guard;
+        let in_force = self.last.map_or(u.stroke, |c| c.stroke);
+        let d = self.guard.tick(
+            g,
+            &GuardInput {
+                now_s: u.t_s,
+                imu_age_s: u.imu_age_s,
+                state_fresh: u.state_fresh,
+                engine_speed_rad_s: u.engine_speed_rad_s,
+                engine_cmd_rad_s: opt.engine_speed_rad_s,
+                dp_pa: u.dp_pa,
+            },
+            in_force,
+        );
+        self.faults = d.faults;
+        if let Some(stroke) = d.hold_stroke {
+            let mut c = self.last.unwrap_or(Command {
+                engine_speed_rad_s: opt.engine_speed_rad_s,
+                stroke,
+                terms: ControlTerms::default(),
+            });
+            c.stroke = stroke;
+            self.last = Some(c);
+            return c;
+        }
+        let speed_mps = u.mean_motor_speed_rad_s() * self.cruise.wheel_radius_m;
+        if d.restart {
+            self.state = CruiseState::bumpless(&self.cruise, speed_mps, opt.stroke, in_force);
+            // The reference restarts at the measured speed, as the optimiser's does.
+            self.state.started = false;
+        }
         let predictive =
             self.mode == Mode::Predictive && self.map.is_some() && u.distance_m.is_finite();
         let look = match (&self.map, predictive) {
@@ -205,6 +301,7 @@ impl CruiseHalf {
                 Mode::Feedback | Mode::FeedbackFf | Mode::Predictive
             ),
             feed_forward: matches!(self.mode, Mode::FeedbackFf | Mode::Predictive),
+            ff_weight: d.ff_weight,
             // The look-ahead feeds forward the whole open-loop stroke the
             // model needs on the previewed pitch, less what the optimiser
             // gives: the optimiser's constant efficiencies already follow
@@ -231,6 +328,22 @@ impl CruiseHalf {
                 steady + compress - opt.stroke
             }),
         };
+        if d.restart && input.feedback {
+            // Bumpless: the integrator takes what the first command's P, D
+            // and feed-forward leave to reach the stroke in force (as far as
+            // the feedback authority reaches), found by a trial tick.
+            let (_, probe) = cruise::step(
+                &self.cruise,
+                &self.inverse,
+                &self.state,
+                &input,
+                self.period_s,
+            );
+            let a = self.cruise.feedback_authority;
+            let i = (in_force - opt.stroke - probe.ff - probe.p - probe.d).clamp(-a, a);
+            self.state.integral = i;
+            self.state.last_feedback = probe.p + i + probe.d;
+        }
         let (s, co) = cruise::step(
             &self.cruise,
             &self.inverse,
@@ -239,9 +352,9 @@ impl CruiseHalf {
             self.period_s,
         );
         self.state = s;
-        Command {
+        let c = Command {
             engine_speed_rad_s: opt.engine_speed_rad_s.max(look.engine_speed_rad_s),
-            stroke: co.stroke,
+            stroke: co.stroke.min(d.stroke_cap).max(self.cruise.stroke_min),
             terms: ControlTerms {
                 reference_mps: co.reference_mps,
                 open_loop_stroke: opt.stroke,
@@ -255,6 +368,8 @@ impl CruiseHalf {
                     -1.0
                 },
             },
-        }
+        };
+        self.last = Some(c);
+        c
     }
 }

@@ -233,6 +233,10 @@ impl World {
             dp_pa: self.out.dp_pa,
             pitch_rad: self.pitch_rad(),
             distance_m: self.x.distance_m,
+            stroke: self.x.stroke,
+            imu_age_s: 0.0,
+            setpoint_received: true,
+            state_fresh: true,
         }
     }
 

@@ -97,19 +97,31 @@ fn at(v: &[f64], i: usize) -> Option<f64> {
 }
 
 /// What the controllers read from `/joint_states` (setpoint and pitch come
-/// from `/cmd_vel` and `/imu`); `None` when a joint or value is missing.
+/// from `/cmd_vel` and `/imu`; the IMU's age is set by the caller); `None`
+/// when a joint is missing, the value arrays are not as long as the names
+/// (they disagree) or a value read is not finite.
 pub fn stack_input(js: &JointState, setpoint_mps: f64, pitch_rad: f64) -> Option<StackInput> {
+    let n = js.name.len();
+    if js.position.len() != n || js.velocity.len() != n || js.effort.len() != n {
+        return None;
+    }
+    let finite = |v: Option<f64>| v.filter(|x| x.is_finite());
     let mut motor = [0.0; 4];
     for (i, w) in joints::WHEELS.iter().enumerate() {
-        motor[i] = at(&js.velocity, joint(js, w)?)?;
+        motor[i] = finite(at(&js.velocity, joint(js, w)?))?;
     }
+    let t_s = secs(&js.header);
     Some(StackInput {
+        t_s: finite(Some(t_s))?,
         setpoint_mps,
         motor_speed_rad_s: motor,
-        engine_speed_rad_s: at(&js.velocity, joint(js, joints::ENGINE)?)?,
-        dp_pa: at(&js.effort, joint(js, joints::HYDROSTAT)?)?,
+        engine_speed_rad_s: finite(at(&js.velocity, joint(js, joints::ENGINE)?))?,
+        dp_pa: finite(at(&js.effort, joint(js, joints::HYDROSTAT)?))?,
         pitch_rad,
         distance_m: f64::NAN,
+        stroke: finite(at(&js.position, joint(js, joints::PUMP_SWASH)?))?,
+        imu_age_s: 0.0,
+        state_fresh: true,
     })
 }
 
@@ -272,21 +284,56 @@ mod tests {
             js.effort.push(0.0);
         }
         assert_eq!(stack_input(&js, 1.0, 0.0), None, "engine missing");
-        for (n, v, e) in [
-            (joints::HYDROSTAT, 0.0, 2e7),
-            (joints::ENGINE, 150.0, 300.0),
+        for (n, p, v, e) in [
+            (joints::HYDROSTAT, f64::NAN, 0.0, 2e7),
+            (joints::ENGINE, f64::NAN, 150.0, 300.0),
+            (joints::PUMP_SWASH, 0.4, 0.0, 0.0),
         ] {
             js.name.push(n.into());
-            js.position.push(f64::NAN);
+            js.position.push(p);
             js.velocity.push(v);
             js.effort.push(e);
         }
         let u = stack_input(&js, 1.0, 0.1).unwrap();
         assert_eq!(u.motor_speed_rad_s, [0.0, 1.0, 2.0, 3.0]);
         assert_eq!(
-            (u.engine_speed_rad_s, u.dp_pa, u.pitch_rad),
-            (150.0, 2e7, 0.1)
+            (u.engine_speed_rad_s, u.dp_pa, u.pitch_rad, u.stroke),
+            (150.0, 2e7, 0.1, 0.4)
         );
+        assert!(u.state_fresh);
+    }
+
+    #[test]
+    fn joint_states_whose_arrays_disagree_or_carry_non_finite_values_are_refused() {
+        let mut good = JointState::default();
+        for n in
+            joints::WHEELS
+                .iter()
+                .chain(&[joints::ENGINE, joints::PUMP_SWASH, joints::HYDROSTAT])
+        {
+            good.name.push((*n).into());
+            good.position.push(0.1);
+            good.velocity.push(10.0);
+            good.effort.push(1e6);
+        }
+        assert!(stack_input(&good, 0.0, 0.0).is_some());
+        for cut in ["position", "velocity", "effort"] {
+            let mut js = good.clone();
+            match cut {
+                "position" => js.position.truncate(3),
+                "velocity" => js.velocity.truncate(5),
+                _ => js.effort.clear(),
+            }
+            assert_eq!(stack_input(&js, 0.0, 0.0), None, "{cut} shorter than names");
+        }
+        let mut names_short = good.clone();
+        names_short.name.truncate(2);
+        assert_eq!(stack_input(&names_short, 0.0, 0.0), None, "names missing");
+        for bad in [f64::NAN, f64::INFINITY] {
+            let mut js = good.clone();
+            js.velocity[0] = bad;
+            assert_eq!(stack_input(&js, 0.0, 0.0), None, "wheel speed {bad}");
+        }
     }
 
     #[test]

@@ -1,0 +1,672 @@
+//! Safety supervision of the control stack, as pure state machines: what
+//! the controller does when its inputs go wrong (docs/safety.md lists each
+//! fault, its detection, reaction, recovery and test).
+//!
+//! - [`SetpointGuard`]: `/cmd_vel` values that are not finite or outside
+//!   the configured limits are rejected (the last valid setpoint stands);
+//!   no valid setpoint for `deadman_timeout_s` trips the deadman (setpoint
+//!   0, so the shaped reference ramps to standstill); only a fresh valid
+//!   setpoint clears it. Both halves of the stack run one, fed alike.
+//! - [`CruiseGuard`]: IMU staleness fades the feed-forward out and back in,
+//!   plant-state loss holds a safe stroke (reached by a ramp), engine droop
+//!   backs the stroke off before a stall, a relief valve open for too long
+//!   is flagged.
+//! - [`overspeed_decel_scale`]: the pump drives the engine while the machine
+//!   decelerates (engine braking); above a threshold the reference's
+//!   deceleration is cut, to zero at the hold speed, so the engine speed
+//!   stays below its limit.
+//!
+//! Time is passed in (`now_s`): the batch simulator's time, or the state
+//! stamps in the nodes, so both take the same decisions.
+
+use serde::{Deserialize, Serialize};
+
+/// Supervision settings (SI), from `cruise_controller.guard` in the parameter file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GuardParams {
+    /// Lowest accepted speed setpoint.
+    pub setpoint_min_mps: f64,
+    /// Highest accepted speed setpoint.
+    pub setpoint_max_mps: f64,
+    /// No valid setpoint for this long trips the deadman.
+    pub deadman_timeout_s: f64,
+    /// An IMU reading older than this is stale.
+    pub imu_timeout_s: f64,
+    /// The feed-forward fades out (and back in) over this time.
+    pub ff_fade_time_s: f64,
+    /// No fresh plant state for this long: state lost.
+    pub state_timeout_s: f64,
+    /// Stroke held while the state is lost.
+    pub safe_stroke: f64,
+    /// Rate at which the stroke moves to the safe stroke.
+    pub safe_stroke_rate_per_s: f64,
+    /// Engine speed below its expected value by this fraction: droop.
+    pub droop_fraction: f64,
+    /// Rate at which the stroke is backed off while the engine droops
+    /// (and released afterwards).
+    pub droop_backoff_per_s: f64,
+    /// The engine's largest rate of speed change (expected speed follows
+    /// the command at this rate).
+    pub engine_rate_limit_rad_s2: f64,
+    /// Pressure at which the relief valve opens.
+    pub relief_pressure_pa: f64,
+    /// The relief counts as open within this of its pressure.
+    pub relief_margin_pa: f64,
+    /// Relief open for longer than this: flagged.
+    pub relief_warn_s: f64,
+    /// Above this engine speed the reference's deceleration is cut.
+    pub overspeed_start_rad_s: f64,
+    /// At this engine speed the reference does not decelerate at all.
+    pub overspeed_hold_rad_s: f64,
+}
+
+impl GuardParams {
+    /// Limits wide enough never to act (for tests and the thesis runs that
+    /// show the bare controller).
+    pub fn inactive() -> Self {
+        Self {
+            setpoint_min_mps: f64::NEG_INFINITY,
+            setpoint_max_mps: f64::INFINITY,
+            deadman_timeout_s: f64::INFINITY,
+            imu_timeout_s: f64::INFINITY,
+            ff_fade_time_s: 1.0,
+            state_timeout_s: f64::INFINITY,
+            safe_stroke: 0.0,
+            safe_stroke_rate_per_s: 1.0,
+            droop_fraction: f64::INFINITY,
+            droop_backoff_per_s: 1.0,
+            engine_rate_limit_rad_s2: f64::INFINITY,
+            relief_pressure_pa: f64::INFINITY,
+            relief_margin_pa: 0.0,
+            relief_warn_s: f64::INFINITY,
+            overspeed_start_rad_s: f64::INFINITY,
+            overspeed_hold_rad_s: f64::INFINITY,
+        }
+    }
+}
+
+/// The faults the guards detect.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Fault {
+    /// A setpoint was rejected (not finite or out of limits).
+    SetpointRejected,
+    /// No valid setpoint within the deadman timeout.
+    Deadman,
+    /// The IMU is stale or absent: feed-forward faded.
+    ImuStale,
+    /// The plant state is lost: safe stroke held.
+    StateLost,
+    /// The engine droops: stroke backed off.
+    EngineDroop,
+    /// The relief valve has been open too long.
+    ReliefOpen,
+    /// The engine overspeeds: deceleration cut.
+    Overspeed,
+}
+
+/// Severity of a fault, as on `/diagnostics`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Severity {
+    /// Degraded but controlled.
+    Warn,
+    /// The machine is being stopped or runs blind.
+    Error,
+}
+
+impl Fault {
+    /// Every fault, in report order.
+    pub const ALL: [Fault; 7] = [
+        Fault::SetpointRejected,
+        Fault::Deadman,
+        Fault::ImuStale,
+        Fault::StateLost,
+        Fault::EngineDroop,
+        Fault::ReliefOpen,
+        Fault::Overspeed,
+    ];
+
+    /// Name in reports and diagnostics.
+    pub fn name(self) -> &'static str {
+        match self {
+            Fault::SetpointRejected => "setpoint_rejected",
+            Fault::Deadman => "deadman",
+            Fault::ImuStale => "imu_stale",
+            Fault::StateLost => "state_lost",
+            Fault::EngineDroop => "engine_droop",
+            Fault::ReliefOpen => "relief_open",
+            Fault::Overspeed => "overspeed",
+        }
+    }
+
+    /// How bad it is.
+    pub fn severity(self) -> Severity {
+        match self {
+            Fault::Deadman | Fault::StateLost => Severity::Error,
+            _ => Severity::Warn,
+        }
+    }
+}
+
+/// The set of faults active at a tick (a bit per [`Fault`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Faults(u16);
+
+impl Faults {
+    /// Adds `f` when `on`.
+    pub fn set(&mut self, f: Fault, on: bool) {
+        let bit = 1 << Fault::ALL.iter().position(|g| *g == f).unwrap_or(0);
+        if on {
+            self.0 |= bit;
+        } else {
+            self.0 &= !bit;
+        }
+    }
+    /// Is `f` active?
+    pub fn has(self, f: Fault) -> bool {
+        let bit = 1 << Fault::ALL.iter().position(|g| *g == f).unwrap_or(0);
+        self.0 & bit != 0
+    }
+    /// Both sets.
+    pub fn union(self, o: Faults) -> Faults {
+        Faults(self.0 | o.0)
+    }
+    /// The active faults.
+    pub fn iter(self) -> impl Iterator<Item = Fault> {
+        Fault::ALL.into_iter().filter(move |f| self.has(*f))
+    }
+    /// No fault active.
+    pub fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+    /// The worst severity, if any fault is active.
+    pub fn severity(self) -> Option<Severity> {
+        self.iter().map(Fault::severity).max()
+    }
+    /// The raw bits (for the recorded terms).
+    pub fn bits(self) -> u16 {
+        self.0
+    }
+    /// From raw bits.
+    pub fn from_bits(b: u16) -> Self {
+        Self(b)
+    }
+}
+
+/// Why a setpoint was rejected.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum SetpointRejected {
+    /// NaN or ±inf.
+    #[error("setpoint {0} m/s is not finite")]
+    NotFinite(f64),
+    /// Outside `[setpoint_min_mps, setpoint_max_mps]`.
+    #[error("setpoint {value} m/s outside the limits [{min}, {max}] m/s")]
+    OutOfLimits {
+        /// The value.
+        value: f64,
+        /// Lowest accepted.
+        min: f64,
+        /// Highest accepted.
+        max: f64,
+    },
+}
+
+/// Setpoint validation and the deadman (see the module docs).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SetpointGuard {
+    valid_mps: f64,
+    last_valid_s: Option<f64>,
+    tripped: bool,
+    rejected: u64,
+    rejected_since_tick: bool,
+}
+
+impl SetpointGuard {
+    /// A setpoint message with value `v` arrived at `now_s`. Rejected ones
+    /// leave the last valid setpoint (and the deadman timer) as they were.
+    pub fn receive(&mut self, p: &GuardParams, v: f64, now_s: f64) -> Result<(), SetpointRejected> {
+        let verdict = check_setpoint(p, v);
+        match verdict {
+            Ok(()) => {
+                self.valid_mps = v;
+                self.last_valid_s = Some(now_s);
+                self.tripped = false;
+            }
+            Err(_) => {
+                self.rejected += 1;
+                self.rejected_since_tick = true;
+            }
+        }
+        verdict
+    }
+
+    /// The setpoint the controller acts on at `now_s`: the last valid one,
+    /// or 0 while the deadman is tripped (and before any setpoint came).
+    pub fn tick(&mut self, p: &GuardParams, now_s: f64) -> f64 {
+        if let Some(t) = self.last_valid_s {
+            if now_s - t > p.deadman_timeout_s {
+                self.tripped = true;
+            }
+        }
+        if self.tripped || self.last_valid_s.is_none() {
+            0.0
+        } else {
+            self.valid_mps
+        }
+    }
+
+    /// Faults at the last tick; clears the "rejected since" mark.
+    pub fn take_faults(&mut self) -> Faults {
+        let mut f = Faults::default();
+        f.set(Fault::Deadman, self.tripped);
+        f.set(Fault::SetpointRejected, self.rejected_since_tick);
+        self.rejected_since_tick = false;
+        f
+    }
+
+    /// Is the deadman tripped?
+    pub fn deadman(&self) -> bool {
+        self.tripped
+    }
+
+    /// Setpoints rejected so far.
+    pub fn rejected(&self) -> u64 {
+        self.rejected
+    }
+}
+
+/// Is `v` an acceptable setpoint?
+pub fn check_setpoint(p: &GuardParams, v: f64) -> Result<(), SetpointRejected> {
+    if !v.is_finite() {
+        Err(SetpointRejected::NotFinite(v))
+    } else if v < p.setpoint_min_mps || v > p.setpoint_max_mps {
+        Err(SetpointRejected::OutOfLimits {
+            value: v,
+            min: p.setpoint_min_mps,
+            max: p.setpoint_max_mps,
+        })
+    } else {
+        Ok(())
+    }
+}
+
+/// Fraction (0..=1) of the reference's deceleration limit allowed at engine
+/// speed `engine_speed_rad_s`: 1 below the start speed, 0 at the hold speed.
+pub fn overspeed_decel_scale(p: &GuardParams, engine_speed_rad_s: f64) -> f64 {
+    let span = p.overspeed_hold_rad_s - p.overspeed_start_rad_s;
+    if !engine_speed_rad_s.is_finite() || engine_speed_rad_s <= p.overspeed_start_rad_s {
+        1.0
+    } else if span <= 0.0 {
+        0.0
+    } else {
+        ((p.overspeed_hold_rad_s - engine_speed_rad_s) / span).clamp(0.0, 1.0)
+    }
+}
+
+/// What [`CruiseGuard::tick`] reads.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GuardInput {
+    /// Time now.
+    pub now_s: f64,
+    /// Age of the newest IMU reading (∞: none yet).
+    pub imu_age_s: f64,
+    /// This tick's plant state is a fresh measurement.
+    pub state_fresh: bool,
+    /// Measured engine speed.
+    pub engine_speed_rad_s: f64,
+    /// Engine speed commanded (the optimiser's).
+    pub engine_cmd_rad_s: f64,
+    /// Measured differential pressure.
+    pub dp_pa: f64,
+}
+
+/// What the cruise-side guard decided for this tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GuardDecision {
+    /// Multiply the feed-forward by this (0..=1).
+    pub ff_weight: f64,
+    /// Skip the controller and command this stroke (state lost).
+    pub hold_stroke: Option<f64>,
+    /// The state just came back (or the controller just started): restart
+    /// the controller from the measured state (bumpless).
+    pub restart: bool,
+    /// Cap on the stroke command (droop back-off).
+    pub stroke_cap: f64,
+    /// Active faults.
+    pub faults: Faults,
+}
+
+/// The cruise-side supervisor (see the module docs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CruiseGuard {
+    ff_weight: f64,
+    last_fresh_s: Option<f64>,
+    lost: bool,
+    expected_engine_rad_s: Option<f64>,
+    stroke_cap: f64,
+    relief_since_s: Option<f64>,
+    last_now_s: Option<f64>,
+}
+
+impl Default for CruiseGuard {
+    fn default() -> Self {
+        Self {
+            ff_weight: 1.0,
+            last_fresh_s: None,
+            lost: false,
+            expected_engine_rad_s: None,
+            stroke_cap: f64::INFINITY,
+            relief_since_s: None,
+            last_now_s: None,
+        }
+    }
+}
+
+impl CruiseGuard {
+    /// One tick; `last_stroke` is the stroke command in force.
+    pub fn tick(&mut self, p: &GuardParams, u: &GuardInput, last_stroke: f64) -> GuardDecision {
+        let dt = self.last_now_s.map_or(0.0, |t| (u.now_s - t).max(0.0));
+        self.last_now_s = Some(u.now_s);
+        let mut faults = Faults::default();
+
+        // Plant state: fresh, or lost after the timeout (a gap between two
+        // fresh states longer than the timeout counts as a loss too).
+        let mut restart = false;
+        if u.state_fresh {
+            let gap = self.last_fresh_s.map_or(f64::INFINITY, |t| u.now_s - t);
+            restart = self.lost || gap > p.state_timeout_s;
+            self.lost = false;
+            self.last_fresh_s = Some(u.now_s);
+        } else if self
+            .last_fresh_s
+            .is_none_or(|t| u.now_s - t > p.state_timeout_s)
+        {
+            self.lost = true;
+        }
+        faults.set(Fault::StateLost, self.lost);
+        if self.lost || !u.state_fresh {
+            let step = p.safe_stroke_rate_per_s * dt;
+            let target = if self.lost {
+                p.safe_stroke
+            } else {
+                last_stroke
+            };
+            let hold = last_stroke + (target - last_stroke).clamp(-step, step);
+            return GuardDecision {
+                ff_weight: self.ff_weight,
+                hold_stroke: Some(hold),
+                restart: false,
+                stroke_cap: self.stroke_cap,
+                faults,
+            };
+        }
+
+        // IMU: fade out while stale, back in when fresh.
+        // NaN age counts as stale.
+        let stale = u.imu_age_s.is_nan() || u.imu_age_s > p.imu_timeout_s;
+        let fade = if p.ff_fade_time_s > 0.0 {
+            dt / p.ff_fade_time_s
+        } else {
+            1.0
+        };
+        self.ff_weight = if stale {
+            (self.ff_weight - fade).max(0.0)
+        } else {
+            (self.ff_weight + fade).min(1.0)
+        };
+        faults.set(Fault::ImuStale, stale);
+
+        // Engine droop: measured speed against the command followed at the
+        // engine's rate limit (so a commanded rise is not taken for droop).
+        let expected = match self.expected_engine_rad_s {
+            Some(e) => {
+                let step = p.engine_rate_limit_rad_s2 * dt;
+                e + (u.engine_cmd_rad_s - e).clamp(-step, step)
+            }
+            None => u.engine_speed_rad_s,
+        };
+        self.expected_engine_rad_s = Some(expected);
+        let droop = expected > 0.0 && u.engine_speed_rad_s < expected * (1.0 - p.droop_fraction);
+        // Released only once the engine is back within half the droop
+        // band, so the back-off does not cycle at the edge of a stall.
+        let recovered = u.engine_speed_rad_s >= expected * (1.0 - 0.5 * p.droop_fraction);
+        let back = p.droop_backoff_per_s * dt;
+        self.stroke_cap = if droop {
+            (self.stroke_cap.min(last_stroke) - back).max(0.0)
+        } else if !recovered {
+            self.stroke_cap
+        } else if self.stroke_cap.is_finite() {
+            let c = self.stroke_cap + back;
+            if c >= 1.0 {
+                f64::INFINITY
+            } else {
+                c
+            }
+        } else {
+            f64::INFINITY
+        };
+        faults.set(Fault::EngineDroop, droop);
+
+        // Relief valve open too long.
+        if u.dp_pa.abs() >= p.relief_pressure_pa - p.relief_margin_pa {
+            let since = *self.relief_since_s.get_or_insert(u.now_s);
+            faults.set(Fault::ReliefOpen, u.now_s - since > p.relief_warn_s);
+        } else {
+            self.relief_since_s = None;
+        }
+
+        faults.set(
+            Fault::Overspeed,
+            overspeed_decel_scale(p, u.engine_speed_rad_s) < 1.0,
+        );
+        GuardDecision {
+            ff_weight: self.ff_weight,
+            hold_stroke: None,
+            restart,
+            stroke_cap: self.stroke_cap,
+            faults,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params() -> GuardParams {
+        GuardParams {
+            setpoint_min_mps: 0.0,
+            setpoint_max_mps: 7.0,
+            deadman_timeout_s: 0.5,
+            imu_timeout_s: 0.1,
+            ff_fade_time_s: 1.0,
+            state_timeout_s: 0.1,
+            safe_stroke: 0.0,
+            safe_stroke_rate_per_s: 0.25,
+            droop_fraction: 0.15,
+            droop_backoff_per_s: 0.5,
+            engine_rate_limit_rad_s2: 52.0,
+            relief_pressure_pa: 350e5,
+            relief_margin_pa: 10e5,
+            relief_warn_s: 1.0,
+            overspeed_start_rad_s: 235.0,
+            overspeed_hold_rad_s: 241.0,
+        }
+    }
+
+    fn healthy(now_s: f64) -> GuardInput {
+        GuardInput {
+            now_s,
+            imu_age_s: 0.0,
+            state_fresh: true,
+            engine_speed_rad_s: 150.0,
+            engine_cmd_rad_s: 150.0,
+            dp_pa: 100e5,
+        }
+    }
+
+    #[test]
+    fn bad_setpoints_are_rejected_and_the_last_valid_one_stands() {
+        let p = params();
+        let mut g = SetpointGuard::default();
+        assert_eq!(g.tick(&p, 0.0), 0.0, "nothing received: standstill");
+        g.receive(&p, 3.0, 0.0).expect("valid");
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -0.1, 7.1, 1e300] {
+            assert!(g.receive(&p, bad, 0.1).is_err(), "{bad} accepted");
+        }
+        assert_eq!(g.tick(&p, 0.2), 3.0);
+        assert_eq!(g.rejected(), 6);
+        assert!(g.take_faults().has(Fault::SetpointRejected));
+        assert!(!g.take_faults().has(Fault::SetpointRejected), "cleared");
+    }
+
+    #[test]
+    fn deadman_stops_and_only_a_fresh_setpoint_recovers() {
+        let p = params();
+        let mut g = SetpointGuard::default();
+        g.receive(&p, 3.0, 0.0).expect("valid");
+        assert_eq!(g.tick(&p, 0.5), 3.0, "at the timeout: still valid");
+        assert_eq!(g.tick(&p, 0.51), 0.0);
+        assert!(g.take_faults().has(Fault::Deadman));
+        // A rejected message does not recover it.
+        let _ = g.receive(&p, f64::NAN, 0.6);
+        assert_eq!(g.tick(&p, 0.6), 0.0);
+        g.receive(&p, 2.0, 0.7).expect("valid");
+        assert_eq!(g.tick(&p, 0.7), 2.0);
+        assert!(!g.take_faults().has(Fault::Deadman));
+    }
+
+    #[test]
+    fn overspeed_scale_falls_from_one_to_zero() {
+        let p = params();
+        assert_eq!(overspeed_decel_scale(&p, 200.0), 1.0);
+        assert!((overspeed_decel_scale(&p, 238.0) - 0.5).abs() < 1e-12);
+        assert_eq!(overspeed_decel_scale(&p, 300.0), 0.0);
+        assert_eq!(overspeed_decel_scale(&p, f64::NAN), 1.0);
+    }
+
+    #[test]
+    fn stale_imu_fades_feed_forward_out_and_back_in() {
+        let p = params();
+        let mut g = CruiseGuard::default();
+        let mut t = 0.0;
+        let mut w = Vec::new();
+        for k in 0..300 {
+            t = k as f64 * 0.01;
+            let mut u = healthy(t);
+            if (1.0..2.5).contains(&t) {
+                u.imu_age_s = t - 1.0 + 0.011;
+            }
+            let d = g.tick(&p, &u, 0.5);
+            w.push((t, d.ff_weight, d.faults.has(Fault::ImuStale)));
+        }
+        let at = |s: f64| {
+            w.iter()
+                .find(|x| x.0 >= s - 1e-9)
+                .copied()
+                .unwrap_or((t, 0.0, false))
+        };
+        assert_eq!(at(0.9).1, 1.0);
+        assert!(at(1.2).2, "stale flagged after the timeout");
+        assert!((at(1.6).1 - 0.5).abs() < 0.03, "half faded: {:?}", at(1.6));
+        assert_eq!(at(2.4).1, 0.0);
+        assert!(!at(2.6).2);
+        assert!(
+            at(2.9).1 > 0.3 && at(2.9).1 < 0.5,
+            "fading back: {:?}",
+            at(2.9)
+        );
+        // Never a step: at most one fade increment a tick.
+        assert!(w.windows(2).all(|p| (p[1].1 - p[0].1).abs() <= 0.0101));
+    }
+
+    #[test]
+    fn lost_state_ramps_to_the_safe_stroke_and_restarts_when_back() {
+        let p = params();
+        let mut g = CruiseGuard::default();
+        let mut stroke = 0.6;
+        assert!(
+            g.tick(&p, &healthy(0.0), stroke).restart,
+            "first tick starts"
+        );
+        let mut lost_seen = false;
+        for k in 1..=300 {
+            let t = k as f64 * 0.01;
+            let mut u = healthy(t);
+            u.state_fresh = t > 2.0;
+            let d = g.tick(&p, &u, stroke);
+            if let Some(h) = d.hold_stroke {
+                assert!((h - stroke).abs() <= 0.25 * 0.01 + 1e-12, "a jump");
+                stroke = h;
+                lost_seen |= d.faults.has(Fault::StateLost);
+            } else {
+                assert_eq!(d.restart, (t - 2.01).abs() < 1e-9, "restart at {t}");
+                assert!(!d.faults.has(Fault::StateLost));
+            }
+        }
+        assert!(lost_seen);
+        assert!((stroke - (0.6 - 0.25 * 1.9)).abs() < 0.02, "{stroke}");
+    }
+
+    #[test]
+    fn droop_backs_the_stroke_off_and_releases_it() {
+        let p = params();
+        let mut g = CruiseGuard::default();
+        let mut caps = Vec::new();
+        for k in 0..400 {
+            let t = k as f64 * 0.01;
+            let mut u = healthy(t);
+            if (1.0..2.0).contains(&t) {
+                u.engine_speed_rad_s = 110.0; // 27 % below 150
+            }
+            let d = g.tick(&p, &u, 0.7);
+            caps.push((t, d.stroke_cap, d.faults.has(Fault::EngineDroop)));
+        }
+        let at = |s: f64| caps[(s * 100.0).round() as usize];
+        assert!(at(0.5).1.is_infinite() && !at(0.5).2);
+        assert!(at(1.5).2);
+        assert!(
+            (at(1.5).1 - (0.7 - 0.5 * 0.5)).abs() < 0.02,
+            "{:?}",
+            at(1.5)
+        );
+        assert!(!at(2.5).2 && at(2.5).1 < 0.7, "releasing: {:?}", at(2.5));
+        assert!(at(3.9).1.is_infinite(), "released: {:?}", at(3.9));
+    }
+
+    #[test]
+    fn a_commanded_engine_speed_rise_is_not_droop() {
+        let p = params();
+        let mut g = CruiseGuard::default();
+        let mut n: f64 = 105.0;
+        for k in 0..300 {
+            let mut u = healthy(k as f64 * 0.01);
+            u.engine_cmd_rad_s = 230.0;
+            n = (n + 52.0 * 0.01).min(230.0);
+            u.engine_speed_rad_s = n;
+            assert!(
+                !g.tick(&p, &u, 0.5).faults.has(Fault::EngineDroop),
+                "at {k}"
+            );
+        }
+    }
+
+    #[test]
+    fn relief_open_too_long_is_flagged() {
+        let p = params();
+        let mut g = CruiseGuard::default();
+        let mut first = None;
+        for k in 0..300 {
+            let t = k as f64 * 0.01;
+            let mut u = healthy(t);
+            if t >= 0.5 {
+                u.dp_pa = 345e5;
+            }
+            if g.tick(&p, &u, 0.5).faults.has(Fault::ReliefOpen) && first.is_none() {
+                first = Some(t);
+            }
+        }
+        let t = first.expect("flagged");
+        assert!((t - 1.51).abs() < 0.011, "flagged at {t}");
+    }
+}

@@ -1,0 +1,118 @@
+//! Fault injection: a scenario's `faults:` windows applied to what the
+//! driver observes, so the batch simulator (and later the node tests)
+//! exercise the guards of `wl_control::guard` with the same schedule.
+//!
+//! ```yaml
+//! faults:
+//!   - {kind: imu_dropout, from_s: 10, to_s: 12}      # no /imu: pitch held, age grows
+//!   - {kind: setpoint_loss, from_s: 20, to_s: 21}    # no /cmd_vel at all
+//!   - {kind: setpoint_invalid, from_s: 30, to_s: 31, value_kmh: .nan}  # every setpoint bad
+//!   - {kind: state_loss, from_s: 40, to_s: 40.5}     # no /joint_states: last one held
+//! ```
+
+use crate::runner::Observation;
+use serde::{Deserialize, Serialize};
+
+/// What goes wrong in a window.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FaultKind {
+    /// The IMU stops: the pitch seen is the last reading, ageing.
+    ImuDropout,
+    /// No setpoint messages arrive.
+    SetpointLoss,
+    /// Every setpoint message carries `value_kmh` (NaN by default).
+    SetpointInvalid,
+    /// No plant state arrives: the last one is seen again, marked stale.
+    StateLoss,
+}
+
+impl FaultKind {
+    /// Name as in scenario files.
+    pub fn name(self) -> &'static str {
+        match self {
+            FaultKind::ImuDropout => "imu_dropout",
+            FaultKind::SetpointLoss => "setpoint_loss",
+            FaultKind::SetpointInvalid => "setpoint_invalid",
+            FaultKind::StateLoss => "state_loss",
+        }
+    }
+}
+
+/// One fault, active for `from_s <= t < to_s`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FaultWindow {
+    /// What goes wrong.
+    pub kind: FaultKind,
+    /// Start.
+    pub from_s: f64,
+    /// End (excluded).
+    pub to_s: f64,
+    /// For `setpoint_invalid`: the value sent, m/s (may be NaN or ±inf).
+    pub value_mps: f64,
+}
+
+impl FaultWindow {
+    /// Is it active at `t_s`?
+    pub fn active(&self, t_s: f64) -> bool {
+        t_s >= self.from_s && t_s < self.to_s
+    }
+}
+
+/// Applies fault windows to observations, remembering the last good readings.
+#[derive(Debug, Clone, Default)]
+pub struct FaultInjector {
+    windows: Vec<FaultWindow>,
+    last_imu: Option<(f64, f64)>,
+    last_state: Option<Observation>,
+}
+
+impl FaultInjector {
+    /// Injects `windows`.
+    pub fn new(windows: &[FaultWindow]) -> Self {
+        Self {
+            windows: windows.to_vec(),
+            ..Self::default()
+        }
+    }
+
+    /// The observation at `obs.t_s` as the faulty sensors deliver it.
+    pub fn apply(&mut self, mut obs: Observation) -> Observation {
+        let t = obs.t_s;
+        let on = |k: FaultKind| self.windows.iter().find(|w| w.kind == k && w.active(t));
+        if on(FaultKind::ImuDropout).is_some() {
+            match self.last_imu {
+                Some((at, pitch)) => {
+                    obs.pitch_rad = pitch;
+                    obs.imu_age_s = t - at;
+                }
+                None => {
+                    obs.pitch_rad = 0.0;
+                    obs.imu_age_s = f64::INFINITY;
+                }
+            }
+        } else {
+            self.last_imu = Some((t - obs.imu_age_s, obs.pitch_rad));
+        }
+        if on(FaultKind::SetpointLoss).is_some() {
+            obs.setpoint_received = false;
+        } else if let Some(w) = on(FaultKind::SetpointInvalid) {
+            obs.setpoint_mps = w.value_mps;
+        }
+        if on(FaultKind::StateLoss).is_some() {
+            if let Some(last) = &self.last_state {
+                let mut stale = last.clone();
+                stale.t_s = t;
+                stale.setpoint_mps = obs.setpoint_mps;
+                stale.setpoint_received = obs.setpoint_received;
+                stale.pitch_rad = obs.pitch_rad;
+                stale.imu_age_s = obs.imu_age_s;
+                obs = stale;
+            }
+            obs.state_fresh = false;
+        } else {
+            self.last_state = Some(obs.clone());
+        }
+        obs
+    }
+}
