@@ -73,7 +73,14 @@ fn on_the_grades_predictive_keeps_moving_where_feedback_ff_stalls() {
             .expect("segment up_13")
             .clone()
     };
-    assert!(ff.engine_stalled, "feedback_ff stalls on 13° at 5 km/h");
+    // feedback_ff stops on 13° at 5 km/h; the droop guard (docs/safety.md)
+    // backs its stroke off so the engine survives (it stalled before).
+    let ff_min = up_13(&ff).min_speed_kmh.expect("on up_13");
+    assert!(
+        ff_min < 0.5,
+        "feedback_ff stops on 13° at 5 km/h: {ff_min} km/h"
+    );
+    assert!(!ff.engine_stalled, "the droop guard keeps the engine alive");
     assert!(up_13(&ff).exit_s.is_none(), "feedback_ff does not climb it");
     assert!(!pr.engine_stalled);
     let min = up_13(&pr).min_speed_kmh.expect("on up_13");
