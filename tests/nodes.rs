@@ -207,7 +207,9 @@ fn wait_for(child: &mut Child, limit: Duration) -> std::process::ExitStatus {
 }
 
 /// Runs `scenario` (a ramp_10deg variant) through the launcher and checks the
-/// ramp traverse and its slowest speed against the batch simulator.
+/// ramp traverse, its slowest speed and the engine speed at the ramp entry
+/// against the batch simulator (the entry rpm tells the modes apart: about
+/// 1600 rpm in feedback_ff, 2050 rpm with the look-ahead's early rise).
 #[allow(clippy::unwrap_used)] // the body of two #[test]s: a panic is the failure
 fn ramp_through_the_node_set_matches_the_batch(scenario: &str) {
     let out = std::env::temp_dir().join(format!("wl-nodes-{scenario}-{}", std::process::id()));
@@ -240,12 +242,8 @@ fn ramp_through_the_node_set_matches_the_batch(scenario: &str) {
 
     let scn = crate::util::scenario(scenario);
     let c = config();
-    let batch = summarize(
-        &scn,
-        &run(&scn, c.plant.plant.model, scn.mode, c.plant.step_s),
-        scn.mode.name(),
-        "elaborated",
-    );
+    let trace_b = run(&scn, c.plant.plant.model, scn.mode, c.plant.step_s);
+    let batch = summarize(&scn, &trace_b, scn.mode.name(), "elaborated");
     let ramp_b = batch.segments.iter().find(|s| s.name == "ramp").unwrap();
     let ramp_n = nodes["segments"]
         .as_array()
@@ -272,6 +270,30 @@ fn ramp_through_the_node_set_matches_the_batch(scenario: &str) {
     assert!(
         (min_n - ramp_b.min_speed_kmh.unwrap()).abs() < 0.3,
         "{min_n}"
+    );
+    let start = scn.terrain.segments[1].start_m;
+    let entry_b = trace_b
+        .samples
+        .iter()
+        .find(|s| s.state.distance_m >= start)
+        .unwrap()
+        .state
+        .engine_speed_rad_s;
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let (cd, ce) = (col("distance_m"), col("engine_speed_rad_s"));
+    let entry_n = lines
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .find(|f| f[cd].parse::<f64>().unwrap() >= start)
+        .map(|f| f[ce].parse::<f64>().unwrap())
+        .unwrap();
+    eprintln!("engine at the ramp entry: node set {entry_n:.1} rad/s, batch {entry_b:.1} rad/s");
+    // 15 rad/s (140 rpm): the 500 rpm/s governor ramp during a loaded
+    // 0.3 s of latency.
+    assert!(
+        (entry_n - entry_b).abs() < 15.0,
+        "engine at the ramp entry: node set {entry_n:.1}, batch {entry_b:.1} rad/s"
     );
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -5,10 +5,12 @@
 //! and engine speed on `/cruise_controller/command` (stamped with the same
 //! state) and its P/I/D/FF terms on `/cruise_controller/terms`.
 //!
-//! In mode `predictive` the look-ahead reads its map from the latched
-//! `/terrain_ahead` path and the path position from `/odom` (speed
-//! integrated as `terrain_pitch` does); until both have arrived it runs as
-//! `feedback_ff`.
+//! In mode `predictive` (only) it subscribes to the latched
+//! `/terrain_ahead` path, the look-ahead's map, and to `/odom`, whose speed
+//! it integrates to the path position as `terrain_pitch` does; until both
+//! have arrived it runs as `feedback_ff`. The other modes leave both alone:
+//! handling 100 Hz `/odom` besides the commands adds jitter to the command
+//! stream for nothing.
 
 use anyhow::Result;
 use futures::StreamExt;
@@ -23,11 +25,19 @@ use wl_msgs::topics::{self, nodes};
 use wl_node::{convert, publish, NodeArgs, Ros, Setup};
 use wl_sim::imu::Odometer;
 use wl_sim::record::encode_terms;
-use wl_sim::CruiseHalf;
+use wl_sim::{CruiseHalf, Mode};
 
 /// How many recent `/joint_states` samples are kept to find the one a
 /// command answers.
 const KEEP: usize = 16;
+
+/// The next item of an optional stream; never, when there is none.
+async fn next_or_pending<S: futures::Stream + Unpin>(s: Option<&mut S>) -> Option<S::Item> {
+    match s {
+        Some(s) => s.next().await,
+        None => std::future::pending().await,
+    }
+}
 
 /// Runs the node until SIGINT/SIGTERM.
 pub async fn run(args: NodeArgs) -> Result<()> {
@@ -49,8 +59,15 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let js_sub = ros.subscription::<JointState>(&topics::JOINT_STATES)?;
     let imu_sub = ros.subscription::<Imu>(&topics::IMU)?;
     let vel_sub = ros.subscription::<Twist>(&topics::CMD_VEL)?;
-    let path_sub = ros.subscription::<Path>(&topics::TERRAIN_AHEAD)?;
-    let odom_sub = ros.subscription::<Odometry>(&topics::ODOM)?;
+    let predictive = half.mode() == Mode::Predictive;
+    let (path_sub, odom_sub) = if predictive {
+        (
+            Some(ros.subscription::<Path>(&topics::TERRAIN_AHEAD)?),
+            Some(ros.subscription::<Odometry>(&topics::ODOM)?),
+        )
+    } else {
+        (None, None)
+    };
     ros.spin()?;
     log::info!(
         "up on domain {}: mode {}, period {} s",
@@ -63,8 +80,8 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let mut js_stream = Box::pin(js_sub.async_stream());
     let mut imu_stream = Box::pin(imu_sub.async_stream());
     let mut vel_stream = Box::pin(vel_sub.async_stream());
-    let mut path_stream = Box::pin(path_sub.async_stream());
-    let mut odom_stream = Box::pin(odom_sub.async_stream());
+    let mut path_stream = path_sub.as_ref().map(|s| Box::pin(s.async_stream()));
+    let mut odom_stream = odom_sub.as_ref().map(|s| Box::pin(s.async_stream()));
     let mut odometer = Odometer::default();
     let stop = wl_node::shutdown_signal();
     tokio::pin!(stop);
@@ -88,14 +105,14 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                 Some(Err(e)) => log::warn!("bad {} sample: {e}", topics::IMU.name),
                 None => break,
             },
-            m = odom_stream.next() => match m {
+            m = next_or_pending(odom_stream.as_mut()) => match m {
                 Some(Ok((odom, _))) => {
                     odometer.observe(convert::secs(&odom.header), odom.twist.twist.linear.x);
                 }
                 Some(Err(e)) => log::warn!("bad {} sample: {e}", topics::ODOM.name),
                 None => break,
             },
-            m = path_stream.next() => match m {
+            m = next_or_pending(path_stream.as_mut()) => match m {
                 Some(Ok((path, _))) => {
                     let map = convert::terrain_profile(&path);
                     if map.is_none() {
