@@ -46,6 +46,7 @@ done
 for scn in ramp_10deg_map_steep ramp_10deg_map_shallow ramp_10deg_map_late ramp_10deg_map_early; do
   compare "$scn" feedback_ff,predictive "$scn"
 done
+compare flat_steps feedback_ff,predictive flat_steps
 for scn in flat_steps ramp_10deg; do
   compare "$scn" feedback_ff,predictive "$scn-min_fuel" config/fuel/min_fuel.yaml
 done
