@@ -117,8 +117,9 @@ fn main() -> anyhow::Result<()> {
         // Warm up: matched, accelerated and cruising.
         let warm = Instant::now();
         while warm.elapsed() < Duration::from_secs(15) {
+            // At 10 Hz: well inside the 0.5 s deadman (docs/safety.md).
             wl_node::publish(&vel, twist, &topics::CMD_VEL).await;
-            tokio::time::sleep(Duration::from_millis(500)).await;
+            tokio::time::sleep(Duration::from_millis(100)).await;
         }
         let t0 = Instant::now();
         let c0: Vec<Option<u64>> = procs.iter().map(|(_, c)| cpu_ticks(c.id())).collect();
@@ -129,7 +130,7 @@ fn main() -> anyhow::Result<()> {
         );
         while t0.elapsed() < span {
             wl_node::publish(&vel, twist, &topics::CMD_VEL).await;
-            tokio::time::sleep(Duration::from_millis(500)).await;
+            tokio::time::sleep(Duration::from_millis(100)).await;
         }
         let wall = t0.elapsed().as_secs_f64();
         let usage: Vec<(f64, u64, u64)> = procs

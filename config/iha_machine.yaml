@@ -166,7 +166,7 @@ cruise_controller:
       setpoint_min_kmh: 0.0            # assumed: forward drive only (stroke_min 0); lower /cmd_vel values are rejected
       setpoint_max_kmh: 25.0           # derived: top speed at full stroke and 2200 rpm (machine.pump.displacement_cc, docs/model.md)
       deadman_timeout_s: 0.5           # assumed: no valid /cmd_vel for 0.5 s ramps to standstill (issue 7 default)
-      imu_timeout_s: 0.1               # assumed: 10 missed /imu readings at 100 Hz
+      imu_timeout_s: 0.25              # assumed: 25 missed /imu readings at 100 Hz; shorter trips on scheduling delays of a loaded host
       ff_fade_time_s: 1.0              # assumed: feed-forward fades out (and back in) over 1 s, slower than the loop's settling of a pitch step
       state_timeout_s: 0.2             # assumed: 20 missed /joint_states at 100 Hz; shorter would trip on scheduling jitter of a loaded host
       safe_stroke: 0.0                 # assumed: pump to zero while blind (issue 7 default)

@@ -386,3 +386,134 @@ fn nodes_the_readme_shows_the_topic_table() {
         "README.md must contain wl_msgs::topics::markdown_table():\n{table}"
     );
 }
+
+#[test]
+fn nodes_bad_setpoints_are_refused_and_the_deadman_stops_the_machine() {
+    use wl_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus};
+    use wl_msgs::rcl_interfaces::Log;
+    const TARGET: f64 = 2.5;
+    let domain = fresh_domain();
+    let _set = NodeSet::start(domain);
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .expect("runtime");
+    rt.block_on(async {
+        let mut ros = wl_node::Ros::on_domain("safety_test", domain).expect("node");
+        let vel = ros.publisher::<Twist>(&topics::CMD_VEL).expect("publisher");
+        let odom = ros.subscription::<Odometry>(&topics::ODOM).expect("odom");
+        let diag = ros
+            .subscription::<DiagnosticArray>(&topics::DIAGNOSTICS)
+            .expect("diagnostics");
+        let rosout = ros.subscription::<Log>(&topics::ROSOUT).expect("rosout");
+        ros.spin().expect("spin");
+        let ok = ros
+            .wait_until(Duration::from_secs(60), |n| {
+                vel.get_subscription_count(n) >= 3
+            })
+            .await
+            .expect("wait");
+        assert!(ok, "the nodes' /cmd_vel readers did not match");
+        let twist = |v: f64| Twist {
+            linear: Vector3::new(v, 0.0, 0.0),
+            angular: Vector3::default(),
+        };
+        let mut odom_stream = Box::pin(odom.async_stream());
+        let mut diag_stream = Box::pin(diag.async_stream());
+        let mut log_stream = Box::pin(rosout.async_stream());
+        // Phases in simulated time from the first /odom: drive 10 s; 4 s of
+        // NaN, ±inf and 40 m/s at 100 Hz between valid setpoints at 10 Hz;
+        // 6 s of silence (deadman); 8 s of the setpoint again.
+        let (mut t0, mut t) = (None::<f64>, 0.0);
+        let mut speed = Vec::new();
+        let mut statuses: Vec<(f64, DiagnosticStatus)> = Vec::new();
+        let mut warnings: Vec<(f64, String, String)> = Vec::new();
+        let mut fast = tokio::time::interval(Duration::from_millis(10));
+        let (mut k, wall) = (0u64, Instant::now());
+        let bad = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 40.0];
+        while t < 28.0 {
+            tokio::select! {
+                m = odom_stream.next() => if let Some(Ok((o, _))) = m {
+                    let s = wl_node::convert::secs(&o.header);
+                    let base = *t0.get_or_insert(s);
+                    t = s - base;
+                    speed.push((t, o.twist.twist.linear.x));
+                },
+                m = diag_stream.next() => if let Some(Ok((d, _))) = m {
+                    statuses.extend(d.status.into_iter().map(|s| (t, s)));
+                },
+                m = log_stream.next() => if let Some(Ok((l, _))) = m {
+                    if l.level >= 30 { warnings.push((t, l.name, l.msg)); }
+                },
+                _ = fast.tick() => {
+                    k += 1;
+                    let v = if !(10.0..20.0).contains(&t) {
+                        (k % 5 == 0).then_some(TARGET)
+                    } else if t < 14.0 {
+                        Some(if k % 10 == 0 { TARGET } else { bad[(k % 4) as usize] })
+                    } else {
+                        None
+                    };
+                    if let Some(v) = v {
+                        wl_node::publish(&vel, twist(v), &topics::CMD_VEL).await;
+                    }
+                }
+            }
+            assert!(
+                wall.elapsed() < Duration::from_secs(180),
+                "the run took too long"
+            );
+        }
+        let v_at = |s: f64| speed.iter().find(|p| p.0 >= s).map_or(f64::NAN, |p| p.1);
+        // The bad values changed nothing: the machine held its speed.
+        for s in [10.5, 12.0, 13.9] {
+            let v = v_at(s);
+            assert!(
+                (v - TARGET).abs() < 0.1 * TARGET,
+                "{v} m/s at {s} s among bad setpoints"
+            );
+        }
+        let in_window = |from: f64, to: f64, level: u8, what: &str, node: &str| {
+            statuses.iter().any(|(ts, st)| {
+                *ts >= from
+                    && *ts <= to
+                    && st.level == level
+                    && st.message.contains(what)
+                    && st.name.contains(node)
+            })
+        };
+        for node in [nodes::CRUISE_CONTROLLER, nodes::POWER_OPTIMIZER] {
+            assert!(
+                in_window(
+                    10.0,
+                    15.5,
+                    DiagnosticStatus::WARN,
+                    "setpoint_rejected",
+                    node
+                ),
+                "{node}: no WARN for the refused setpoints: {statuses:?}"
+            );
+            assert!(
+                in_window(14.5, 21.5, DiagnosticStatus::ERROR, "deadman", node),
+                "{node}: no deadman ERROR: {statuses:?}"
+            );
+        }
+        // Rate-limited: about one line a second per node, not 100.
+        let refused: Vec<&(f64, String, String)> = warnings
+            .iter()
+            .filter(|w| w.2.contains("refused"))
+            .collect();
+        assert!(!refused.is_empty(), "no WARN on /rosout");
+        assert!(refused.len() <= 2 * 8, "{} warnings in 4 s", refused.len());
+        // The deadman ramps to standstill; a fresh setpoint drives again.
+        assert!(
+            v_at(19.9) < 0.2,
+            "still moving at {} m/s after the deadman",
+            v_at(19.9)
+        );
+        assert!(v_at(27.9) > 1.5, "not driving again: {} m/s", v_at(27.9));
+        drop((odom_stream, diag_stream, log_stream));
+        drop((vel, odom, diag, rosout));
+        ros.shutdown().await;
+    });
+}

@@ -9,6 +9,7 @@
 #![deny(missing_docs)]
 
 pub mod convert;
+pub mod guard;
 pub mod logging;
 mod ros;
 

@@ -16,12 +16,14 @@ use anyhow::Result;
 use futures::StreamExt;
 use std::collections::VecDeque;
 use std::time::Duration;
-use wl_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
+use wl_control::{Faults, SetpointGuard};
+use wl_msgs::diagnostic_msgs::{DiagnosticArray, KeyValue};
 use wl_msgs::geometry_msgs::Twist;
 use wl_msgs::nav_msgs::{Odometry, Path};
 use wl_msgs::sensor_msgs::{Imu, JointState};
 use wl_msgs::std_msgs::Float64MultiArray;
 use wl_msgs::topics::{self, nodes};
+use wl_node::guard::{fault_report, grade_checked, StampCheck, Throttle};
 use wl_node::{convert, publish, NodeArgs, Ros, Setup};
 use wl_sim::imu::Odometer;
 use wl_sim::record::encode_terms;
@@ -87,22 +89,48 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     tokio::pin!(stop);
     let mut diag = tokio::time::interval(Duration::from_secs(1));
     let mut states: VecDeque<JointState> = VecDeque::new();
-    let (mut setpoint, mut grade, mut imu_seen) = (0.0, 0.0, false);
+    let (mut grade, mut imu_seen) = (0.0, false);
     let (mut ticks, mut unmatched, mut bad) = (0u64, 0u64, 0u64);
     let mut last = None;
+    // The guards (docs/safety.md) keep time by the plant's state stamps,
+    // as the batch simulator does.
+    let g = c.cruise.params.guard.clone();
+    let mut setpoint = SetpointGuard::default();
+    let (mut now, mut imu_at) = (0.0f64, None::<f64>);
+    let mut seen = Faults::default();
+    let mut js_stamps = StampCheck::new(1.0, 10.0, 50);
+    let (mut warn_setpoint, mut warn_input) = (
+        Throttle::new(Duration::from_secs(1)),
+        Throttle::new(Duration::from_secs(1)),
+    );
 
     loop {
         tokio::select! {
             biased;
             r = &mut stop => { r?; break; }
             m = vel_stream.next() => match m {
-                Some(Ok((tw, _))) => setpoint = tw.linear.x,
-                Some(Err(e)) => log::warn!("bad {} sample: {e}", topics::CMD_VEL.name),
+                Some(Ok((tw, _))) => if let Err(e) = setpoint.receive(&g, tw.linear.x, now) {
+                    warn_setpoint.warn(&format!("{} refused: {e}; the last valid setpoint stands", topics::CMD_VEL.name));
+                },
+                Some(Err(e)) => warn_input.warn(&format!("bad {} sample: {e}", topics::CMD_VEL.name)),
                 None => break,
             },
             m = imu_stream.next() => match m {
-                Some(Ok((imu, _))) => { grade = convert::grade(&imu.orientation); imu_seen = true; }
-                Some(Err(e)) => log::warn!("bad {} sample: {e}", topics::IMU.name),
+                Some(Ok((imu, _))) => {
+                    let stamp = convert::secs(&imu.header);
+                    let checked = grade_checked(&imu.orientation).and_then(|q| {
+                        if !stamp.is_finite() || (ticks > 0 && (stamp - now).abs() > 1.0) {
+                            Err(format!("stamp {stamp:.3} s is {:.3} s off the state's", stamp - now))
+                        } else {
+                            Ok(q)
+                        }
+                    });
+                    match checked {
+                        Ok(q) => { grade = q; imu_seen = true; imu_at = Some(now); }
+                        Err(e) => { bad += 1; warn_input.warn(&format!("{} refused: {e}", topics::IMU.name)); }
+                    }
+                }
+                Some(Err(e)) => warn_input.warn(&format!("bad {} sample: {e}", topics::IMU.name)),
                 None => break,
             },
             m = next_or_pending(odom_stream.as_mut()) => match m {
@@ -124,10 +152,14 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                 None => break,
             },
             m = js_stream.next() => match m {
-                Some(Ok((js, _))) => {
-                    states.push_back(js);
-                    if states.len() > KEEP { states.pop_front(); }
-                }
+                Some(Ok((js, _))) => match js_stamps.check(convert::secs(&js.header)) {
+                    Ok(()) => {
+                        now = now.max(convert::secs(&js.header));
+                        states.push_back(js);
+                        if states.len() > KEEP { states.pop_front(); }
+                    }
+                    Err(e) => { bad += 1; warn_input.warn(&format!("{} refused: {e}", topics::JOINT_STATES.name)); }
+                },
                 Some(Err(e)) => log::warn!("bad {} sample: {e}", topics::JOINT_STATES.name),
                 None => break,
             },
@@ -144,10 +176,13 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                             match states.back() { Some(j) => j, None => continue }
                         }
                     };
-                    let Some(mut u) = convert::stack_input(js, setpoint, grade) else {
+                    let t = convert::secs(&js.header);
+                    let Some(mut u) = convert::stack_input(js, setpoint.tick(&g, t), grade) else {
                         bad += 1;
+                        warn_input.warn(&format!("{} refused: a joint is missing, its arrays disagree or a value is not finite", topics::JOINT_STATES.name));
                         continue;
                     };
+                    u.imu_age_s = imu_at.map_or(f64::INFINITY, |a| (t - a).max(0.0));
                     if odometer.started() {
                         u.distance_m = odometer.distance_m();
                     }
@@ -157,6 +192,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                         ..Default::default()
                     };
                     let cmd = half.step(&u, &opt);
+                    seen = seen.union(half.faults()).union(setpoint.take_faults());
                     ticks += 1;
                     let terms = convert::array("terms", encode_terms(stamp, &cmd.terms));
                     publish(&terms_pub, terms, &topics::CRUISE_TERMS).await;
@@ -168,18 +204,23 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                 None => break,
             },
             _ = diag.tick() => {
-                let (level, msg) = if !imu_seen && ticks > 0 {
-                    (DiagnosticStatus::WARN, "no /imu yet: feed-forward on level ground")
+                let extra = if !imu_seen && ticks > 0 {
+                    Some("no /imu yet: feed-forward on level ground")
                 } else if bad > 0 || unmatched > 0 {
-                    (DiagnosticStatus::WARN, "some inputs were missing or unmatched")
+                    Some("some inputs were missing or unmatched")
                 } else {
-                    (DiagnosticStatus::OK, "running")
+                    None
                 };
+                let (level, msg) = fault_report(seen, extra);
+                let faults: Vec<&str> = seen.iter().map(|f| f.name()).collect();
+                seen = Faults::default();
                 let mut values = vec![
                     KeyValue::new("ticks", ticks),
                     KeyValue::new("unmatched_commands", unmatched),
                     KeyValue::new("bad_samples", bad),
-                    KeyValue::new("setpoint_mps", setpoint),
+                    KeyValue::new("setpoint_mps", setpoint.tick(&g, now)),
+                    KeyValue::new("setpoints_rejected", setpoint.rejected()),
+                    KeyValue::new("faults", faults.join(",")),
                     KeyValue::new("grade_rad", grade),
                     KeyValue::new("distance_m", odometer.distance_m()),
                     KeyValue::new("map", half.map().is_some()),
@@ -191,7 +232,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                         KeyValue::new("gain_region", c.terms.region),
                     ]);
                 }
-                let d = convert::diagnostics(last.as_ref().map_or(0.0, |l| l.0), nodes::CRUISE_CONTROLLER, level, msg, values);
+                let d = convert::diagnostics(last.as_ref().map_or(0.0, |l| l.0), nodes::CRUISE_CONTROLLER, level, &msg, values);
                 publish(&diag_pub, d, &topics::DIAGNOSTICS).await;
             }
         }

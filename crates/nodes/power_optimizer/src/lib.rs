@@ -8,10 +8,12 @@
 use anyhow::Result;
 use futures::StreamExt;
 use std::time::Duration;
+use wl_control::{Faults, SetpointGuard};
 use wl_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use wl_msgs::geometry_msgs::Twist;
 use wl_msgs::sensor_msgs::JointState;
 use wl_msgs::topics::{self, nodes};
+use wl_node::guard::{fault_report, StampCheck, Throttle};
 use wl_node::{convert, publish, NodeArgs, Ros, Setup};
 use wl_sim::OptimizerHalf;
 
@@ -44,7 +46,16 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let stop = wl_node::shutdown_signal();
     tokio::pin!(stop);
     let mut diag = tokio::time::interval(Duration::from_secs(1));
-    let mut setpoint = 0.0;
+    // The setpoint guard (docs/safety.md), on the plant's state stamps as
+    // in the batch simulator; the controller runs the same one.
+    let g = c.cruise.params.guard.clone();
+    let mut setpoint = SetpointGuard::default();
+    let mut seen = Faults::default();
+    let mut js_stamps = StampCheck::new(1.0, 10.0, 50);
+    let (mut warn_setpoint, mut warn_input) = (
+        Throttle::new(Duration::from_secs(1)),
+        Throttle::new(Duration::from_secs(1)),
+    );
     let (mut ticks, mut bad) = (0u64, 0u64);
     let mut last = wl_control::OptimizerOutput::default();
     let mut last_stamp = 0.0;
@@ -54,35 +65,60 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             biased;
             r = &mut stop => { r?; break; }
             m = vel_stream.next() => match m {
-                Some(Ok((tw, _))) => setpoint = tw.linear.x,
-                Some(Err(e)) => log::warn!("bad {} sample: {e}", topics::CMD_VEL.name),
+                Some(Ok((tw, _))) => if let Err(e) = setpoint.receive(&g, tw.linear.x, last_stamp) {
+                    warn_setpoint.warn(&format!("{} refused: {e}; the last valid setpoint stands", topics::CMD_VEL.name));
+                },
+                Some(Err(e)) => warn_input.warn(&format!("bad {} sample: {e}", topics::CMD_VEL.name)),
                 None => break,
             },
             m = js_stream.next() => match m {
                 Some(Ok((js, _))) => {
-                    let Some(u) = convert::stack_input(&js, setpoint, 0.0) else {
+                    let t = convert::secs(&js.header);
+                    if let Err(e) = js_stamps.check(t) {
                         bad += 1;
+                        warn_input.warn(&format!("{} refused: {e}", topics::JOINT_STATES.name));
+                        continue;
+                    }
+                    let Some(u) = convert::stack_input(&js, setpoint.tick(&g, t), 0.0) else {
+                        bad += 1;
+                        warn_input.warn(&format!("{} refused: a joint is missing, its arrays disagree or a value is not finite", topics::JOINT_STATES.name));
                         continue;
                     };
                     last = half.step(&u);
-                    last_stamp = convert::secs(&js.header);
+                    seen = seen.union(setpoint.take_faults());
+                    last_stamp = t;
                     ticks += 1;
                     let cmd = convert::command(last_stamp, last.stroke, last.engine_speed_rad_s);
                     publish(&cmd_pub, cmd, &topics::OPTIMIZER_COMMAND).await;
                 }
-                Some(Err(e)) => { bad += 1; log::warn!("bad {} sample: {e}", topics::JOINT_STATES.name); }
+                Some(Err(e)) => { bad += 1; warn_input.warn(&format!("bad {} sample: {e}", topics::JOINT_STATES.name)); }
                 None => break,
             },
             _ = diag.tick() => {
+                let extra = if bad > 0 {
+                    Some("some /joint_states were refused")
+                } else if last.power_limited {
+                    Some("engine speed raised for power")
+                } else {
+                    None
+                };
+                let (mut level, msg) = fault_report(seen, extra);
+                if seen.is_empty() && bad == 0 {
+                    level = DiagnosticStatus::OK;
+                }
+                let faults: Vec<&str> = seen.iter().map(|f| f.name()).collect();
+                seen = Faults::default();
                 let d = convert::diagnostics(
                     last_stamp,
                     nodes::POWER_OPTIMIZER,
-                    if bad > 0 { DiagnosticStatus::WARN } else { DiagnosticStatus::OK },
-                    if last.power_limited { "engine speed raised for power" } else { "running" },
+                    level,
+                    msg,
                     vec![
+                        KeyValue::new("faults", faults.join(",")),
+                        KeyValue::new("setpoints_rejected", setpoint.rejected()),
                         KeyValue::new("ticks", ticks),
                         KeyValue::new("bad_joint_states", bad),
-                        KeyValue::new("setpoint_mps", setpoint),
+                        KeyValue::new("setpoint_mps", setpoint.tick(&g, last_stamp)),
                         KeyValue::new("open_loop_stroke", last.stroke),
                         KeyValue::new("engine_speed_rad_s", last.engine_speed_rad_s),
                         KeyValue::new("flow_m3_s", last.flow_m3_s),
