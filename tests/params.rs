@@ -175,6 +175,6 @@ fn hostile_values_name_file_line_and_key() {
     let t = shipped().replace("overspeed_hold_rpm: 2280.0", "overspeed_hold_rpm: 2100.0");
     refused_at(&t, "overspeed_hold_rpm: 2100.0", "guard.overspeed_hold_rpm");
     // A negative timeout.
-    let t = shipped().replace("imu_timeout_s: 0.1", "imu_timeout_s: -0.1");
-    refused_at(&t, "imu_timeout_s: -0.1", "guard.imu_timeout_s");
+    let t = shipped().replace("imu_timeout_s: 0.25", "imu_timeout_s: -0.25");
+    refused_at(&t, "imu_timeout_s: -0.25", "guard.imu_timeout_s");
 }

@@ -164,6 +164,7 @@ pub struct CruiseHalf {
     guard: CruiseGuard,
     last: Option<Command>,
     faults: Faults,
+    resuming: bool,
 }
 
 impl CruiseHalf {
@@ -193,6 +194,7 @@ impl CruiseHalf {
             guard: CruiseGuard::default(),
             last: None,
             faults: Faults::default(),
+            resuming: false,
         }
     }
 
@@ -253,6 +255,10 @@ impl CruiseHalf {
         }
         let speed_mps = u.mean_motor_speed_rad_s() * self.cruise.wheel_radius_m;
         if d.restart {
+            // After a loss the stroke also moves from the one in force at
+            // the safe-stroke rate, where the feedback's authority cannot
+            // bridge the gap to the restarted controller's.
+            self.resuming = self.last.is_some();
             self.state = CruiseState::bumpless(&self.cruise, speed_mps, opt.stroke, in_force);
             // The reference restarts at the measured speed, as the optimiser's does.
             self.state.started = false;
@@ -352,9 +358,16 @@ impl CruiseHalf {
             self.period_s,
         );
         self.state = s;
+        let mut stroke = co.stroke.min(d.stroke_cap).max(self.cruise.stroke_min);
+        if self.resuming {
+            let step = self.cruise.guard.safe_stroke_rate_per_s * self.period_s;
+            let limited = in_force + (stroke - in_force).clamp(-step, step);
+            self.resuming = limited != stroke;
+            stroke = limited;
+        }
         let c = Command {
             engine_speed_rad_s: opt.engine_speed_rad_s.max(look.engine_speed_rad_s),
-            stroke: co.stroke.min(d.stroke_cap).max(self.cruise.stroke_min),
+            stroke,
             terms: ControlTerms {
                 reference_mps: co.reference_mps,
                 open_loop_stroke: opt.stroke,
