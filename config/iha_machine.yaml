@@ -16,6 +16,9 @@
 
 /**:
   ros__parameters:
+    use_sim_time: false                # ROS 2 convention: true takes stamps and timers from /clock (rosgraph_msgs/Clock, published by plant_sim) instead of the system clock
+    lockstep: false                    # assumed: false runs on the wall clock; true (launch --lockstep) makes plant_sim advance /clock one control period only after the command for the current one has arrived, as fast as the machine allows
+    parameter_service_mapping: cyclone  # assumed: cyclone (request header in the payload, as rmw_cyclonedds_cpp) | enhanced (header in inline QoS, as rmw_fastrtps_cpp); how ros2 param reaches the node's parameter services
     machine:
       engine:
         speed_min_rpm: 1000.0          # thesis: governed range 1000-2200 rpm

@@ -184,3 +184,70 @@ fn appendix_c_unfiltered_pressure_loop_oscillates_and_the_filters_remove_it() {
         "shipped slope, unfiltered: {shipped_unfiltered} bar"
     );
 }
+
+/// Strokes of the cruise half at a steady 0.1 m/s speed error, with its
+/// proportional gain tripled (`set_params`) after 50 ticks when `retune`.
+fn strokes_around_a_gain_change(retune: bool) -> Vec<f64> {
+    let c = config();
+    let mut half = wl_sim::CruiseHalf::new(
+        Mode::Feedback,
+        &c.plant.plant,
+        &c.optimizer.params,
+        &c.cruise.params,
+        c.cruise.period_s,
+    );
+    let n = 2.0 / c.cruise.params.wheel_radius_m;
+    let u = wl_sim::StackInput {
+        t_s: 0.0,
+        setpoint_mps: 2.1,
+        motor_speed_rad_s: [n; 4],
+        engine_speed_rad_s: 150.0,
+        dp_pa: 1.0e7,
+        pitch_rad: 0.0,
+        distance_m: f64::NAN,
+        stroke: 0.4,
+        imu_age_s: 0.0,
+        state_fresh: true,
+    };
+    let opt = wl_control::OptimizerOutput {
+        stroke: 0.4,
+        engine_speed_rad_s: 150.0,
+        ..Default::default()
+    };
+    let mut tuned = c.cruise.params.clone();
+    for r in &mut tuned.regions {
+        r.gains.kp *= 3.0;
+    }
+    (0..400)
+        .map(|k| {
+            if retune && k == 300 {
+                half.set_params(&tuned);
+            }
+            let u = wl_sim::StackInput {
+                t_s: k as f64 * c.cruise.period_s,
+                ..u
+            };
+            half.step(&u, &opt).stroke
+        })
+        .collect()
+}
+
+#[test]
+fn a_new_gain_acts_without_a_stroke_jump() {
+    let old = strokes_around_a_gain_change(false);
+    let new = strokes_around_a_gain_change(true);
+    // Before the change the two runs are the same run.
+    assert_eq!(old[..300], new[..300]);
+    // At the change the stroke moves by no more than a normal tick does...
+    let jump = (new[300] - new[299]).abs();
+    assert!(jump < 0.01, "stroke jump {jump}");
+    // ...and the tripled gain (tripled integral rate too) then acts: the
+    // stroke rises faster than with the old gains.
+    let rise = |s: &[f64]| s[399] - s[300];
+    assert!(
+        rise(&new) > 2.0 * rise(&old),
+        "new gains act: rise {} vs {}",
+        rise(&new),
+        rise(&old)
+    );
+}

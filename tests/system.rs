@@ -4,6 +4,7 @@
 
 mod analysis;
 mod cli;
+mod conventions;
 mod nodes;
 mod params;
 mod safety;

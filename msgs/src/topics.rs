@@ -306,8 +306,32 @@ pub const DIAGNOSTICS: Topic = Topic {
     what: "per node: level, message and key values (pressures, late commands, ...)",
 };
 
+/// Simulated time: the plant's clock, for nodes with `use_sim_time`.
+pub const CLOCK: Topic = Topic {
+    name: "/clock",
+    package: "rosgraph_msgs",
+    type_name: "Clock",
+    qos: Qos::user_input(10),
+    publisher: PLANT_SIM,
+    subscribers: &["nodes with use_sim_time"],
+    rate: "100 Hz (lockstep: once per step)",
+    what: "the world's time: the stamp of the state published next",
+};
+
+/// Parameter changes (rclcpp's parameter-events QoS: reliable, depth 1000).
+pub const PARAMETER_EVENTS: Topic = Topic {
+    name: "/parameter_events",
+    package: "rcl_interfaces",
+    type_name: "ParameterEvent",
+    qos: Qos::state(1000),
+    publisher: "every node",
+    subscribers: &[],
+    rate: "at start and on each accepted set",
+    what: "new (at start) and changed parameters of a node",
+};
+
 /// The whole table, in README order.
-pub const TOPICS: [Topic; 11] = [
+pub const TOPICS: [Topic; 13] = [
     CMD_VEL,
     JOINT_STATES,
     ODOM,
@@ -319,6 +343,8 @@ pub const TOPICS: [Topic; 11] = [
     PLANT_SAMPLE,
     DIAGNOSTICS,
     ROSOUT,
+    CLOCK,
+    PARAMETER_EVENTS,
 ];
 
 /// ros2-client's log topic (created by ros2-client itself; listed for the graph).

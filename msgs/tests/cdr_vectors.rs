@@ -19,6 +19,7 @@ use wl_msgs::geometry_msgs::{
     TwistWithCovariance, Vector3,
 };
 use wl_msgs::nav_msgs::{Odometry, Path};
+use wl_msgs::rcl_interfaces::*;
 use wl_msgs::rosgraph_msgs::Clock;
 use wl_msgs::sensor_msgs::{Imu, JointState};
 use wl_msgs::std_msgs::{
@@ -52,6 +53,30 @@ fn payload(v: &Vector) -> Vec<u8> {
 
 fn check<T: RosType + PartialEq + Debug>(v: &Vector, sample: &T) {
     assert_eq!(T::ros_name(), v.type_name, "RosType names another type");
+    check_bytes(v, sample);
+}
+
+/// A service's request or reply: `S`'s name with the `_Request`/`_Response` suffix.
+fn check_srv<
+    S: RosService,
+    T: serde::Serialize + serde::de::DeserializeOwned + PartialEq + Debug,
+>(
+    v: &Vector,
+    part: &str,
+    sample: &T,
+) {
+    assert_eq!(
+        format!("{}/srv/{}_{part}", S::PACKAGE, S::NAME),
+        v.type_name,
+        "RosService names another type"
+    );
+    check_bytes(v, sample);
+}
+
+fn check_bytes<T: serde::Serialize + serde::de::DeserializeOwned + PartialEq + Debug>(
+    v: &Vector,
+    sample: &T,
+) {
     let expected = payload(v);
 
     let ours = cdr_encoding::to_vec::<T, LittleEndian>(sample).expect("serialize");
@@ -364,6 +389,233 @@ fn diagnostic_array() {
         status: vec![status_warn(), status_stale()],
     };
     check(&vectors::DIAGNOSTIC_ARRAY, &sample);
+}
+
+// ---- rcl_interfaces ------------------------------------------------------
+
+fn pv_double() -> ParameterValue {
+    ParameterValue {
+        type_: parameter_type::DOUBLE,
+        double_value: 0.7267,
+        ..ParameterValue::default()
+    }
+}
+
+fn pv_mixed() -> ParameterValue {
+    ParameterValue {
+        type_: parameter_type::STRING_ARRAY,
+        bool_value: true,
+        integer_value: -5,
+        double_value: -1.5,
+        string_value: "feedback_ff".into(),
+        byte_array_value: vec![1, 255],
+        bool_array_value: vec![true, false, true],
+        integer_array_value: vec![7, -8],
+        double_array_value: vec![0.5, 1e300],
+        string_array_value: vec!["a".into(), "bc".into()],
+    }
+}
+
+fn p_kp() -> Parameter {
+    Parameter {
+        name: "regions.low.kp_per_mps".into(),
+        value: pv_double(),
+    }
+}
+
+fn p_mode() -> Parameter {
+    Parameter {
+        name: "feed_forward".into(),
+        value: pv_mixed(),
+    }
+}
+
+fn desc() -> ParameterDescriptor {
+    ParameterDescriptor {
+        name: "regions.low.kp_per_mps".into(),
+        type_: parameter_type::DOUBLE,
+        description: "thesis Table 4 (stroke per m/s)".into(),
+        floating_point_range: vec![FloatingPointRange {
+            from_value: 0.0,
+            to_value: 100.0,
+            step: 0.0,
+        }],
+        ..ParameterDescriptor::default()
+    }
+}
+
+fn desc_int() -> ParameterDescriptor {
+    ParameterDescriptor {
+        name: "seed".into(),
+        type_: parameter_type::INTEGER,
+        additional_constraints: "integer >= 0".into(),
+        read_only: true,
+        integer_range: vec![IntegerRange {
+            from_value: 0,
+            to_value: i64::MAX,
+            step: 1,
+        }],
+        ..ParameterDescriptor::default()
+    }
+}
+
+fn result_bad() -> SetParametersResult {
+    SetParametersResult {
+        successful: false,
+        reason: "kp_per_mps = -1: must be in [0, 100]".into(),
+    }
+}
+
+#[test]
+fn rcl_interfaces_messages() {
+    check(&vectors::PARAMETER_VALUE, &pv_mixed());
+    check(&vectors::PARAMETER, &p_kp());
+    check(
+        &vectors::FLOATING_POINT_RANGE,
+        &FloatingPointRange {
+            from_value: -1.0,
+            to_value: 1.0,
+            step: 0.25,
+        },
+    );
+    check(
+        &vectors::INTEGER_RANGE,
+        &IntegerRange {
+            from_value: -3,
+            to_value: 3,
+            step: 2,
+        },
+    );
+    check(&vectors::PARAMETER_DESCRIPTOR, &desc());
+    check(&vectors::SET_PARAMETERS_RESULT, &result_bad());
+    check(
+        &vectors::LIST_PARAMETERS_RESULT,
+        &ListParametersResult {
+            names: vec!["a.b".into(), "c".into()],
+            prefixes: vec!["a".into()],
+        },
+    );
+    check(
+        &vectors::LOG,
+        &Log {
+            stamp: stamp(),
+            level: 30,
+            name: "fleet.cruise_controller".into(),
+            msg: "parameter set refused".into(),
+            file: "params.rs".into(),
+            function: "wl_node::params".into(),
+            line: 412,
+        },
+    );
+    check(
+        &vectors::PARAMETER_EVENT,
+        &ParameterEvent {
+            stamp: stamp(),
+            node: "/cruise_controller".into(),
+            new_parameters: vec![],
+            changed_parameters: vec![p_kp(), p_mode()],
+            deleted_parameters: vec![],
+        },
+    );
+}
+
+#[test]
+fn rcl_interfaces_parameter_services() {
+    let names = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    check_srv::<GetParameters, _>(
+        &vectors::GET_PARAMETERS_REQUEST,
+        "Request",
+        &GetParametersRequest {
+            names: names(&["a", "regions.low.ti_s"]),
+        },
+    );
+    check_srv::<GetParameters, _>(
+        &vectors::GET_PARAMETERS_RESPONSE,
+        "Response",
+        &GetParametersResponse {
+            values: vec![pv_double(), pv_mixed()],
+        },
+    );
+    check_srv::<GetParameterTypes, _>(
+        &vectors::GET_PARAMETER_TYPES_REQUEST,
+        "Request",
+        &GetParameterTypesRequest {
+            names: names(&["x"]),
+        },
+    );
+    check_srv::<GetParameterTypes, _>(
+        &vectors::GET_PARAMETER_TYPES_RESPONSE,
+        "Response",
+        &GetParameterTypesResponse {
+            types: vec![3, 0, 9],
+        },
+    );
+    check_srv::<SetParameters, _>(
+        &vectors::SET_PARAMETERS_REQUEST,
+        "Request",
+        &SetParametersRequest {
+            parameters: vec![p_kp(), p_mode()],
+        },
+    );
+    check_srv::<SetParameters, _>(
+        &vectors::SET_PARAMETERS_RESPONSE,
+        "Response",
+        &SetParametersResponse {
+            results: vec![
+                SetParametersResult {
+                    successful: true,
+                    reason: String::new(),
+                },
+                result_bad(),
+            ],
+        },
+    );
+    check_srv::<SetParametersAtomically, _>(
+        &vectors::SET_PARAMETERS_ATOMICALLY_REQUEST,
+        "Request",
+        &SetParametersAtomicallyRequest {
+            parameters: vec![p_kp()],
+        },
+    );
+    check_srv::<SetParametersAtomically, _>(
+        &vectors::SET_PARAMETERS_ATOMICALLY_RESPONSE,
+        "Response",
+        &SetParametersAtomicallyResponse {
+            result: result_bad(),
+        },
+    );
+    check_srv::<ListParameters, _>(
+        &vectors::LIST_PARAMETERS_REQUEST,
+        "Request",
+        &ListParametersRequest {
+            prefixes: names(&["regions"]),
+            depth: 2,
+        },
+    );
+    check_srv::<ListParameters, _>(
+        &vectors::LIST_PARAMETERS_RESPONSE,
+        "Response",
+        &ListParametersResponse {
+            result: ListParametersResult {
+                names: names(&["regions.low.ti_s"]),
+                prefixes: names(&["regions.low"]),
+            },
+        },
+    );
+    check_srv::<DescribeParameters, _>(
+        &vectors::DESCRIBE_PARAMETERS_REQUEST,
+        "Request",
+        &DescribeParametersRequest {
+            names: names(&["seed"]),
+        },
+    );
+    check_srv::<DescribeParameters, _>(
+        &vectors::DESCRIBE_PARAMETERS_RESPONSE,
+        "Response",
+        &DescribeParametersResponse {
+            descriptors: vec![desc(), desc_int()],
+        },
+    );
 }
 
 // ---- wire details worth pinning down -------------------------------------
@@ -694,5 +946,205 @@ mod vectors {
             "05000000696d75300000000000000000",
         ),
     };
+
+    /// `rcl_interfaces/msg/ParameterValue`, 127 bytes with the header.
+    pub const PARAMETER_VALUE: Vector = Vector {
+        type_name: "rcl_interfaces/msg/ParameterValue",
+        hex: concat!(
+            "000100000901000000000000fbffffffffffffff000000000000f8bf0c000000",
+            "666565646261636b5f6666000200000001ff0000030000000100010002000000",
+            "000000000700000000000000f8ffffffffffffff020000000000000000000000",
+            "0000e03f9c7500883ce4377e02000000020000006100000003000000626300",
+        ),
+    };
+
+    /// `rcl_interfaces/msg/Parameter`, 80 bytes with the header.
+    pub const PARAMETER: Vector = Vector {
+        type_name: "rcl_interfaces/msg/Parameter",
+        hex: concat!(
+            "0001000017000000726567696f6e732e6c6f772e6b705f7065725f6d70730003",
+            "000000000000000000000000371ac05b2041e73f010000000000000000000000",
+            "00000000000000000000000000000000",
+        ),
+    };
+
+    /// `rcl_interfaces/msg/FloatingPointRange`, 28 bytes with the header.
+    pub const FLOATING_POINT_RANGE: Vector = Vector {
+        type_name: "rcl_interfaces/msg/FloatingPointRange",
+        hex: "00010000000000000000f0bf000000000000f03f000000000000d03f",
+    };
+
+    /// `rcl_interfaces/msg/IntegerRange`, 28 bytes with the header.
+    pub const INTEGER_RANGE: Vector = Vector {
+        type_name: "rcl_interfaces/msg/IntegerRange",
+        hex: "00010000fdffffffffffffff03000000000000000200000000000000",
+    };
+
+    /// `rcl_interfaces/msg/ParameterDescriptor`, 112 bytes with the header.
+    pub const PARAMETER_DESCRIPTOR: Vector = Vector {
+        type_name: "rcl_interfaces/msg/ParameterDescriptor",
+        hex: concat!(
+            "0001000017000000726567696f6e732e6c6f772e6b705f7065725f6d70730003",
+            "20000000746865736973205461626c65203420287374726f6b6520706572206d",
+            "2f73290001000000000000000100000000000000000000000000000000000000",
+            "00005940000000000000000000000000",
+        ),
+    };
+
+    /// `rcl_interfaces/msg/SetParametersResult`, 49 bytes with the header.
+    pub const SET_PARAMETERS_RESULT: Vector = Vector {
+        type_name: "rcl_interfaces/msg/SetParametersResult",
+        hex: concat!(
+            "0001000000000000250000006b705f7065725f6d7073203d202d313a206d7573",
+            "7420626520696e205b302c203130305d00",
+        ),
+    };
+
+    /// `rcl_interfaces/msg/ListParametersResult`, 34 bytes with the header.
+    pub const LIST_PARAMETERS_RESULT: Vector = Vector {
+        type_name: "rcl_interfaces/msg/ListParametersResult",
+        hex: concat!(
+            "000100000200000004000000612e620002000000630000000100000002000000",
+            "6100",
+        ),
+    };
+
+    /// `rcl_interfaces/msg/ParameterEvent`, 260 bytes with the header.
+    pub const PARAMETER_EVENT: Vector = Vector {
+        type_name: "rcl_interfaces/msg/ParameterEvent",
+        hex: concat!(
+            "000100007bf15365140c3a1b130000002f6372756973655f636f6e74726f6c6c",
+            "65720000000000000200000017000000726567696f6e732e6c6f772e6b705f70",
+            "65725f6d70730003000000000000000000000000371ac05b2041e73f01000000",
+            "0000000000000000000000000000000000000000000000000d00000066656564",
+            "5f666f727761726400090100fbffffffffffffff000000000000f8bf0c000000",
+            "666565646261636b5f6666000200000001ff0000030000000100010002000000",
+            "000000000700000000000000f8ffffffffffffff020000000000000000000000",
+            "0000e03f9c7500883ce4377e0200000002000000610000000300000062630000",
+            "00000000",
+        ),
+    };
+
+    /// `rcl_interfaces/msg/Log`, 112 bytes with the header.
+    pub const LOG: Vector = Vector {
+        type_name: "rcl_interfaces/msg/Log",
+        hex: concat!(
+            "000100007bf15365140c3a1b1e00000018000000666c6565742e637275697365",
+            "5f636f6e74726f6c6c65720016000000706172616d6574657220736574207265",
+            "66757365640000000a000000706172616d732e727300000010000000776c5f6e",
+            "6f64653a3a706172616d73009c010000",
+        ),
+    };
+
+    /// `rcl_interfaces/srv/GetParameters_Request`, 37 bytes with the header.
+    pub const GET_PARAMETERS_REQUEST: Vector = Vector {
+        type_name: "rcl_interfaces/srv/GetParameters_Request",
+        hex: concat!(
+            "0001000002000000020000006100000011000000726567696f6e732e6c6f772e",
+            "74695f7300",
+        ),
+    };
+
+    /// `rcl_interfaces/srv/GetParameters_Response`, 175 bytes with the header.
+    pub const GET_PARAMETERS_RESPONSE: Vector = Vector {
+        type_name: "rcl_interfaces/srv/GetParameters_Response",
+        hex: concat!(
+            "0001000002000000030000000000000000000000371ac05b2041e73f01000000",
+            "00000000000000000000000000000000000000000000000009010000fbffffff",
+            "ffffffff000000000000f8bf0c000000666565646261636b5f66660002000000",
+            "01ff0000030000000100010002000000000000000700000000000000f8ffffff",
+            "ffffffff0200000000000000000000000000e03f9c7500883ce4377e02000000",
+            "020000006100000003000000626300",
+        ),
+    };
+
+    /// `rcl_interfaces/srv/GetParameterTypes_Request`, 14 bytes with the header.
+    pub const GET_PARAMETER_TYPES_REQUEST: Vector = Vector {
+        type_name: "rcl_interfaces/srv/GetParameterTypes_Request",
+        hex: "0001000001000000020000007800",
+    };
+
+    /// `rcl_interfaces/srv/GetParameterTypes_Response`, 11 bytes with the header.
+    pub const GET_PARAMETER_TYPES_RESPONSE: Vector = Vector {
+        type_name: "rcl_interfaces/srv/GetParameterTypes_Response",
+        hex: "0001000003000000030009",
+    };
+
+    /// `rcl_interfaces/srv/SetParameters_Request`, 223 bytes with the header.
+    pub const SET_PARAMETERS_REQUEST: Vector = Vector {
+        type_name: "rcl_interfaces/srv/SetParameters_Request",
+        hex: concat!(
+            "000100000200000017000000726567696f6e732e6c6f772e6b705f7065725f6d",
+            "7073000300000000000000000000000000000000371ac05b2041e73f01000000",
+            "0000000000000000000000000000000000000000000000000d00000066656564",
+            "5f666f727761726400090100fbffffffffffffff000000000000f8bf0c000000",
+            "666565646261636b5f6666000200000001ff0000030000000100010002000000",
+            "000000000700000000000000f8ffffffffffffff020000000000000000000000",
+            "0000e03f9c7500883ce4377e02000000020000006100000003000000626300",
+        ),
+    };
+
+    /// `rcl_interfaces/srv/SetParameters_Response`, 61 bytes with the header.
+    pub const SET_PARAMETERS_RESPONSE: Vector = Vector {
+        type_name: "rcl_interfaces/srv/SetParameters_Response",
+        hex: concat!(
+            "0001000002000000010000000100000000000000250000006b705f7065725f6d",
+            "7073203d202d313a206d75737420626520696e205b302c203130305d00",
+        ),
+    };
+
+    /// `rcl_interfaces/srv/SetParametersAtomically_Request`, 88 bytes with the header.
+    pub const SET_PARAMETERS_ATOMICALLY_REQUEST: Vector = Vector {
+        type_name: "rcl_interfaces/srv/SetParametersAtomically_Request",
+        hex: concat!(
+            "000100000100000017000000726567696f6e732e6c6f772e6b705f7065725f6d",
+            "7073000300000000000000000000000000000000371ac05b2041e73f01000000",
+            "000000000000000000000000000000000000000000000000",
+        ),
+    };
+
+    /// `rcl_interfaces/srv/SetParametersAtomically_Response`, 49 bytes with the header.
+    pub const SET_PARAMETERS_ATOMICALLY_RESPONSE: Vector = Vector {
+        type_name: "rcl_interfaces/srv/SetParametersAtomically_Response",
+        hex: concat!(
+            "0001000000000000250000006b705f7065725f6d7073203d202d313a206d7573",
+            "7420626520696e205b302c203130305d00",
+        ),
+    };
+
+    /// `rcl_interfaces/srv/ListParameters_Request`, 28 bytes with the header.
+    pub const LIST_PARAMETERS_REQUEST: Vector = Vector {
+        type_name: "rcl_interfaces/srv/ListParameters_Request",
+        hex: "000100000100000008000000726567696f6e73000200000000000000",
+    };
+
+    /// `rcl_interfaces/srv/ListParameters_Response`, 52 bytes with the header.
+    pub const LIST_PARAMETERS_RESPONSE: Vector = Vector {
+        type_name: "rcl_interfaces/srv/ListParameters_Response",
+        hex: concat!(
+            "000100000100000011000000726567696f6e732e6c6f772e74695f7300000000",
+            "010000000c000000726567696f6e732e6c6f7700",
+        ),
+    };
+
+    /// `rcl_interfaces/srv/DescribeParameters_Request`, 17 bytes with the header.
+    pub const DESCRIBE_PARAMETERS_REQUEST: Vector = Vector {
+        type_name: "rcl_interfaces/srv/DescribeParameters_Request",
+        hex: "0001000001000000050000007365656400",
+    };
+
+    /// `rcl_interfaces/srv/DescribeParameters_Response`, 188 bytes with the header.
+    pub const DESCRIBE_PARAMETERS_RESPONSE: Vector = Vector {
+        type_name: "rcl_interfaces/srv/DescribeParameters_Response",
+        hex: concat!(
+            "000100000200000017000000726567696f6e732e6c6f772e6b705f7065725f6d",
+            "7073000320000000746865736973205461626c65203420287374726f6b652070",
+            "6572206d2f732900010000000000000001000000000000000000000000000000",
+            "0000594000000000000000000000000005000000736565640002000001000000",
+            "000000000d000000696e7465676572203e3d2030000100000000000001000000",
+            "000000000000000000000000ffffffffffffff7f0100000000000000",
+        ),
+    };
+
     // END GENERATED by gen_cdr_vectors.py
 }

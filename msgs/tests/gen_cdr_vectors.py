@@ -17,7 +17,7 @@ wire for these (final, non-optional) ROS 2 types.
 How it was run (no network needed past the pip install, no DDS participant is
 created; only the pure-Python serializers are used):
 
-    python3 -m venv /tmp/msgs-venv
+    python3 -m venv /tmp/msgs-venv   # (rcl_interfaces added with the same venv)
     /tmp/msgs-venv/bin/pip install cyclonedds==11.0.1 rosbags==0.11.9
     /tmp/msgs-venv/bin/python msgs/tests/gen_cdr_vectors.py > /tmp/vectors.rs
 
@@ -33,7 +33,7 @@ from dataclasses import dataclass, fields, is_dataclass
 import cyclonedds.idl.types as t
 import numpy as np
 from cyclonedds.idl import IdlStruct
-from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.base import Nodetype
 
 # --------------------------------------------------------------------------
@@ -211,6 +211,154 @@ class DiagnosticArray(IdlStruct, typename=_tn("diagnostic_msgs", "DiagnosticArra
     status: t.sequence[DiagnosticStatus]
 
 
+
+# rcl_interfaces (messages, and the parameter services' request/reply
+# structs, which rosidl names <Service>_Request / <Service>_Response).
+
+
+def _srv(name: str) -> str:
+    return f"rcl_interfaces::srv::dds_::{name}_"
+
+
+@dataclass
+class ParameterValue(IdlStruct, typename=_tn("rcl_interfaces", "ParameterValue")):
+    type: t.uint8
+    bool_value: bool
+    integer_value: t.int64
+    double_value: t.float64
+    string_value: str
+    byte_array_value: t.sequence[t.uint8]
+    bool_array_value: t.sequence[bool]
+    integer_array_value: t.sequence[t.int64]
+    double_array_value: t.sequence[t.float64]
+    string_array_value: t.sequence[str]
+
+
+@dataclass
+class Parameter(IdlStruct, typename=_tn("rcl_interfaces", "Parameter")):
+    name: str
+    value: ParameterValue
+
+
+@dataclass
+class FloatingPointRange(IdlStruct, typename=_tn("rcl_interfaces", "FloatingPointRange")):
+    from_value: t.float64
+    to_value: t.float64
+    step: t.float64
+
+
+@dataclass
+class IntegerRange(IdlStruct, typename=_tn("rcl_interfaces", "IntegerRange")):
+    from_value: t.int64
+    to_value: t.int64
+    step: t.uint64
+
+
+@dataclass
+class ParameterDescriptor(IdlStruct, typename=_tn("rcl_interfaces", "ParameterDescriptor")):
+    name: str
+    type: t.uint8
+    description: str
+    additional_constraints: str
+    read_only: bool
+    dynamic_typing: bool
+    floating_point_range: t.sequence[FloatingPointRange, 1]
+    integer_range: t.sequence[IntegerRange, 1]
+
+
+@dataclass
+class SetParametersResult(IdlStruct, typename=_tn("rcl_interfaces", "SetParametersResult")):
+    successful: bool
+    reason: str
+
+
+@dataclass
+class ListParametersResult(IdlStruct, typename=_tn("rcl_interfaces", "ListParametersResult")):
+    names: t.sequence[str]
+    prefixes: t.sequence[str]
+
+
+@dataclass
+class ParameterEvent(IdlStruct, typename=_tn("rcl_interfaces", "ParameterEvent")):
+    stamp: Time
+    node: str
+    new_parameters: t.sequence[Parameter]
+    changed_parameters: t.sequence[Parameter]
+    deleted_parameters: t.sequence[Parameter]
+
+
+@dataclass
+class Log(IdlStruct, typename=_tn("rcl_interfaces", "Log")):
+    stamp: Time
+    level: t.uint8
+    name: str
+    msg: str
+    file: str
+    function: str
+    line: t.uint32
+
+
+@dataclass
+class GetParameters_Request(IdlStruct, typename=_srv("GetParameters_Request")):
+    names: t.sequence[str]
+
+
+@dataclass
+class GetParameters_Response(IdlStruct, typename=_srv("GetParameters_Response")):
+    values: t.sequence[ParameterValue]
+
+
+@dataclass
+class GetParameterTypes_Request(IdlStruct, typename=_srv("GetParameterTypes_Request")):
+    names: t.sequence[str]
+
+
+@dataclass
+class GetParameterTypes_Response(IdlStruct, typename=_srv("GetParameterTypes_Response")):
+    types: t.sequence[t.uint8]
+
+
+@dataclass
+class SetParameters_Request(IdlStruct, typename=_srv("SetParameters_Request")):
+    parameters: t.sequence[Parameter]
+
+
+@dataclass
+class SetParameters_Response(IdlStruct, typename=_srv("SetParameters_Response")):
+    results: t.sequence[SetParametersResult]
+
+
+@dataclass
+class SetParametersAtomically_Request(IdlStruct, typename=_srv("SetParametersAtomically_Request")):
+    parameters: t.sequence[Parameter]
+
+
+@dataclass
+class SetParametersAtomically_Response(IdlStruct, typename=_srv("SetParametersAtomically_Response")):
+    result: SetParametersResult
+
+
+@dataclass
+class ListParameters_Request(IdlStruct, typename=_srv("ListParameters_Request")):
+    prefixes: t.sequence[str]
+    depth: t.uint64
+
+
+@dataclass
+class ListParameters_Response(IdlStruct, typename=_srv("ListParameters_Response")):
+    result: ListParametersResult
+
+
+@dataclass
+class DescribeParameters_Request(IdlStruct, typename=_srv("DescribeParameters_Request")):
+    names: t.sequence[str]
+
+
+@dataclass
+class DescribeParameters_Response(IdlStruct, typename=_srv("DescribeParameters_Response")):
+    descriptors: t.sequence[ParameterDescriptor]
+
+
 # --------------------------------------------------------------------------
 # Samples. Strings have lengths chosen so that padding before the next 4- or
 # 8-byte field is exercised; sequences have several elements (and one is
@@ -336,13 +484,108 @@ SAMPLES: list[tuple[str, str, IdlStruct]] = [
     ),
 ]
 
+
+PV_DOUBLE = ParameterValue(
+    type=3, bool_value=False, integer_value=0, double_value=0.7267, string_value="",
+    byte_array_value=[], bool_array_value=[], integer_array_value=[],
+    double_array_value=[], string_array_value=[],
+)
+PV_MIXED = ParameterValue(
+    type=9, bool_value=True, integer_value=-5, double_value=-1.5, string_value="feedback_ff",
+    byte_array_value=[1, 255], bool_array_value=[True, False, True], integer_array_value=[7, -8],
+    double_array_value=[0.5, 1e300], string_array_value=["a", "bc"],
+)
+P_KP = Parameter(name="regions.low.kp_per_mps", value=PV_DOUBLE)
+P_MODE = Parameter(name="feed_forward", value=PV_MIXED)
+DESC = ParameterDescriptor(
+    name="regions.low.kp_per_mps", type=3, description="thesis Table 4 (stroke per m/s)",
+    additional_constraints="", read_only=False, dynamic_typing=False,
+    floating_point_range=[FloatingPointRange(from_value=0.0, to_value=100.0, step=0.0)],
+    integer_range=[],
+)
+DESC_INT = ParameterDescriptor(
+    name="seed", type=2, description="", additional_constraints="integer >= 0",
+    read_only=True, dynamic_typing=False, floating_point_range=[],
+    integer_range=[IntegerRange(from_value=0, to_value=9223372036854775807, step=1)],
+)
+RESULT_BAD = SetParametersResult(successful=False, reason="kp_per_mps = -1: must be in [0, 100]")
+RCL_SAMPLES: list[tuple[str, str, IdlStruct]] = [
+    ("PARAMETER_VALUE", "rcl_interfaces/msg/ParameterValue", PV_MIXED),
+    ("PARAMETER", "rcl_interfaces/msg/Parameter", P_KP),
+    ("FLOATING_POINT_RANGE", "rcl_interfaces/msg/FloatingPointRange", FloatingPointRange(from_value=-1.0, to_value=1.0, step=0.25)),
+    ("INTEGER_RANGE", "rcl_interfaces/msg/IntegerRange", IntegerRange(from_value=-3, to_value=3, step=2)),
+    ("PARAMETER_DESCRIPTOR", "rcl_interfaces/msg/ParameterDescriptor", DESC),
+    ("SET_PARAMETERS_RESULT", "rcl_interfaces/msg/SetParametersResult", RESULT_BAD),
+    ("LIST_PARAMETERS_RESULT", "rcl_interfaces/msg/ListParametersResult", ListParametersResult(names=["a.b", "c"], prefixes=["a"])),
+    (
+        "PARAMETER_EVENT",
+        "rcl_interfaces/msg/ParameterEvent",
+        ParameterEvent(stamp=STAMP, node="/cruise_controller", new_parameters=[], changed_parameters=[P_KP, P_MODE], deleted_parameters=[]),
+    ),
+    (
+        "LOG",
+        "rcl_interfaces/msg/Log",
+        Log(stamp=STAMP, level=30, name="fleet.cruise_controller", msg="parameter set refused",
+            file="params.rs", function="wl_node::params", line=412),
+    ),
+    ("GET_PARAMETERS_REQUEST", "rcl_interfaces/srv/GetParameters_Request", GetParameters_Request(names=["a", "regions.low.ti_s"])),
+    ("GET_PARAMETERS_RESPONSE", "rcl_interfaces/srv/GetParameters_Response", GetParameters_Response(values=[PV_DOUBLE, PV_MIXED])),
+    ("GET_PARAMETER_TYPES_REQUEST", "rcl_interfaces/srv/GetParameterTypes_Request", GetParameterTypes_Request(names=["x"])),
+    ("GET_PARAMETER_TYPES_RESPONSE", "rcl_interfaces/srv/GetParameterTypes_Response", GetParameterTypes_Response(types=[3, 0, 9])),
+    ("SET_PARAMETERS_REQUEST", "rcl_interfaces/srv/SetParameters_Request", SetParameters_Request(parameters=[P_KP, P_MODE])),
+    (
+        "SET_PARAMETERS_RESPONSE",
+        "rcl_interfaces/srv/SetParameters_Response",
+        SetParameters_Response(results=[SetParametersResult(successful=True, reason=""), RESULT_BAD]),
+    ),
+    ("SET_PARAMETERS_ATOMICALLY_REQUEST", "rcl_interfaces/srv/SetParametersAtomically_Request", SetParametersAtomically_Request(parameters=[P_KP])),
+    ("SET_PARAMETERS_ATOMICALLY_RESPONSE", "rcl_interfaces/srv/SetParametersAtomically_Response", SetParametersAtomically_Response(result=RESULT_BAD)),
+    ("LIST_PARAMETERS_REQUEST", "rcl_interfaces/srv/ListParameters_Request", ListParameters_Request(prefixes=["regions"], depth=2)),
+    (
+        "LIST_PARAMETERS_RESPONSE",
+        "rcl_interfaces/srv/ListParameters_Response",
+        ListParameters_Response(result=ListParametersResult(names=["regions.low.ti_s"], prefixes=["regions.low"])),
+    ),
+    ("DESCRIBE_PARAMETERS_REQUEST", "rcl_interfaces/srv/DescribeParameters_Request", DescribeParameters_Request(names=["seed"])),
+    ("DESCRIBE_PARAMETERS_RESPONSE", "rcl_interfaces/srv/DescribeParameters_Response", DescribeParameters_Response(descriptors=[DESC, DESC_INT])),
+]
+SAMPLES += RCL_SAMPLES
+
 # --------------------------------------------------------------------------
 # Convert a cyclonedds sample into a rosbags message, driven by rosbags' own
 # Jazzy field definitions (a field-name mismatch fails here).
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+# rosbags' store has the messages but not the services: register each
+# service's request and reply from the Jazzy .srv text.
+SRV_DEFS = {
+    "GetParameters": ("string[] names", "ParameterValue[] values"),
+    "GetParameterTypes": ("string[] names", "uint8[] types"),
+    "SetParameters": ("Parameter[] parameters", "SetParametersResult[] results"),
+    "SetParametersAtomically": ("Parameter[] parameters", "SetParametersResult result"),
+    "ListParameters": ("string[] prefixes\nuint64 depth", "ListParametersResult result"),
+    "DescribeParameters": ("string[] names", "ParameterDescriptor[] descriptors"),
+}
+for _name, (_req, _resp) in SRV_DEFS.items():
+    for _part, _text in (("Request", _req), ("Response", _resp)):
+        _text = "\n".join(
+            ("rcl_interfaces/msg/" + line if line.split()[0][0].isupper() else line)
+            for line in _text.split("\n")
+        )
+        # rosbags files a name under <pkg>/<kind>/msg/<Name>; keep the srv form.
+        _defs = get_types_from_msg(_text, f"rcl_interfaces/srv/{_name}_{_part}")
+        TYPESTORE.register({k.replace("/srv/msg/", "/srv/"): v for k, v in _defs.items()})
 
-NUMPY_DTYPES = {"float64": np.float64, "uint8": np.uint8, "int32": np.int32, "uint32": np.uint32}
+NUMPY_DTYPES = {
+    "float64": np.float64,
+    "uint8": np.uint8,
+    "int32": np.int32,
+    "uint32": np.uint32,
+    "int64": np.int64,
+    "uint64": np.uint64,
+    "bool": np.bool_,
+    "byte": np.uint8,
+}
 
 
 def to_rosbags(typename: str, obj: object) -> object:

@@ -59,7 +59,9 @@ class NodeSet:
                 raise FileNotFoundError(f"{exe} missing: build with `cargo build` (or set WL_BIN_DIR)")
             log = (log_dir or Path("/tmp")) / f"{n}.log"
             self.logs[n] = log
-            args = [str(exe), "--params-file", str(ROOT / "config/iha_machine.yaml"), "--scenario", str(SCENARIO)]
+            # Project options, then the ROS arguments in rcl form (extra_args are ROS arguments).
+            args = [str(exe), "--scenario", str(SCENARIO),
+                    "--ros-args", "--params-file", str(ROOT / "config/iha_machine.yaml")]
             self.procs.append(
                 subprocess.Popen(args + (extra_args or []), cwd=ROOT, env=env,
                                  stdin=subprocess.DEVNULL, stdout=log.open("w"), stderr=subprocess.STDOUT)
@@ -164,7 +166,9 @@ def run_session(out: Path) -> Session:
     table = topic_table()
     qreaders = {
         (name, rel, tl): p.reader(name, ty, peer.qos(rel, tl, depth=1000))
-        for name, ty in table.items() if name != "/cmd_vel"
+        # /parameter_events carries a sample only when a node starts (before
+        # these readers match) or a parameter is set (the run sets none).
+        for name, ty in table.items() if name not in ("/cmd_vel", "/parameter_events")
         for rel, tl in MATRIX
     }
     get_client = peer.ServiceClient(p, PARAM_NODE + "/get_parameters", "rcl_interfaces/srv/GetParameters")

@@ -51,6 +51,12 @@ pub struct Args {
     /// Drive mode of the controller when there is no scenario.
     #[arg(long, default_value = "feedback_ff", value_parser = ["open_loop", "feedback", "feedback_ff", "predictive"])]
     pub mode: String,
+    /// Lockstep (`-p lockstep:=true` on every node): the plant advances
+    /// `/clock` one control period only once the command for the current
+    /// one has arrived, so the run goes as fast as the node set answers and
+    /// reproduces `simulate` (needs --scenario).
+    #[arg(long, requires = "scenario")]
+    pub lockstep: bool,
 }
 
 /// Set in the environment of a launch re-run inside the namespace.
@@ -259,12 +265,22 @@ async fn launch(a: &Args) -> Result<()> {
         .parent()
         .map(Path::to_path_buf)
         .context("the executable has no directory")?;
-    let mut common = vec!["--params-file".to_string(), params.display().to_string()];
+    // Project options first, then the ROS arguments in rcl form (as
+    // `ros2 launch` passes them).
+    let mut app = Vec::new();
     if let Some(s) = &a.scenario {
         let abs = std::path::absolute(s).with_context(|| format!("bad path {}", s.display()))?;
-        common.extend(["--scenario".into(), abs.display().to_string()]);
+        app.extend(["--scenario".into(), abs.display().to_string()]);
     } else {
-        common.extend(["--mode".into(), a.mode.clone()]);
+        app.extend(["--mode".into(), a.mode.clone()]);
+    }
+    let mut ros_args = vec![
+        "--ros-args".to_string(),
+        "--params-file".into(),
+        params.display().to_string(),
+    ];
+    if a.lockstep {
+        ros_args.extend(["-p".into(), "lockstep:=true".into()]);
     }
     eprintln!(
         "launch: ROS_DOMAIN_ID {domain}; {}",
@@ -286,10 +302,11 @@ async fn launch(a: &Args) -> Result<()> {
     };
     let mut procs = Vec::new();
     for name in nodes::ALL {
-        let mut args = common.clone();
+        let mut args = app.clone();
         if name == nodes::PLANT_SIM && setup.is_some() {
             args.push("--wait-for-graph".into());
         }
+        args.extend(ros_args.iter().cloned());
         match spawn(name, &bin_dir, &args) {
             Ok(p) => procs.push(p),
             Err(e) => {
@@ -382,8 +399,11 @@ impl RecorderNode {
                             Some((sample, stamp)) => {
                                 last_t = last_t.max(sample.state.t_s);
                                 rec.add_sample(sample, stamp);
-                                // The next tick's setpoint, before its state goes out.
-                                publish(&self.vel, twist(last_t + period), &topics::CMD_VEL).await;
+                                // The next tick's setpoint, before its state goes out
+                                // (in lockstep the controllers read the scenario's).
+                                if !a.lockstep {
+                                    publish(&self.vel, twist(last_t + period), &topics::CMD_VEL).await;
+                                }
                                 done = last_t >= scn.duration_s - 0.5 * scn.output_period_s;
                             }
                             None => bad += 1,

@@ -93,6 +93,7 @@ any_subscription! {
     DiagnosticArray => wl_msgs::diagnostic_msgs::DiagnosticArray,
     Log => wl_msgs::rcl_interfaces::Log,
     Clock => wl_msgs::rosgraph_msgs::Clock,
+    ParameterEvent => wl_msgs::rcl_interfaces::ParameterEvent,
 }
 
 fn now_ns() -> u64 {

@@ -108,6 +108,10 @@ pub struct CruiseState {
     pub last_feedback: f64,
     /// Set once the first tick has run.
     pub started: bool,
+    /// The parameters changed since the last tick: the next tick transfers
+    /// bumplessly, as across a region switch.
+    #[serde(default)]
+    pub retuned: bool,
 }
 
 /// One tick's inputs.
@@ -193,6 +197,7 @@ impl CruiseState {
             region: region_for(p, 0, n),
             last_feedback: fb,
             started: true,
+            retuned: false,
         }
     }
 }
@@ -348,9 +353,10 @@ pub fn step(
         0.0
     };
     let mut integral = x.integral;
-    if region_now != x.region {
+    if region_now != x.region || x.retuned {
         // Bumpless transfer: the integrator absorbs the change of P and D so
-        // the feedback output is continuous across the switch.
+        // the feedback output is continuous across the switch (of region,
+        // or of the gains themselves).
         integral = x.last_feedback - prop - d;
     }
     let unsat_fb = prop + integral + d;
@@ -384,6 +390,7 @@ pub fn step(
     n.last_speed_mps = speed;
     n.region = region_now;
     n.last_feedback = fb;
+    n.retuned = false;
     out.stroke = stroke;
     out.p = prop;
     out.i = n.integral;

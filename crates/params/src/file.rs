@@ -44,6 +44,8 @@ pub struct ParamFile {
     pub path: String,
     /// Sections in file order.
     pub sections: Vec<Section>,
+    /// The source lines, for the comments that document each key.
+    pub lines: Vec<String>,
 }
 
 fn syntax(file: &str, line: Option<usize>, key: &str, msg: impl Into<String>) -> ParamError {
@@ -78,6 +80,7 @@ impl ParamFile {
 
     /// Parses file text; `label` names it in errors.
     pub fn parse(text: &str, label: &str) -> Result<Self, ParamError> {
+        let lines: Vec<String> = text.lines().map(str::to_string).collect();
         let docs = MarkedYamlOwned::load_from_str(text)
             .map_err(|e| syntax(label, Some(e.marker().line()), "", e.info().to_string()))?;
         let mut sections = Vec::new();
@@ -85,6 +88,7 @@ impl ParamFile {
             return Ok(Self {
                 path: label.into(),
                 sections,
+                lines,
             });
         };
         if docs.len() > 1 {
@@ -100,6 +104,7 @@ impl ParamFile {
                 return Ok(Self {
                     path: label.into(),
                     sections,
+                    lines,
                 });
             }
             return Err(syntax(
@@ -157,6 +162,7 @@ impl ParamFile {
         Ok(Self {
             path: label.into(),
             sections,
+            lines,
         })
     }
 
@@ -165,6 +171,35 @@ impl ParamFile {
     pub fn overlay(&mut self, other: ParamFile) {
         self.path = format!("{} + {}", self.path, other.path);
         self.sections.extend(other.sections);
+    }
+
+    /// The comment that documents the key on 1-based `line`: its own
+    /// trailing comment, else the nearest enclosing key's (a table's
+    /// `values:` is documented on the table). The file's comments state
+    /// unit and source of every value, so they are the descriptions.
+    pub fn comment_for(&self, line: usize) -> Option<String> {
+        let indent = |l: &str| l.len() - l.trim_start().len();
+        let mut at = line.checked_sub(1)?;
+        let mut depth = indent(self.lines.get(at)?);
+        loop {
+            let text = self.lines.get(at)?;
+            if let Some(c) = trailing_comment(text) {
+                return Some(c);
+            }
+            // Up to the enclosing key: the nearest line above indented less.
+            loop {
+                at = at.checked_sub(1)?;
+                let l = &self.lines[at];
+                let t = l.trim_start();
+                if !t.is_empty() && !t.starts_with('#') && indent(l) < depth {
+                    break;
+                }
+            }
+            depth = indent(&self.lines[at]);
+            if self.lines[at].trim_start().starts_with("ros__parameters") {
+                return None;
+            }
+        }
     }
 
     /// Parameters for the node `fq_name` (e.g. `/plant_sim`, `/fleet/plant_sim`):
@@ -185,6 +220,25 @@ impl ParamFile {
         }
         out
     }
+}
+
+/// The comment after a value (`# …`), outside quotes.
+fn trailing_comment(line: &str) -> Option<String> {
+    let mut quote = None;
+    let mut prev = ' ';
+    for (i, c) in line.char_indices() {
+        match (quote, c) {
+            (None, '"' | '\'') => quote = Some(c),
+            (Some(q), _) if c == q => quote = None,
+            (None, '#') if prev.is_whitespace() => {
+                let t = line[i + 1..].trim();
+                return (!t.is_empty() && !line[..i].trim().is_empty()).then(|| t.to_string());
+            }
+            _ => {}
+        }
+        prev = c;
+    }
+    None
 }
 
 fn flatten(
@@ -421,6 +475,22 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.to_string().contains("nested"), "{e}");
+    }
+
+    #[test]
+    fn comments_document_keys_or_their_table() {
+        let text = "/**:\n  ros__parameters:\n    t:          # the table, bar\n      x: [1.0]\n      y: 2.0    # why \"#\" here\n    z: 1\n";
+        let f = ParamFile::parse(text, "c.yaml").unwrap();
+        let line = |k: &str| f.sections[0].entries[k].origin.line.unwrap();
+        assert_eq!(
+            f.comment_for(line("t.x")).as_deref(),
+            Some("the table, bar")
+        );
+        assert_eq!(
+            f.comment_for(line("t.y")).as_deref(),
+            Some("why \"#\" here")
+        );
+        assert_eq!(f.comment_for(line("z")), None);
     }
 
     #[test]

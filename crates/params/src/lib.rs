@@ -24,13 +24,15 @@ mod file;
 mod imu;
 mod machine;
 mod reader;
+mod ros;
 mod value;
 
-pub use config::{MachineConfig, NODE_NAMES};
+pub use config::{Loaded, MachineConfig, NodeParams, NODE_NAMES};
 pub use control::{read_cruise, read_optimizer, CruiseConfig, OptimizerConfig, REGION_NAMES};
 pub use error::{ParamError, ParamErrorKind};
 pub use file::{node_matches, parse_value, Entry, Origin, ParamFile, Section};
 pub use imu::{read_terrain_pitch, TerrainPitchConfig};
 pub use machine::{read_machine, read_plant, PlantConfig};
-pub use reader::{Range, Reader};
+pub use reader::{Range, Reader, Spec};
+pub use ros::{read_node_ros, NodeRosConfig, ServiceMapping};
 pub use value::ParamValue;

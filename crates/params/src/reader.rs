@@ -73,11 +73,40 @@ impl fmt::Display for Range {
     }
 }
 
+/// What a key may hold, as the reader checked it: the source of the
+/// parameter descriptors (type, range, constraints) a node declares.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Spec {
+    /// A double inside the range.
+    Double(Range),
+    /// A double array (of `len` values if given), each inside the range.
+    DoubleArray {
+        /// Every element's range.
+        range: Range,
+        /// Required length.
+        len: Option<usize>,
+    },
+    /// An integer in `[lo, hi]`.
+    Integer {
+        /// Smallest.
+        lo: i64,
+        /// Largest.
+        hi: i64,
+    },
+    /// A bool.
+    Bool,
+    /// Any string.
+    String,
+    /// One of these strings.
+    Choice(Vec<String>),
+}
+
 /// Reads typed values out of one node's flat parameter map.
 pub struct Reader<'a> {
     params: &'a BTreeMap<String, Entry>,
     file: String,
     used: RefCell<BTreeSet<String>>,
+    specs: RefCell<BTreeMap<String, Spec>>,
 }
 
 impl<'a> Reader<'a> {
@@ -87,7 +116,17 @@ impl<'a> Reader<'a> {
             params,
             file: file.into(),
             used: RefCell::new(BTreeSet::new()),
+            specs: RefCell::new(BTreeMap::new()),
         }
+    }
+
+    fn spec(&self, key: &str, spec: Spec) {
+        self.specs.borrow_mut().insert(key.to_string(), spec);
+    }
+
+    /// What each key read so far may hold.
+    pub fn specs(&self) -> BTreeMap<String, Spec> {
+        self.specs.borrow().clone()
     }
 
     /// An error located at `key` (its file and line if it was given).
@@ -145,6 +184,7 @@ impl<'a> Reader<'a> {
 
     /// A finite double inside `range` (integers accepted).
     pub fn f64(&self, key: &str, range: Range) -> Result<f64, ParamError> {
+        self.spec(key, Spec::Double(range));
         let e = self.entry(key)?;
         let v = e
             .value
@@ -160,6 +200,7 @@ impl<'a> Reader<'a> {
         len: Option<usize>,
         range: Range,
     ) -> Result<Vec<f64>, ParamError> {
+        self.spec(key, Spec::DoubleArray { range, len });
         let e = self.entry(key)?;
         let v = e
             .value
@@ -181,6 +222,7 @@ impl<'a> Reader<'a> {
 
     /// A bool.
     pub fn bool(&self, key: &str) -> Result<bool, ParamError> {
+        self.spec(key, Spec::Bool);
         match &self.entry(key)?.value {
             ParamValue::Bool(b) => Ok(*b),
             other => Err(self.wrong_type(key, "bool", other)),
@@ -189,6 +231,7 @@ impl<'a> Reader<'a> {
 
     /// An integer inside `[lo, hi]`.
     pub fn i64(&self, key: &str, lo: i64, hi: i64) -> Result<i64, ParamError> {
+        self.spec(key, Spec::Integer { lo, hi });
         match &self.entry(key)?.value {
             ParamValue::Integer(i) if (lo..=hi).contains(i) => Ok(*i),
             ParamValue::Integer(i) => Err(self.error(
@@ -204,6 +247,7 @@ impl<'a> Reader<'a> {
 
     /// A string.
     pub fn string(&self, key: &str) -> Result<String, ParamError> {
+        self.spec(key, Spec::String);
         match &self.entry(key)?.value {
             ParamValue::String(s) => Ok(s.clone()),
             other => Err(self.wrong_type(key, "string", other)),
@@ -212,7 +256,12 @@ impl<'a> Reader<'a> {
 
     /// One string out of a fixed set, mapped to its value.
     pub fn choice<T: Copy>(&self, key: &str, options: &[(&str, T)]) -> Result<T, ParamError> {
-        let s = self.string(key)?;
+        let s = self.string(key);
+        self.spec(
+            key,
+            Spec::Choice(options.iter().map(|(n, _)| n.to_string()).collect()),
+        );
+        let s = s?;
         options
             .iter()
             .find(|(name, _)| *name == s)

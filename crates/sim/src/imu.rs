@@ -154,6 +154,12 @@ impl ImuSim {
         }
     }
 
+    /// A new error model from the next reading on (the noise generator and
+    /// the pitch history carry over).
+    pub fn set_params(&mut self, params: ImuParams) {
+        self.params = params;
+    }
+
     /// The terrain the sensor sits on.
     pub fn terrain(&self) -> &Terrain {
         &self.terrain

@@ -95,6 +95,14 @@ impl OptimizerHalf {
         }
     }
 
+    /// New optimiser settings from the next tick on; the filter states and
+    /// the reference carry over, so the output stays continuous (the
+    /// reference filter itself is not changed here: it is the cruise
+    /// controller's and both halves must shape the same reference).
+    pub fn set_params(&mut self, opt: &OptimizerParams) {
+        self.opt = opt.clone();
+    }
+
     /// One tick. A stale state holds the last output; a state back after a
     /// gap (or the first) restarts the reference at the measured speed and
     /// the filters at the measured pressure, and the engine-speed command
@@ -221,6 +229,14 @@ impl CruiseHalf {
     /// The mode it runs in.
     pub fn mode(&self) -> Mode {
         self.mode
+    }
+
+    /// New gains, limits, bands or feed-forward from the next tick on,
+    /// applied bumplessly: the integrator takes up the change of the P and D
+    /// terms, so the feedback stroke does not jump.
+    pub fn set_params(&mut self, cruise: &CruiseParams) {
+        self.cruise = cruise.clone();
+        self.state.retuned = true;
     }
 
     /// One tick, supervised by [`CruiseGuard`]: a lost state ramps the

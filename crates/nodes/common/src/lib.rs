@@ -8,41 +8,24 @@
 
 #![deny(missing_docs)]
 
+pub mod args;
+pub mod clock;
 pub mod convert;
 pub mod guard;
 pub mod logging;
+pub mod params;
 mod ros;
 
+pub use args::{AppArgs, ArgsError, NodeArgs, RosArgs};
 pub use ros::{domain_id, parse_domain_id, publish, DomainIdError, Ros};
 
 use anyhow::{Context as _, Result};
+use std::collections::BTreeMap;
 use std::future::Future;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::ExitCode;
-use wl_params::MachineConfig;
+use wl_params::{Entry, MachineConfig, NodeParams, NodeRosConfig, Origin, ParamFile, NODE_NAMES};
 use wl_sim::{Mode, Scenario};
-
-/// The command line every node takes.
-#[derive(Debug, Clone, clap::Parser)]
-pub struct NodeArgs {
-    /// ROS 2 parameter file with the machine and every node's section.
-    #[arg(long, default_value = "config/iha_machine.yaml")]
-    pub params_file: PathBuf,
-    /// Scenario YAML: its terrain is the world (plant_sim, terrain_pitch);
-    /// its mode is the controller's; plant_sim ends at its duration.
-    #[arg(long)]
-    pub scenario: Option<PathBuf>,
-    /// Drive mode of cruise_controller when there is no scenario.
-    #[arg(long, default_value = "feedback_ff", value_parser = ["open_loop", "feedback", "feedback_ff", "predictive"])]
-    pub mode: String,
-    /// plant_sim: hold the world at t = 0 until every endpoint of the node
-    /// set (and the launcher's recorder) is matched (the launcher sets it).
-    #[arg(long)]
-    pub wait_for_graph: bool,
-    /// plant_sim: write every state-to-command latency (µs, one a line) here on exit.
-    #[arg(long)]
-    pub latency_out: Option<PathBuf>,
-}
 
 /// Parameters and world, loaded and checked.
 #[derive(Debug, Clone)]
@@ -55,13 +38,73 @@ pub struct Setup {
     pub scripted: bool,
     /// The controller's mode.
     pub mode: Mode,
+    /// The node's default name (one of `wl_params::NODE_NAMES`).
+    pub default_name: &'static str,
+    /// Its name after `-r __node:=`.
+    pub name: String,
+    /// Its namespace after `-r __ns:=` (`/` by default).
+    pub namespace: String,
+    /// Its parameters (file sections for its name, `-p` on top) with their specs.
+    pub params: NodeParams,
+    /// The parameter files read, for the comments that describe each key.
+    pub files: Vec<ParamFile>,
+    /// The ROS arguments.
+    pub ros: RosArgs,
 }
 
 impl Setup {
-    /// Loads the parameter file and the scenario of `args`.
-    pub fn load(args: &NodeArgs) -> Result<Self> {
-        let mut config = MachineConfig::load(&args.params_file)?;
-        let (scenario, scripted) = match &args.scenario {
+    /// Loads the parameter files (sections matched against the node's fully
+    /// qualified name, `-p` overrides on top) and the scenario of `args`
+    /// for the node `default_name`.
+    pub fn load(default_name: &'static str, args: &NodeArgs) -> Result<Self> {
+        let index = NODE_NAMES
+            .iter()
+            .position(|n| *n == default_name)
+            .with_context(|| format!("{default_name} is not a node of the set"))?;
+        let name = args
+            .ros
+            .node_name
+            .clone()
+            .unwrap_or_else(|| default_name.to_string());
+        let namespace = args.ros.namespace.clone().unwrap_or_else(|| "/".into());
+        let files = args
+            .params_files()
+            .iter()
+            .map(|p| ParamFile::load(p))
+            .collect::<Result<Vec<_>, _>>()?;
+        // The other nodes' settings (the plant's machine, the controller's
+        // reference filter) come from their default sections.
+        let mut fq_names = NODE_NAMES.map(|n| format!("/{n}"));
+        fq_names[index] = RosArgs::expand(&name, &namespace);
+        let own: BTreeMap<String, Entry> = args
+            .ros
+            .params
+            .iter()
+            .map(|(k, v)| {
+                let origin = Origin {
+                    file: "<command line>".into(),
+                    line: None,
+                };
+                (
+                    k.clone(),
+                    Entry {
+                        value: v.clone(),
+                        origin,
+                    },
+                )
+            })
+            .collect();
+        let none = BTreeMap::new();
+        let mut overrides = [&none, &none, &none, &none];
+        overrides[index] = &own;
+        let loaded = MachineConfig::from_files(&files, &fq_names, overrides)?;
+        let mut config = loaded.config;
+        let params = loaded
+            .nodes
+            .into_iter()
+            .nth(index)
+            .context("no parameters for the node")?;
+        let (scenario, scripted) = match &args.app.scenario {
             Some(p) => (load_scenario(p)?, true),
             None => (Scenario::flat("cmd_vel", f64::INFINITY), false),
         };
@@ -71,7 +114,8 @@ impl Setup {
         let mode = if scripted {
             scenario.mode
         } else {
-            Mode::from_name(&args.mode).with_context(|| format!("unknown mode {:?}", args.mode))?
+            Mode::from_name(&args.app.mode)
+                .with_context(|| format!("unknown mode {:?}", args.app.mode))?
         };
         if mode == Mode::Fixed {
             anyhow::bail!(
@@ -84,12 +128,57 @@ impl Setup {
             scenario,
             scripted,
             mode,
+            default_name,
+            name,
+            namespace,
+            params,
+            files,
+            ros: args.ros.clone(),
         })
     }
 
     /// The control period of the node set (the controller's).
     pub fn period_s(&self) -> f64 {
         self.config.cruise.period_s
+    }
+
+    /// Index of the node in `wl_params::NODE_NAMES`.
+    pub fn index(&self) -> usize {
+        NODE_NAMES
+            .iter()
+            .position(|n| *n == self.default_name)
+            .unwrap_or(0)
+    }
+
+    /// The node's ROS-level settings (`use_sim_time`, `lockstep`, mapping).
+    pub fn node_ros(&self) -> NodeRosConfig {
+        self.config.ros[self.index()]
+    }
+
+    /// `/ns/name`.
+    pub fn fq_name(&self) -> String {
+        RosArgs::expand(&self.name, &self.namespace)
+    }
+
+    /// The node's parameters for its parameter services.
+    pub fn param_store(&self) -> params::ParamStore {
+        params::ParamStore::new(self.index(), &self.params, &self.config, &self.files)
+    }
+
+    /// The state time of a stamp (seconds), rebuilt exactly as the plant's
+    /// world counts it (`steps × step`), so a controller evaluates the
+    /// scenario's setpoint at the very time the batch simulator does.
+    pub fn state_time_s(&self, stamp_s: f64) -> f64 {
+        let dt = self.config.plant.step_s;
+        (stamp_s / dt).round() * dt
+    }
+
+    /// The operator's setpoint for the state stamped `stamp_s` in lockstep
+    /// with a scenario: the scenario's profile, as the batch simulator
+    /// reads it; otherwise `None` (the latest `/cmd_vel` counts).
+    pub fn scripted_setpoint(&self, stamp_s: f64) -> Option<f64> {
+        (self.node_ros().lockstep && self.scripted)
+            .then(|| self.scenario.setpoint_mps.at(self.state_time_s(stamp_s)))
     }
 }
 
@@ -111,15 +200,27 @@ pub async fn shutdown_signal() -> Result<()> {
     Ok(())
 }
 
-/// The whole `main` of a node: logging, arguments, a current-thread tokio
-/// runtime, `run`, and the exit code (0, or 1 after logging the error).
+/// The whole `main` of a node: arguments (a bad one: message, exit code
+/// 2; `--help`: usage, 0), logging, a current-thread tokio runtime, `run`,
+/// and the exit code (0, or 1 after logging the error).
 pub fn main<F, Fut>(name: &'static str, run: F) -> ExitCode
 where
     F: FnOnce(NodeArgs) -> Fut,
     Fut: Future<Output = Result<()>>,
 {
-    logging::init(name);
-    let args = <NodeArgs as clap::Parser>::parse();
+    let argv: Vec<String> = std::env::args().collect();
+    let args = match NodeArgs::parse_from(&argv, name) {
+        Ok(a) => a,
+        Err(ArgsError::Help(text)) => {
+            print!("{text}");
+            return ExitCode::SUCCESS;
+        }
+        Err(e) => {
+            eprintln!("{name}: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    logging::init(&args.ros, name);
     let rt = match tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()

@@ -4,12 +4,20 @@
 //!
 //! Levels: the project's lines from `info`, other crates' from `warn`, and
 //! the known noise of RustDDS / ros2-client (ros2-client notes §10) only
-//! from `error`. `WL_LOG=debug` (or `trace`, `warn`, …) sets the project's level.
+//! from `error`. `--ros-args --log-level debug` (or `WL_LOG=debug`) sets the
+//! project's level; `--log-level NAME:=LEVEL` sets the node's logger (NAME =
+//! its logger name, e.g. `plant_sim` or `fleet.plant_sim`) or another
+//! crate's (`rustdds`, `ros2_client.node`: dots for `::`).
+//!
+//! Each `/rosout` record is named with the node's logger name, as rclcpp
+//! names it: the fully qualified node name with the leading `/` dropped and
+//! `/` as `.`. With `use_sim_time` its stamp is simulated time.
 
 use log::{Level, LevelFilter, Log, Metadata, Record};
 use ros2_client::ros2::LogLevel;
 use ros2_client::{NodeLoggingHandle, RosoutRaw};
 use std::io::Write;
+use std::sync::atomic::{AtomicBool, AtomicI64, Ordering};
 use std::sync::Mutex;
 
 /// Targets whose warnings are known noise (ros2-client notes §10).
@@ -26,7 +34,25 @@ const SILENT: &str = "ros2_client::node";
 
 struct NodeLogger {
     own: LevelFilter,
-    rosout: Mutex<Option<NodeLoggingHandle>>,
+    /// `--log-level target:=level` for other crates (`::` form).
+    targets: Vec<(String, LevelFilter)>,
+    stderr: bool,
+    rosout: Mutex<Option<(NodeLoggingHandle, String)>>,
+}
+
+/// Simulated time (ns) for `/rosout` stamps, when the node uses it.
+static SIM_NOW_NS: AtomicI64 = AtomicI64::new(0);
+static USE_SIM_TIME: AtomicBool = AtomicBool::new(false);
+
+/// From now on `/rosout` stamps are simulated time, `ns` being now.
+pub fn set_sim_time(ns: i64) {
+    SIM_NOW_NS.store(ns, Ordering::Relaxed);
+    USE_SIM_TIME.store(true, Ordering::Relaxed);
+}
+
+/// rclcpp's logger name of a node: `/fleet/plant_sim` → `fleet.plant_sim`.
+pub fn logger_name(fq_name: &str) -> String {
+    fq_name.trim_start_matches('/').replace('/', ".")
 }
 
 static LOGGER: std::sync::OnceLock<NodeLogger> = std::sync::OnceLock::new();
@@ -48,9 +74,19 @@ pub fn threshold(target: &str, own: LevelFilter) -> LevelFilter {
     }
 }
 
+impl NodeLogger {
+    fn level_for(&self, target: &str) -> LevelFilter {
+        self.targets
+            .iter()
+            .filter(|(t, _)| target.starts_with(t.as_str()))
+            .max_by_key(|(t, _)| t.len())
+            .map_or_else(|| threshold(target, self.own), |(_, l)| *l)
+    }
+}
+
 impl Log for NodeLogger {
     fn enabled(&self, m: &Metadata) -> bool {
-        m.level() <= threshold(m.target(), self.own)
+        m.level() <= self.level_for(m.target())
     }
 
     fn log(&self, r: &Record) {
@@ -63,21 +99,30 @@ impl Log for NodeLogger {
         } else {
             format!("{:<5} {}: {}", r.level(), r.target(), r.args())
         };
-        let _ = writeln!(std::io::stderr().lock(), "{line}");
+        if self.stderr {
+            let _ = writeln!(std::io::stderr().lock(), "{line}");
+        }
         if own {
             // try_lock: never block a log call on another thread's rosout write.
             if let Ok(guard) = self.rosout.try_lock() {
-                if let Some(h) = guard.as_ref() {
+                if let Some((h, name)) = guard.as_ref() {
                     let level = match r.level() {
                         Level::Error => LogLevel::Error,
                         Level::Warn => LogLevel::Warn,
                         Level::Info => LogLevel::Info,
                         Level::Debug | Level::Trace => LogLevel::Debug,
                     };
+                    let stamp = if USE_SIM_TIME.load(Ordering::Relaxed) {
+                        ros2_client::builtin_interfaces::Time::from_nanos(
+                            SIM_NOW_NS.load(Ordering::Relaxed),
+                        )
+                    } else {
+                        ros2_client::builtin_interfaces::Time::now()
+                    };
                     h.rosout_raw(
-                        ros2_client::builtin_interfaces::Time::now(),
+                        stamp,
                         level,
-                        h.base_name(),
+                        name,
                         &r.args().to_string(),
                         r.file().unwrap_or("<unknown>"),
                         r.module_path().unwrap_or("<unknown_func>"),
@@ -93,26 +138,46 @@ impl Log for NodeLogger {
     }
 }
 
-/// Installs the logger (once per process; later calls do nothing).
-pub fn init(_node: &str) {
-    let own = std::env::var("WL_LOG")
+/// Installs the logger with the levels of the ROS arguments (once per
+/// process; later calls do nothing).
+pub fn init(ros: &crate::RosArgs, node: &str) {
+    let env = std::env::var("WL_LOG")
         .ok()
-        .and_then(|s| s.parse::<LevelFilter>().ok())
-        .unwrap_or(LevelFilter::Info);
+        .and_then(|s| s.parse::<LevelFilter>().ok());
+    let logger_name = logger_name(&crate::RosArgs::expand(
+        ros.node_name.as_deref().unwrap_or(node),
+        ros.namespace.as_deref().unwrap_or("/"),
+    ));
+    let mut own = ros.log_level.or(env).unwrap_or(LevelFilter::Info);
+    let mut targets = Vec::new();
+    for (name, level) in &ros.logger_levels {
+        if *name == logger_name {
+            own = *level;
+        } else {
+            targets.push((name.replace('.', "::"), *level));
+        }
+    }
+    let max = targets
+        .iter()
+        .map(|t| t.1)
+        .fold(own.max(LevelFilter::Warn), |a, b| a.max(b));
     let logger = LOGGER.get_or_init(|| NodeLogger {
         own,
+        targets,
+        stderr: ros.stdout.unwrap_or(true),
         rosout: Mutex::new(None),
     });
     if log::set_logger(logger).is_ok() {
-        log::set_max_level(own.max(LevelFilter::Warn));
+        log::set_max_level(max);
     }
 }
 
-/// From now on the project's lines also go to this node's `/rosout`.
-pub fn attach_rosout(handle: NodeLoggingHandle) {
+/// From now on the project's lines also go to `/rosout` through this
+/// node, named `logger` (see [`logger_name`]).
+pub fn attach_rosout(handle: NodeLoggingHandle, logger: String) {
     if let Some(l) = LOGGER.get() {
         if let Ok(mut g) = l.rosout.lock() {
-            *g = Some(handle);
+            *g = Some((handle, logger));
         }
     }
 }
@@ -129,6 +194,12 @@ pub fn detach_rosout() {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn logger_names_follow_rclcpp() {
+        assert_eq!(logger_name("/plant_sim"), "plant_sim");
+        assert_eq!(logger_name("/fleet/a/plant_sim"), "fleet.a.plant_sim");
+    }
 
     #[test]
     fn own_lines_from_info_noise_only_from_error() {

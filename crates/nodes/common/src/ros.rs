@@ -11,6 +11,8 @@ use tokio::task::JoinHandle;
 use wl_msgs::topics::Topic;
 use wl_msgs::RosType;
 
+use crate::RosArgs;
+
 /// A `ROS_DOMAIN_ID` that is not a domain id.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("ROS_DOMAIN_ID = {value:?}: must be an integer in 0..=232 (RustDDS' port numbers overflow above)")]
@@ -50,6 +52,9 @@ pub struct Ros {
     spinner: Option<JoinHandle<()>>,
     /// The domain id in use.
     pub domain: u16,
+    namespace: String,
+    fq_name: String,
+    args: RosArgs,
 }
 
 impl Ros {
@@ -61,21 +66,63 @@ impl Ros {
 
     /// Like [`Self::new`] on an explicit domain (checked like `ROS_DOMAIN_ID`).
     pub fn on_domain(name: &str, domain: u16) -> Result<Self> {
+        Self::open(name, "/", domain, &RosArgs::default())
+    }
+
+    /// The node of a loaded [`crate::Setup`]: its name and namespace after
+    /// `-r __node:=` / `-r __ns:=`, its topic remaps, rosout as the ROS
+    /// arguments say, on `ROS_DOMAIN_ID`.
+    pub fn for_setup(setup: &crate::Setup) -> Result<Self> {
+        Self::open(&setup.name, &setup.namespace, domain_id()?, &setup.ros)
+    }
+
+    /// The node `ns/name` on `domain`, its topics remapped by `args`.
+    /// ros2-client's own parameter services are off: they use the Enhanced
+    /// service mapping only (notes §4); [`crate::params`] serves them.
+    pub fn open(name: &str, ns: &str, domain: u16, args: &RosArgs) -> Result<Self> {
         let domain = parse_domain_id(Some(&domain.to_string()))?;
+        if !crate::args::valid_token(name) || !crate::args::valid_namespace(ns) {
+            bail!("bad node name {ns:?} / {name:?}");
+        }
         let ctx = Context::with_options(ContextOptions::new().domain_id(domain))
             .map_err(|e| anyhow!("cannot open a DDS participant on domain {domain}: {e}"))?;
         let node_name =
-            NodeName::new("/", name).map_err(|e| anyhow!("bad node name {name:?}: {e:?}"))?;
+            NodeName::new(ns, name).map_err(|e| anyhow!("bad node name {ns}/{name}: {e:?}"))?;
+        let rosout = args.rosout.unwrap_or(true);
         let node = ctx
-            .new_node(node_name, NodeOptions::new().enable_rosout(true))
+            .new_node(
+                node_name,
+                NodeOptions::new()
+                    .enable_rosout(rosout)
+                    .start_parameter_services(false),
+            )
             .map_err(|e| anyhow!("cannot create node {name}: {e}"))?;
-        crate::logging::attach_rosout(node.logging_handle());
+        let fq_name = crate::RosArgs::expand(name, ns);
+        if rosout {
+            crate::logging::attach_rosout(
+                node.logging_handle(),
+                crate::logging::logger_name(&fq_name),
+            );
+        }
         Ok(Self {
             ctx,
             node: Some(node),
             spinner: None,
             domain,
+            namespace: ns.to_string(),
+            fq_name,
+            args: args.clone(),
         })
+    }
+
+    /// The node's fully qualified name.
+    pub fn fq_name(&self) -> &str {
+        &self.fq_name
+    }
+
+    /// A topic's name after the remap rules.
+    pub fn topic_name(&self, name: &str) -> String {
+        self.args.remapped(name, &self.namespace)
     }
 
     /// The node.
@@ -83,7 +130,7 @@ impl Ros {
         self.node.as_ref().context("node already shut down")
     }
 
-    fn node_mut(&mut self) -> Result<&mut Node> {
+    pub(crate) fn node_mut(&mut self) -> Result<&mut Node> {
         self.node.as_mut().context("node already shut down")
     }
 
@@ -95,7 +142,8 @@ impl Ros {
         if !t.carries::<M>() {
             bail!("{} carries {}, not {}", t.name, t.ros_type(), M::ros_name());
         }
-        let name = Name::parse(t.name).map_err(|e| anyhow!("bad topic name {}: {e:?}", t.name))?;
+        let full = self.topic_name(t.name);
+        let name = Name::parse(&full).map_err(|e| anyhow!("bad topic name {full}: {e:?}"))?;
         self.node()?
             .create_topic(&name, t.message_type_name(), qos)
             .map_err(|e| anyhow!("cannot create topic {}: {e}", t.name))

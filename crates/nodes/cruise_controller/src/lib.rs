@@ -24,6 +24,7 @@ use wl_msgs::sensor_msgs::{Imu, JointState};
 use wl_msgs::std_msgs::Float64MultiArray;
 use wl_msgs::topics::{self, nodes};
 use wl_node::guard::{fault_report, grade_checked, StampCheck, Throttle};
+use wl_node::params::ParamServer;
 use wl_node::{convert, publish, NodeArgs, Ros, Setup};
 use wl_sim::imu::Odometer;
 use wl_sim::record::encode_terms;
@@ -43,7 +44,7 @@ async fn next_or_pending<S: futures::Stream + Unpin>(s: Option<&mut S>) -> Optio
 
 /// Runs the node until SIGINT/SIGTERM.
 pub async fn run(args: NodeArgs) -> Result<()> {
-    let setup = Setup::load(&args)?;
+    let setup = Setup::load(nodes::CRUISE_CONTROLLER, &args)?;
     let c = &setup.config;
     let mut half = CruiseHalf::new(
         setup.mode,
@@ -53,7 +54,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
         c.cruise.period_s,
     );
 
-    let mut ros = Ros::new(nodes::CRUISE_CONTROLLER)?;
+    let mut ros = Ros::for_setup(&setup)?;
     let cmd_pub = ros.publisher::<JointState>(&topics::CRUISE_COMMAND)?;
     let terms_pub = ros.publisher::<Float64MultiArray>(&topics::CRUISE_TERMS)?;
     let diag_pub = ros.publisher::<DiagnosticArray>(&topics::DIAGNOSTICS)?;
@@ -62,20 +63,29 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let imu_sub = ros.subscription::<Imu>(&topics::IMU)?;
     let vel_sub = ros.subscription::<Twist>(&topics::CMD_VEL)?;
     let predictive = half.mode() == Mode::Predictive;
-    let (path_sub, odom_sub) = if predictive {
-        (
-            Some(ros.subscription::<Path>(&topics::TERRAIN_AHEAD)?),
-            Some(ros.subscription::<Odometry>(&topics::ODOM)?),
-        )
+    let lockstep = setup.node_ros().lockstep;
+    // In lockstep the pitch is the plant's own (the /odom of the same
+    // state), as the batch simulator feeds the true pitch.
+    let path_sub = if predictive {
+        Some(ros.subscription::<Path>(&topics::TERRAIN_AHEAD)?)
     } else {
-        (None, None)
+        None
     };
+    let odom_sub = if predictive || lockstep {
+        Some(ros.subscription::<Odometry>(&topics::ODOM)?)
+    } else {
+        None
+    };
+    let mut diag = wl_node::clock::Timer::new(&mut ros, 1.0, setup.node_ros().use_sim_time)?;
+    let mut params = ParamServer::new(&mut ros, setup.param_store())?;
     ros.spin()?;
+    params.announce(convert::stamp(0.0)).await;
     log::info!(
-        "up on domain {}: mode {}, period {} s",
+        "up on domain {}: mode {}, period {} s{}",
         ros.domain,
         half.mode().name(),
-        c.cruise.period_s
+        c.cruise.period_s,
+        if lockstep { ", lockstep" } else { "" }
     );
 
     let mut opt_stream = Box::pin(opt_sub.async_stream());
@@ -87,11 +97,12 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let mut odometer = Odometer::default();
     let stop = wl_node::shutdown_signal();
     tokio::pin!(stop);
-    let mut diag = tokio::time::interval(Duration::from_secs(1));
     let mut states: VecDeque<JointState> = VecDeque::new();
+    let mut grades: VecDeque<(f64, f64)> = VecDeque::new();
+    let mut pending: VecDeque<(f64, f64, f64)> = VecDeque::new();
     let (mut grade, mut imu_seen) = (0.0, false);
     let (mut ticks, mut unmatched, mut bad) = (0u64, 0u64, 0u64);
-    let mut last = None;
+    let mut last: Option<(f64, wl_sim::Command)> = None;
     // The guards (docs/safety.md) keep time by the plant's state stamps,
     // as the batch simulator does.
     let g = c.cruise.params.guard.clone();
@@ -136,6 +147,10 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             m = next_or_pending(odom_stream.as_mut()) => match m {
                 Some(Ok((odom, _))) => {
                     odometer.observe(convert::secs(&odom.header), odom.twist.twist.linear.x);
+                    if lockstep {
+                        grades.push_back((convert::secs(&odom.header), convert::grade(&odom.pose.pose.orientation)));
+                        if grades.len() > KEEP { grades.pop_front(); }
+                    }
                 }
                 Some(Err(e)) => log::warn!("bad {} sample: {e}", topics::ODOM.name),
                 None => break,
@@ -165,44 +180,22 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             },
             m = opt_stream.next() => match m {
                 Some(Ok((oc, _))) => {
-                    let Some((stamp, stroke, engine)) = convert::parse_command(&oc) else {
+                    let Some(cmd) = convert::parse_command(&oc) else {
                         bad += 1;
                         continue;
                     };
-                    let js = match states.iter().rev().find(|j| convert::same_stamp(convert::secs(&j.header), stamp)) {
-                        Some(j) => j,
-                        None => {
-                            unmatched += 1;
-                            match states.back() { Some(j) => j, None => continue }
-                        }
-                    };
-                    let t = convert::secs(&js.header);
-                    let Some(mut u) = convert::stack_input(js, setpoint.tick(&g, t), grade) else {
-                        bad += 1;
-                        warn_input.warn(&format!("{} refused: a joint is missing, its arrays disagree or a value is not finite", topics::JOINT_STATES.name));
-                        continue;
-                    };
-                    u.imu_age_s = imu_at.map_or(f64::INFINITY, |a| (t - a).max(0.0));
-                    if odometer.started() {
-                        u.distance_m = odometer.distance_m();
-                    }
-                    let opt = wl_control::OptimizerOutput {
-                        stroke,
-                        engine_speed_rad_s: engine,
-                        ..Default::default()
-                    };
-                    let cmd = half.step(&u, &opt);
-                    seen = seen.union(half.faults()).union(setpoint.take_faults());
-                    ticks += 1;
-                    let terms = convert::array("terms", encode_terms(stamp, &cmd.terms));
-                    publish(&terms_pub, terms, &topics::CRUISE_TERMS).await;
-                    let out = convert::command(stamp, cmd.stroke, cmd.engine_speed_rad_s);
-                    publish(&cmd_pub, out, &topics::CRUISE_COMMAND).await;
-                    last = Some((stamp, cmd));
+                    pending.push_back(cmd);
+                    if pending.len() > KEEP { pending.pop_front(); unmatched += 1; }
                 }
                 Some(Err(e)) => { bad += 1; log::warn!("bad {} sample: {e}", topics::OPTIMIZER_COMMAND.name); }
                 None => break,
             },
+            req = params.next() => {
+                let stamp = last.as_ref().map_or(0.0, |l| l.0);
+                if let Some(c) = params.handle(req, convert::stamp(stamp)).await {
+                    half.set_params(&c.cruise.params);
+                }
+            }
             _ = diag.tick() => {
                 let extra = if !imu_seen && ticks > 0 {
                     Some("no /imu yet: feed-forward on level ground")
@@ -236,6 +229,65 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                 publish(&diag_pub, d, &topics::DIAGNOSTICS).await;
             }
         }
+        // Answer the optimiser's commands in order, each with the state it
+        // answers (and, in lockstep, that state's pitch) once they are here.
+        while let Some(&(stamp, stroke, engine)) = pending.front() {
+            let js = states.iter().rev().find(|j| convert::same_stamp(convert::secs(&j.header), stamp));
+            let pitch = if lockstep {
+                grades.iter().rev().find(|g| convert::same_stamp(g.0, stamp)).map(|g| g.1)
+            } else {
+                Some(grade)
+            };
+            let (js, pitch) = match (js, pitch) {
+                (Some(j), Some(p)) => (j, p),
+                // Lockstep waits for the state and its pitch; on the wall
+                // clock the newest state stands in for a lost one.
+                _ if lockstep => break,
+                (None, _) => {
+                    unmatched += 1;
+                    match states.back() { Some(j) => (j, grade), None => { pending.pop_front(); continue; } }
+                }
+                (Some(j), None) => (j, grade),
+            };
+            pending.pop_front();
+            let t = convert::secs(&js.header);
+            // The plant's own count of its time (the stamp loses the last bits).
+            let t_state = setup.state_time_s(t);
+            // In lockstep with a scenario the operator is the scenario, read at
+            // the state's time as the batch simulator reads it.
+            if let Some(sp) = setup.scripted_setpoint(t) {
+                if let Err(e) = setpoint.receive(&g, sp, t_state) {
+                    warn_setpoint.warn(&format!("scenario setpoint refused: {e}"));
+                }
+            }
+            let Some(mut u) = convert::stack_input(js, setpoint.tick(&g, t_state), pitch) else {
+                bad += 1;
+                warn_input.warn(&format!("{} refused: a joint is missing, its arrays disagree or a value is not finite", topics::JOINT_STATES.name));
+                continue;
+            };
+            u.t_s = t_state;
+            u.imu_age_s = if lockstep {
+                0.0
+            } else {
+                imu_at.map_or(f64::INFINITY, |a| (t - a).max(0.0))
+            };
+            if odometer.started() {
+                u.distance_m = odometer.distance_m();
+            }
+            let opt = wl_control::OptimizerOutput {
+                stroke,
+                engine_speed_rad_s: engine,
+                ..Default::default()
+            };
+            let cmd = half.step(&u, &opt);
+            seen = seen.union(half.faults()).union(setpoint.take_faults());
+            ticks += 1;
+            let terms = convert::array("terms", encode_terms(stamp, &cmd.terms));
+            publish(&terms_pub, terms, &topics::CRUISE_TERMS).await;
+            let out = convert::command(stamp, cmd.stroke, cmd.engine_speed_rad_s);
+            publish(&cmd_pub, out, &topics::CRUISE_COMMAND).await;
+            last = Some((stamp, cmd));
+        }
     }
     log::info!("stopping after {ticks} ticks ({unmatched} unmatched, {bad} bad)");
     drop((
@@ -247,7 +299,8 @@ pub async fn run(args: NodeArgs) -> Result<()> {
         odom_stream,
     ));
     drop((opt_sub, js_sub, imu_sub, vel_sub, path_sub, odom_sub));
-    drop((cmd_pub, terms_pub, diag_pub));
+    drop((cmd_pub, terms_pub, diag_pub, diag));
+    params.close();
     ros.shutdown().await;
     Ok(())
 }

@@ -15,6 +15,13 @@
 //!
 //! With a scenario it ends at the scenario's duration; with
 //! `--wait-for-graph` it holds the world at t = 0 until its peers match.
+//!
+//! It publishes the world's time on `/clock` before each state. With the
+//! `lockstep` parameter there is no wall clock: it publishes the state at
+//! t_k, waits for the command answering exactly that state, puts it in force
+//! and steps one control period, then publishes t_k+1 — the batch
+//! simulator's order (observe, command, step), so a run goes as fast as the
+//! node set answers and its result does not depend on load.
 
 use anyhow::{Context as _, Result};
 use futures::StreamExt;
@@ -23,9 +30,11 @@ use std::time::{Duration, Instant};
 use wl_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use wl_msgs::geometry_msgs::Twist;
 use wl_msgs::nav_msgs::Odometry;
+use wl_msgs::rosgraph_msgs::Clock;
 use wl_msgs::sensor_msgs::JointState;
 use wl_msgs::std_msgs::Float64MultiArray;
 use wl_msgs::topics::{self, nodes};
+use wl_node::params::ParamServer;
 use wl_node::{convert, publish, NodeArgs, Ros, Setup};
 use wl_sim::record::encode_sample;
 use wl_sim::{Command, ControlTerms, World};
@@ -62,9 +71,50 @@ impl Latencies {
     }
 }
 
+/// The state topics, published together.
+struct StatePubs {
+    clock: ros2_client::Publisher<Clock>,
+    odom: ros2_client::Publisher<Odometry>,
+    js: ros2_client::Publisher<JointState>,
+    sample: ros2_client::Publisher<Float64MultiArray>,
+    sim_time: bool,
+}
+
+impl StatePubs {
+    /// `/clock`, then `/odom` (terrain_pitch turns it into /imu while the
+    /// optimiser works on /joint_states), `/joint_states`, and the samples
+    /// recorded since the last call.
+    async fn publish(&self, world: &mut World) {
+        let t = world.time_s();
+        if self.sim_time {
+            wl_node::logging::set_sim_time((t * 1e9).round() as i64);
+        }
+        let clock = Clock {
+            clock: convert::stamp(t),
+        };
+        publish(&self.clock, clock, &topics::CLOCK).await;
+        publish(&self.odom, convert::odometry(world), &topics::ODOM).await;
+        publish(
+            &self.js,
+            convert::joint_states(world),
+            &topics::JOINT_STATES,
+        )
+        .await;
+        for r in world.take_recorded() {
+            let v = encode_sample(&r.sample, r.command_stamp_s);
+            publish(
+                &self.sample,
+                convert::array("sample", v),
+                &topics::PLANT_SAMPLE,
+            )
+            .await;
+        }
+    }
+}
+
 /// Runs the node until SIGINT/SIGTERM.
 pub async fn run(args: NodeArgs) -> Result<()> {
-    let setup = Setup::load(&args)?;
+    let setup = Setup::load(nodes::PLANT_SIM, &args)?;
     let period = setup.period_s();
     let pc = &setup.config.plant;
     let mut world = World::new(setup.scenario.clone(), pc.plant.clone(), pc.step_s)
@@ -75,16 +125,31 @@ pub async fn run(args: NodeArgs) -> Result<()> {
         f64::INFINITY
     };
 
-    let mut ros = Ros::new(nodes::PLANT_SIM)?;
-    let js_pub = ros.publisher::<JointState>(&topics::JOINT_STATES)?;
-    let odom_pub = ros.publisher::<Odometry>(&topics::ODOM)?;
-    let sample_pub = ros.publisher::<Float64MultiArray>(&topics::PLANT_SAMPLE)?;
+    let lockstep = setup.node_ros().lockstep;
+    let dt = pc.step_s;
+    let ctrl_every = ((period / dt).round() as u64).max(1);
+    let n_steps = if setup.scripted {
+        (duration / dt).round() as u64
+    } else {
+        u64::MAX
+    };
+
+    let mut ros = Ros::for_setup(&setup)?;
+    let pubs = StatePubs {
+        clock: ros.publisher::<Clock>(&topics::CLOCK)?,
+        odom: ros.publisher::<Odometry>(&topics::ODOM)?,
+        js: ros.publisher::<JointState>(&topics::JOINT_STATES)?,
+        sample: ros.publisher::<Float64MultiArray>(&topics::PLANT_SAMPLE)?,
+        sim_time: setup.node_ros().use_sim_time,
+    };
     let diag_pub = ros.publisher::<DiagnosticArray>(&topics::DIAGNOSTICS)?;
     let cmd_sub = ros.subscription::<JointState>(&topics::CRUISE_COMMAND)?;
     let vel_sub = ros.subscription::<Twist>(&topics::CMD_VEL)?;
+    let mut params = ParamServer::new(&mut ros, setup.param_store())?;
     ros.spin()?;
+    params.announce(convert::stamp(0.0)).await;
     log::info!(
-        "up on domain {}: {} model, step {} s, {} Hz, {}",
+        "up on domain {}: {} model, step {} s, {} Hz{}, {}",
         ros.domain,
         match pc.plant.model {
             wl_model::VehicleModel::Simplified => "simplified",
@@ -92,6 +157,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
         },
         pc.step_s,
         1.0 / period,
+        if lockstep { " in lockstep" } else { "" },
         if setup.scripted {
             format!("scenario {} ({} s)", setup.scenario.name, duration)
         } else {
@@ -99,8 +165,9 @@ pub async fn run(args: NodeArgs) -> Result<()> {
         }
     );
 
-    if args.wait_for_graph {
+    if args.app.wait_for_graph {
         let node = ros.node()?;
+        let (js_pub, odom_pub, sample_pub) = (&pubs.js, &pubs.odom, &pubs.sample);
         let ready = ros
             .wait_until(Duration::from_secs(60), |n| {
                 js_pub.get_subscription_count(n) >= 2
@@ -138,7 +205,10 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let mut lat = Latencies::default();
     let (mut late, mut unmatched, mut bad) = (0u64, 0u64, 0u64);
     let mut finished = false;
-    let diag_every = (1.0 / period).round().max(1.0) as u64;
+    let mut lockstep_start: Option<Instant> = None;
+    // Health once a second of the world's time would stall with it; the
+    // diagnostics go by the wall clock.
+    let mut diag_tick = tokio::time::interval(Duration::from_secs(1));
 
     loop {
         tokio::select! {
@@ -159,14 +229,35 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                         None => unmatched += 1,
                     }
                     if finished { continue; }
+                    let cmd = Command { engine_speed_rad_s: engine, stroke, terms: ControlTerms::default() };
+                    if lockstep {
+                        // Only the answer to the state out now moves the world.
+                        let t = world.time_s();
+                        if !convert::same_stamp(stamp, t) { continue; }
+                        world.set_command(cmd, t);
+                        for _ in 0..ctrl_every {
+                            if world.steps() >= n_steps { break; }
+                            world.step_once();
+                        }
+                        k += 1;
+                        finished = world.steps() >= n_steps;
+                        pubs.publish(&mut world).await;
+                        sent.push_back((world.time_s(), Instant::now()));
+                        if sent.len() > 16 { sent.pop_front(); }
+                        if finished {
+                            let wall = lockstep_start.map_or(0.0, |t0: Instant| t0.elapsed().as_secs_f64());
+                            log::info!(
+                                "scenario {} finished at {:.2} s; lockstep: {} periods in {wall:.3} s wall ({:.3} ms a period)",
+                                setup.scenario.name, world.time_s(), k - 1, 1e3 * wall / (k - 1).max(1) as f64
+                            );
+                        }
+                        continue;
+                    }
                     // Step to now (not beyond the next tick) with the old command.
                     let next_tick = k as f64 * period;
                     let t_now = (now - start).as_secs_f64().min(next_tick).min(duration);
                     world.advance_to(t_now);
-                    world.set_command(
-                        Command { engine_speed_rad_s: engine, stroke, terms: ControlTerms::default() },
-                        stamp,
-                    );
+                    world.set_command(cmd, stamp);
                 }
                 Some(Err(e)) => { bad += 1; log::warn!("bad {} sample: {e}", topics::CRUISE_COMMAND.name); }
                 None => break,
@@ -182,25 +273,31 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                 Some(Err(e)) => log::warn!("bad {} sample: {e}", topics::CMD_VEL.name),
                 None => break,
             },
-            _ = tick.tick() => {
+            req = params.next() => {
+                if let Some(c) = params.handle(req, convert::stamp(world.time_s())).await {
+                    world = world.clone().with_max_articulation(c.plant.max_articulation_rad);
+                }
+            }
+            _ = diag_tick.tick() => {
+                let d = diagnostics(&world, &lat, late, unmatched, bad);
+                publish(&diag_pub, d, &topics::DIAGNOSTICS).await;
+            }
+            _ = tick.tick(), if !lockstep || k == 0 => {
                 if finished { continue; }
+                if lockstep {
+                    // The first state; each command moves the world on from here.
+                    k = 1;
+                    lockstep_start = Some(Instant::now());
+                    pubs.publish(&mut world).await;
+                    sent.push_back((world.time_s(), Instant::now()));
+                    continue;
+                }
                 let t = (k as f64 * period).min(duration);
                 world.advance_to(t);
                 k += 1;
-                // Odometry first: terrain_pitch turns it into /imu while the
-                // optimiser works on /joint_states.
-                publish(&odom_pub, convert::odometry(&world), &topics::ODOM).await;
-                publish(&js_pub, convert::joint_states(&world), &topics::JOINT_STATES).await;
+                pubs.publish(&mut world).await;
                 sent.push_back((world.time_s(), Instant::now()));
                 if sent.len() > 16 { sent.pop_front(); }
-                for r in world.take_recorded() {
-                    let v = encode_sample(&r.sample, r.command_stamp_s);
-                    publish(&sample_pub, convert::array("sample", v), &topics::PLANT_SAMPLE).await;
-                }
-                if k.is_multiple_of(diag_every) {
-                    let d = diagnostics(&world, &lat, late, unmatched, bad);
-                    publish(&diag_pub, d, &topics::DIAGNOSTICS).await;
-                }
                 if world.time_s() >= duration - 1e-9 {
                     finished = true;
                     log::info!("scenario {} finished at {:.2} s", setup.scenario.name, world.time_s());
@@ -217,13 +314,14 @@ pub async fn run(args: NodeArgs) -> Result<()> {
         lat.quantile(0.99).unwrap_or(0),
         lat.quantile(1.0).unwrap_or(0),
     );
-    if let Some(path) = &args.latency_out {
+    if let Some(path) = &args.app.latency_out {
         let text: String = lat.values().iter().map(|v| format!("{v}\n")).collect();
         std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
     }
     drop((cmd_stream, vel_stream));
     drop((cmd_sub, vel_sub));
-    drop((js_pub, odom_pub, sample_pub, diag_pub));
+    drop((pubs, diag_pub));
+    params.close();
     ros.shutdown().await;
     Ok(())
 }

@@ -14,12 +14,13 @@ use wl_msgs::geometry_msgs::Twist;
 use wl_msgs::sensor_msgs::JointState;
 use wl_msgs::topics::{self, nodes};
 use wl_node::guard::{fault_report, StampCheck, Throttle};
+use wl_node::params::ParamServer;
 use wl_node::{convert, publish, NodeArgs, Ros, Setup};
 use wl_sim::OptimizerHalf;
 
 /// Runs the node until SIGINT/SIGTERM.
 pub async fn run(args: NodeArgs) -> Result<()> {
-    let setup = Setup::load(&args)?;
+    let setup = Setup::load(nodes::POWER_OPTIMIZER, &args)?;
     let c = &setup.config;
     let mut half = OptimizerHalf::new(
         &c.plant.plant,
@@ -28,12 +29,15 @@ pub async fn run(args: NodeArgs) -> Result<()> {
         c.optimizer.period_s,
     );
 
-    let mut ros = Ros::new(nodes::POWER_OPTIMIZER)?;
+    let mut ros = Ros::for_setup(&setup)?;
     let cmd_pub = ros.publisher::<JointState>(&topics::OPTIMIZER_COMMAND)?;
     let diag_pub = ros.publisher::<DiagnosticArray>(&topics::DIAGNOSTICS)?;
     let js_sub = ros.subscription::<JointState>(&topics::JOINT_STATES)?;
     let vel_sub = ros.subscription::<Twist>(&topics::CMD_VEL)?;
+    let mut diag = wl_node::clock::Timer::new(&mut ros, 1.0, setup.node_ros().use_sim_time)?;
+    let mut params = ParamServer::new(&mut ros, setup.param_store())?;
     ros.spin()?;
+    params.announce(convert::stamp(0.0)).await;
     log::info!(
         "up on domain {}: period {} s, stroke cap {}",
         ros.domain,
@@ -45,7 +49,6 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let mut vel_stream = Box::pin(vel_sub.async_stream());
     let stop = wl_node::shutdown_signal();
     tokio::pin!(stop);
-    let mut diag = tokio::time::interval(Duration::from_secs(1));
     // The setpoint guard (docs/safety.md), on the plant's state stamps as
     // in the batch simulator; the controller runs the same one.
     let g = c.cruise.params.guard.clone();
@@ -79,11 +82,21 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                         warn_input.warn(&format!("{} refused: {e}", topics::JOINT_STATES.name));
                         continue;
                     }
-                    let Some(u) = convert::stack_input(&js, setpoint.tick(&g, t), 0.0) else {
+                    // The plant's own count of its time (the stamp loses the last bits).
+                    let t_state = setup.state_time_s(t);
+                    // In lockstep with a scenario the operator is the scenario, read at
+                    // the state's time as the batch simulator reads it.
+                    if let Some(sp) = setup.scripted_setpoint(t) {
+                        if let Err(e) = setpoint.receive(&g, sp, t_state) {
+                            warn_setpoint.warn(&format!("scenario setpoint refused: {e}"));
+                        }
+                    }
+                    let Some(mut u) = convert::stack_input(&js, setpoint.tick(&g, t_state), 0.0) else {
                         bad += 1;
                         warn_input.warn(&format!("{} refused: a joint is missing, its arrays disagree or a value is not finite", topics::JOINT_STATES.name));
                         continue;
                     };
+                    u.t_s = t_state;
                     last = half.step(&u);
                     seen = seen.union(setpoint.take_faults());
                     last_stamp = t;
@@ -94,6 +107,11 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                 Some(Err(e)) => { bad += 1; warn_input.warn(&format!("bad {} sample: {e}", topics::JOINT_STATES.name)); }
                 None => break,
             },
+            req = params.next() => {
+                if let Some(c) = params.handle(req, convert::stamp(last_stamp)).await {
+                    half.set_params(&c.optimizer.params);
+                }
+            }
             _ = diag.tick() => {
                 let extra = if bad > 0 {
                     Some("some /joint_states were refused")
@@ -132,7 +150,8 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     log::info!("stopping after {ticks} ticks ({bad} bad samples)");
     drop((js_stream, vel_stream));
     drop((js_sub, vel_sub));
-    drop((cmd_pub, diag_pub));
+    drop((cmd_pub, diag_pub, diag));
+    params.close();
     ros.shutdown().await;
     Ok(())
 }

@@ -11,18 +11,18 @@
 
 use anyhow::Result;
 use futures::StreamExt;
-use std::time::Duration;
 use wl_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use wl_msgs::nav_msgs::{Odometry, Path};
 use wl_msgs::sensor_msgs::Imu;
 use wl_msgs::topics::{self, nodes};
+use wl_node::params::ParamServer;
 use wl_node::{convert, publish, NodeArgs, Ros, Setup};
 use wl_sim::imu::ImuSim;
 
 /// Runs the node until SIGINT/SIGTERM.
 pub async fn run(args: NodeArgs) -> Result<()> {
-    let setup = Setup::load(&args)?;
-    let tp = &setup.config.terrain_pitch;
+    let setup = Setup::load(nodes::TERRAIN_PITCH, &args)?;
+    let mut tp = setup.config.terrain_pitch.clone();
     let v = &setup.config.plant.plant.vehicle;
     let mut imu = ImuSim::new(
         tp.imu,
@@ -31,12 +31,15 @@ pub async fn run(args: NodeArgs) -> Result<()> {
         v.cog_to_rear_axle_m,
     );
 
-    let mut ros = Ros::new(nodes::TERRAIN_PITCH)?;
+    let mut ros = Ros::for_setup(&setup)?;
     let imu_pub = ros.publisher::<Imu>(&topics::IMU)?;
     let path_pub = ros.publisher::<Path>(&topics::TERRAIN_AHEAD)?;
     let diag_pub = ros.publisher::<DiagnosticArray>(&topics::DIAGNOSTICS)?;
     let odom_sub = ros.subscription::<Odometry>(&topics::ODOM)?;
+    let mut slow = wl_node::clock::Timer::new(&mut ros, 1.0, setup.node_ros().use_sim_time)?;
+    let mut params = ParamServer::new(&mut ros, setup.param_store())?;
     ros.spin()?;
+    params.announce(convert::stamp(0.0)).await;
     log::info!(
         "up on domain {}: noise {} rad, bias {} rad, delay {} s, seed {}, terrain {} m",
         ros.domain,
@@ -50,7 +53,6 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let mut odom_stream = Box::pin(odom_sub.async_stream());
     let stop = wl_node::shutdown_signal();
     tokio::pin!(stop);
-    let mut slow = tokio::time::interval(Duration::from_secs(1));
     let (mut readings, mut last_t) = (0u64, 0.0);
     let mut last = None;
 
@@ -72,6 +74,12 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                 Some(Err(e)) => log::warn!("bad {} sample: {e}", topics::ODOM.name),
                 None => break,
             },
+            req = params.next() => {
+                if let Some(c) = params.handle(req, convert::stamp(last_t)).await {
+                    tp = c.terrain_pitch;
+                    imu.set_params(tp.imu);
+                }
+            }
             _ = slow.tick() => {
                 // The route as the map has it (the scenario's
                 // `controller_map` may make it wrong on purpose).
@@ -102,7 +110,8 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     );
     drop(odom_stream);
     drop(odom_sub);
-    drop((imu_pub, path_pub, diag_pub));
+    drop((imu_pub, path_pub, diag_pub, slow));
+    params.close();
     ros.shutdown().await;
     Ok(())
 }

@@ -1,0 +1,43 @@
+//! The keys every node has because it is a ROS 2 node (not because of the
+//! machine): simulated time, lockstep and how its parameter services are
+//! mapped onto DDS.
+
+use crate::error::ParamError;
+use crate::reader::Reader;
+
+/// How request and reply of a service are told apart on DDS.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ServiceMapping {
+    /// The request header (client GUID, sequence number) in the payload, as
+    /// rmw_cyclonedds_cpp (and a Python cyclonedds client) does.
+    Cyclone,
+    /// The header in DDS inline QoS (related sample identity), as
+    /// rmw_fastrtps_cpp does; ros2-client's built-in services use it.
+    Enhanced,
+}
+
+/// A node's ROS-level settings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NodeRosConfig {
+    /// Stamps and timers follow `/clock` instead of the system clock.
+    pub use_sim_time: bool,
+    /// The node set runs in lockstep (the plant waits for each command).
+    pub lockstep: bool,
+    /// Mapping of the node's parameter services.
+    pub service_mapping: ServiceMapping,
+}
+
+/// Reads `use_sim_time`, `lockstep` and `parameter_service_mapping`.
+pub fn read_node_ros(r: &Reader) -> Result<NodeRosConfig, ParamError> {
+    Ok(NodeRosConfig {
+        use_sim_time: r.bool("use_sim_time")?,
+        lockstep: r.bool("lockstep")?,
+        service_mapping: r.choice(
+            "parameter_service_mapping",
+            &[
+                ("cyclone", ServiceMapping::Cyclone),
+                ("enhanced", ServiceMapping::Enhanced),
+            ],
+        )?,
+    })
+}

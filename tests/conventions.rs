@@ -1,0 +1,587 @@
+//! ROS 2 conventions of the nodes (issue 5), over DDS inside the suite's
+//! private network namespace: the rcl argument forms, the parameter
+//! services (Cyclone mapping, as rmw_cyclonedds_cpp clients use), /rosout
+//! names, simulated time, and lockstep against the batch simulator.
+
+// Helpers below panic on failure, as the tests they serve.
+#![allow(clippy::unwrap_used)]
+
+use crate::util::{config, root, run_with, scenario};
+use futures::StreamExt;
+use std::io::Read;
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicU16, Ordering};
+use std::time::{Duration, Instant};
+use wl_msgs::nav_msgs::Odometry;
+use wl_msgs::rcl_interfaces::{parameter_type, Log};
+use wl_msgs::rosgraph_msgs::Clock;
+use wl_msgs::sensor_msgs::JointState;
+use wl_msgs::topics::{self, nodes, Topic};
+use wl_node::convert;
+use wl_node::params::ParamClient;
+use wl_params::ParamValue;
+use wl_sim::{CruiseHalf, StackInput};
+
+/// A domain id of its own (the nodes tests use 20..220).
+fn fresh_domain() -> u16 {
+    static NEXT: AtomicU16 = AtomicU16::new(0);
+    221 + NEXT.fetch_add(1, Ordering::Relaxed) % 12
+}
+
+fn node_bin(name: &str) -> std::path::PathBuf {
+    std::path::PathBuf::from(env!("CARGO_BIN_EXE_wheel-loader")).with_file_name(name)
+}
+
+/// One node process, killed (by PID) on drop; its stderr kept.
+struct Node(Child);
+
+impl Node {
+    fn start(name: &str, domain: u16, args: &[&str]) -> Self {
+        let c = Command::new(node_bin(name))
+            .current_dir(root())
+            .args(args)
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .env("ROS_DISTRO", "jazzy")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("node starts");
+        Self(c)
+    }
+
+    /// Stops it (SIGKILL) and returns what it wrote to stderr.
+    fn stop(mut self) -> String {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+        let mut s = String::new();
+        if let Some(mut e) = self.0.stderr.take() {
+            let _ = e.read_to_string(&mut s);
+        }
+        s
+    }
+}
+
+impl Drop for Node {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn rt() -> tokio::runtime::Runtime {
+    tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap()
+}
+
+async fn within<T>(what: &str, f: impl std::future::Future<Output = T>) -> T {
+    tokio::time::timeout(Duration::from_secs(60), f)
+        .await
+        .unwrap_or_else(|_| panic!("{what}: nothing within 60 s"))
+}
+
+#[test]
+fn conventions_bad_ros_arguments_exit_with_2_and_say_why() {
+    for n in nodes::ALL {
+        for (args, needle) in [
+            (&["--ros-args", "--bogus"][..], "--bogus"),
+            (&["--ros-args", "-p", "nothing"][..], "name:=value"),
+            (&["--ros-args", "-r", "__node:=a__b"][..], "node name"),
+            (&["--ros-args", "-p", "nope:=1"][..], "nope: unknown key"),
+            (&["--no-such-option"][..], "no-such-option"),
+        ] {
+            let out = Command::new(node_bin(n))
+                .current_dir(root())
+                .args(args)
+                .output()
+                .expect("node runs");
+            let err = String::from_utf8_lossy(&out.stderr);
+            // An unknown key is found when the parameters load: exit 1.
+            let want = if needle.contains("unknown key") { 1 } else { 2 };
+            assert_eq!(out.status.code(), Some(want), "{n} {args:?}: {err}");
+            assert!(err.contains(needle), "{n} {args:?}: {err}");
+        }
+    }
+}
+
+/// The cruise_controller section of the shipped file under another node key.
+fn cruise_section_as(key: &str, kp_low: f64) -> String {
+    let text = std::fs::read_to_string(root().join("config/iha_machine.yaml")).unwrap();
+    let start = text.find("\ncruise_controller:\n").unwrap() + 1;
+    let end = text[start..].find("\nterrain_pitch:").unwrap() + start;
+    text[start..end]
+        .replacen("cruise_controller:", &format!("{key}:"), 1)
+        .replacen("kp_per_mps: 0.7267", &format!("kp_per_mps: {kp_low}"), 1)
+}
+
+#[test]
+fn conventions_name_namespace_params_files_and_p_reach_the_parameter_services() {
+    let dir = std::env::temp_dir().join(format!("wl-conv-args-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let extra = dir.join("fleet.yaml");
+    // `/**` and a namespaced node key, in a second file over the shipped one.
+    std::fs::write(
+        &extra,
+        format!(
+            "/**:\n  ros__parameters:\n    use_sim_time: true\n{}",
+            cruise_section_as("/fleet/cc", 0.5)
+        ),
+    )
+    .unwrap();
+    let domain = fresh_domain();
+    let node = Node::start(
+        nodes::CRUISE_CONTROLLER,
+        domain,
+        &[
+            "--ros-args",
+            "--params-file",
+            "config/iha_machine.yaml",
+            "--params-file",
+            extra.to_str().unwrap(),
+            "-p",
+            "regions.high.kp_per_mps:=1.25",
+            "-r",
+            "__node:=cc",
+            "-r",
+            "__ns:=/fleet",
+        ],
+    );
+    let got = rt().block_on(async {
+        let mut ros = wl_node::Ros::on_domain("conv_client", domain).unwrap();
+        let client =
+            ParamClient::new(&mut ros, "/fleet/cc", ros2_client::ServiceMapping::Cyclone).unwrap();
+        let rosout = ros.subscription::<Log>(&topics::ROSOUT).unwrap();
+        ros.spin().unwrap();
+        client.wait(Duration::from_secs(60)).await.unwrap();
+        let got = within(
+            "get_parameters",
+            client.get(&[
+                "regions.low.kp_per_mps",
+                "regions.high.kp_per_mps",
+                "regions.low.ti_s",
+                "use_sim_time",
+                "lockstep",
+            ]),
+        )
+        .await
+        .unwrap();
+        let list = client.list(&["regions.low"], 1).await.unwrap();
+        assert_eq!(list.names.len(), 7, "{:?}", list.names);
+        // The node's /rosout records carry its logger name.
+        let mut logs = Box::pin(rosout.async_stream());
+        let name = within("a /rosout record", async {
+            loop {
+                if let Some(Ok((l, _))) = logs.next().await {
+                    break l.name;
+                }
+            }
+        })
+        .await;
+        assert_eq!(name, "fleet.cc");
+        drop(logs);
+        drop((client, rosout));
+        ros.shutdown().await;
+        got
+    });
+    let err = node.stop();
+    assert_eq!(
+        got,
+        vec![
+            Some(ParamValue::Double(0.5)),
+            Some(ParamValue::Double(1.25)),
+            Some(ParamValue::Double(3.0538)),
+            Some(ParamValue::Bool(true)),
+            Some(ParamValue::Bool(false)),
+        ],
+        "{err}"
+    );
+    assert!(err.contains("INFO  up on domain"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn conventions_a_topic_remap_moves_the_topic_and_log_level_quiets_the_node() {
+    let domain = fresh_domain();
+    let node = Node::start(
+        nodes::PLANT_SIM,
+        domain,
+        &[
+            "--ros-args",
+            "-r",
+            "/joint_states:=/wl/joint_states",
+            "--log-level",
+            "warn",
+        ],
+    );
+    let moved = Topic {
+        name: "/wl/joint_states",
+        ..topics::JOINT_STATES
+    };
+    rt().block_on(async {
+        let mut ros = wl_node::Ros::on_domain("conv_remap", domain).unwrap();
+        let js = ros.subscription::<JointState>(&moved).unwrap();
+        ros.spin().unwrap();
+        let (m, _) = within("/wl/joint_states", js.async_take()).await.unwrap();
+        assert_eq!(m.name.len(), 8);
+        drop(js);
+        ros.shutdown().await;
+    });
+    let err = node.stop();
+    assert!(!err.contains("INFO"), "--log-level warn: {err}");
+}
+
+/// What the test feeds the controller for state `k` (10 ms apart): level
+/// ground, 1.35 m/s (just below flat_steps' first setpoint, 5 km/h, so the
+/// feedback works unsaturated), and the optimiser's open-loop command.
+fn state(k: u64) -> (f64, JointState, Odometry, JointState) {
+    let t = k as f64 * 0.01;
+    let c = config();
+    let n = 1.35 / c.cruise.params.wheel_radius_m;
+    let mut js = JointState {
+        header: wl_msgs::std_msgs::Header::new(convert::stamp(t), "base_link"),
+        ..JointState::default()
+    };
+    for (name, v, e) in [
+        (topics::joints::WHEELS[0], n, 0.0),
+        (topics::joints::WHEELS[1], n, 0.0),
+        (topics::joints::WHEELS[2], n, 0.0),
+        (topics::joints::WHEELS[3], n, 0.0),
+        (topics::joints::ENGINE, 150.0, 0.0),
+        (topics::joints::HYDROSTAT, 0.0, 1.0e7),
+        (topics::joints::PUMP_SWASH, 0.0, 0.0),
+    ] {
+        js.name.push(name.into());
+        js.position.push(if name == topics::joints::PUMP_SWASH {
+            0.4
+        } else {
+            0.0
+        });
+        js.velocity.push(v);
+        js.effort.push(e);
+    }
+    let mut odom = Odometry::default();
+    odom.header.stamp = convert::stamp(t);
+    odom.pose.pose.orientation = convert::orientation(0.0, 0.0);
+    (t, js, odom, convert::command(t, 0.4, 150.0))
+}
+
+#[test]
+fn conventions_a_parameter_set_changes_the_controller_and_a_bad_one_is_refused() {
+    let domain = fresh_domain();
+    let scn_path = "config/scenarios/flat_steps.yaml";
+    let node = Node::start(
+        nodes::CRUISE_CONTROLLER,
+        domain,
+        &[
+            "--scenario",
+            scn_path,
+            "--ros-args",
+            "-p",
+            "lockstep:=true",
+            "-p",
+            "use_sim_time:=true",
+        ],
+    );
+    let c = config();
+    let scn = scenario("flat_steps");
+    let regions = ["low", "intermediate", "high"];
+    let (strokes, refused) = rt().block_on(async {
+        let mut ros = wl_node::Ros::on_domain("conv_params", domain).unwrap();
+        let client = ParamClient::new(
+            &mut ros,
+            "/cruise_controller",
+            ros2_client::ServiceMapping::Cyclone,
+        )
+        .unwrap();
+        let js_pub = ros.publisher::<JointState>(&topics::JOINT_STATES).unwrap();
+        let odom_pub = ros.publisher::<Odometry>(&topics::ODOM).unwrap();
+        let opt_pub = ros
+            .publisher::<JointState>(&topics::OPTIMIZER_COMMAND)
+            .unwrap();
+        let clock_pub = ros.publisher::<Clock>(&topics::CLOCK).unwrap();
+        let cmd = ros
+            .subscription::<JointState>(&topics::CRUISE_COMMAND)
+            .unwrap();
+        // Keep every record until read (the topic's own depth is 1).
+        let rosout_all = Topic {
+            qos: wl_msgs::topics::Qos {
+                depth: 1000,
+                ..topics::ROSOUT.qos
+            },
+            ..topics::ROSOUT
+        };
+        let rosout = ros.subscription::<Log>(&rosout_all).unwrap();
+        ros.spin().unwrap();
+        client.wait(Duration::from_secs(60)).await.unwrap();
+        let ok = ros
+            .wait_until(Duration::from_secs(60), |n| {
+                js_pub.get_subscription_count(n) >= 1
+                    && odom_pub.get_subscription_count(n) >= 1
+                    && opt_pub.get_subscription_count(n) >= 1
+                    && clock_pub.get_subscription_count(n) >= 1
+                    && cmd.get_publisher_count(n) >= 1
+            })
+            .await
+            .unwrap();
+        assert!(ok, "the controller's topics did not match");
+        tokio::time::sleep(Duration::from_millis(300)).await;
+
+        // Descriptors carry the loader's ranges and the file's comments.
+        let d = client
+            .describe(&["regions.low.kp_per_mps", "anti_windup", "period_s"])
+            .await
+            .unwrap();
+        assert_eq!(d[0].type_, parameter_type::DOUBLE);
+        assert_eq!(
+            (
+                d[0].floating_point_range[0].from_value,
+                d[0].floating_point_range[0].to_value
+            ),
+            (0.0, 100.0)
+        );
+        assert!(d[0].description.contains("thesis Table 4"), "{:?}", d[0]);
+        assert!(d[1].additional_constraints.contains("back_calculation"));
+        assert!(d[2].read_only);
+
+        let mut commands = Box::pin(cmd.async_stream());
+        let mut strokes = Vec::new();
+        let mut refused = Vec::new();
+        for k in 0..300u64 {
+            if k == 150 {
+                // Simulated time for the node's log stamps.
+                wl_node::publish(
+                    &clock_pub,
+                    Clock {
+                        clock: convert::stamp(100.5),
+                    },
+                    &topics::CLOCK,
+                )
+                .await;
+                tokio::time::sleep(Duration::from_millis(200)).await;
+                for bad in [
+                    vec![("regions.low.kp_per_mps", ParamValue::Double(-1.0))],
+                    vec![("regions.low.motor_speed_max_rpm", ParamValue::Double(30.0))],
+                    vec![("regions.low.kp_per_mps", ParamValue::String("x".into()))],
+                ] {
+                    let r = client.set_atomically(&bad).await.unwrap();
+                    assert!(!r.successful, "{bad:?} accepted");
+                    refused.push(r.reason);
+                    let r = client.set(&bad).await.unwrap();
+                    assert!(!r[0].successful);
+                }
+                let kp = client.get(&["regions.low.kp_per_mps"]).await.unwrap();
+                assert_eq!(kp, vec![Some(ParamValue::Double(0.7267))], "old value kept");
+                let tripled: Vec<(String, f64)> = regions
+                    .iter()
+                    .zip(&c.cruise.params.regions)
+                    .map(|(n, r)| (format!("regions.{n}.kp_per_mps"), r.gains.kp * 3.0))
+                    .collect();
+                let set: Vec<(&str, ParamValue)> = tripled
+                    .iter()
+                    .map(|(n, v)| (n.as_str(), ParamValue::Double(*v)))
+                    .collect();
+                let r = client.set_atomically(&set).await.unwrap();
+                assert!(r.successful, "{}", r.reason);
+            }
+            let (t, js, odom, opt) = state(k);
+            wl_node::publish(&js_pub, js, &topics::JOINT_STATES).await;
+            wl_node::publish(&odom_pub, odom, &topics::ODOM).await;
+            wl_node::publish(&opt_pub, opt, &topics::OPTIMIZER_COMMAND).await;
+            let stroke = within("the command", async {
+                loop {
+                    let (m, _) = commands.next().await.unwrap().unwrap();
+                    let (s, stroke, _) = convert::parse_command(&m).unwrap();
+                    if convert::same_stamp(s, t) {
+                        break stroke;
+                    }
+                }
+            })
+            .await;
+            strokes.push(stroke);
+        }
+        // The refusals were logged on /rosout, stamped with simulated time.
+        let mut logs = Box::pin(rosout.async_stream());
+        let stamp = within("the refusal on /rosout", async {
+            loop {
+                let (l, _) = logs.next().await.unwrap().unwrap();
+                if l.msg.contains("refused") {
+                    break l.stamp.as_secs_f64();
+                }
+            }
+        })
+        .await;
+        assert!((stamp - 100.5).abs() < 1e-6, "rosout stamp {stamp}");
+        drop((commands, logs));
+        drop((client, js_pub, odom_pub, opt_pub, clock_pub, cmd, rosout));
+        ros.shutdown().await;
+        (strokes, refused)
+    });
+    let _ = node.stop();
+    for (r, why) in refused
+        .iter()
+        .zip(["must be in", "overlap", "wrong parameter type"])
+    {
+        assert!(r.contains(why), "{r}");
+    }
+
+    // The same controller in-process: old gains throughout, and the gains
+    // tripled at tick 150 (as the node got them, between two states).
+    let local = |retune: bool| -> Vec<f64> {
+        let mut half = CruiseHalf::new(
+            scn.mode,
+            &c.plant.plant,
+            &c.optimizer.params,
+            &c.cruise.params,
+            c.cruise.period_s,
+        );
+        let mut tuned = c.cruise.params.clone();
+        for r in &mut tuned.regions {
+            r.gains.kp *= 3.0;
+        }
+        (0..300u64)
+            .map(|k| {
+                if retune && k == 150 {
+                    half.set_params(&tuned);
+                }
+                let (t, js, odom, _) = state(k);
+                let t_state = (t / c.plant.step_s).round() * c.plant.step_s;
+                let u: StackInput = convert::stack_input(
+                    &js,
+                    scn.setpoint_mps.at(t_state),
+                    convert::grade(&odom.pose.pose.orientation),
+                )
+                .unwrap();
+                let opt = wl_control::OptimizerOutput {
+                    stroke: 0.4,
+                    engine_speed_rad_s: 150.0,
+                    ..Default::default()
+                };
+                half.step(&u, &opt).stroke
+            })
+            .collect()
+    };
+    let (old, new) = (local(false), local(true));
+    assert_eq!(
+        strokes, new,
+        "the node runs the controller with the new gains"
+    );
+    let changed = (150..300).any(|k| (old[k] - new[k]).abs() > 1e-3);
+    assert!(
+        changed,
+        "the gains made no difference: the test proves nothing"
+    );
+    assert!(
+        (strokes[150] - strokes[149]).abs() < 0.01,
+        "bumpless: {} → {}",
+        strokes[149],
+        strokes[150]
+    );
+}
+
+/// `wheel-loader launch --lockstep` of `name` into `out`; its trace.
+fn lockstep_trace(name: &str, out: &std::path::Path) -> Vec<Vec<String>> {
+    let _ = std::fs::remove_dir_all(out);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_wheel-loader"))
+        .current_dir(root())
+        .args(["launch", "--lockstep", "--scenario"])
+        .arg(format!("config/scenarios/{name}.yaml"))
+        .arg("--out")
+        .arg(out)
+        .env("ROS_DOMAIN_ID", fresh_domain().to_string())
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("launch starts");
+    let mut err = String::new();
+    if let Some(mut e) = child.stderr.take() {
+        let _ = e.read_to_string(&mut err);
+    }
+    let st = child.wait().unwrap();
+    assert!(st.success(), "launch --lockstep {name} failed:\n{err}");
+    csv(&std::fs::read_to_string(out.join("trace.csv")).unwrap())
+}
+
+fn csv(text: &str) -> Vec<Vec<String>> {
+    text.lines()
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect()
+}
+
+/// Columns that differ between two traces, with the largest difference.
+fn differences(a: &[Vec<String>], b: &[Vec<String>]) -> Vec<(String, f64)> {
+    assert_eq!(a.len(), b.len(), "row counts");
+    assert_eq!(a[0], b[0], "columns");
+    let mut out: Vec<(String, f64)> = Vec::new();
+    for (ra, rb) in a[1..].iter().zip(&b[1..]) {
+        for (j, (x, y)) in ra.iter().zip(rb).enumerate() {
+            if x != y {
+                let d = match (x.parse::<f64>(), y.parse::<f64>()) {
+                    (Ok(p), Ok(q)) => (p - q).abs(),
+                    _ => f64::INFINITY,
+                };
+                match out.iter_mut().find(|(c, _)| *c == a[0][j]) {
+                    Some(e) => e.1 = e.1.max(d),
+                    None => out.push((a[0][j].clone(), d)),
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The batch trace of `name`, as `simulate` writes it.
+fn batch_trace(name: &str) -> Vec<Vec<String>> {
+    let scn = scenario(name);
+    let c = config();
+    let trace = run_with(&scn, &c, scn.mode);
+    let mut buf = Vec::new();
+    wl_sim::trace::write_csv(&trace, &mut buf).unwrap();
+    csv(&String::from_utf8(buf).unwrap())
+}
+
+/// Lockstep reproduces the batch simulator: every column bit for bit except
+/// the feed-forward term and the stroke command, which may differ in the
+/// last bits (≤ 1e-12) because the pitch travels to the controller as an
+/// /odom quaternion; twice the same run gives the same trace exactly.
+#[test]
+fn conventions_lockstep_through_the_four_nodes_reproduces_the_batch_simulator() {
+    let base = std::env::temp_dir().join(format!("wl-conv-lockstep-{}", std::process::id()));
+    for name in ["ramp_10deg", "flat_steps"] {
+        let started = Instant::now();
+        let ls = lockstep_trace(name, &base.join(name));
+        eprintln!(
+            "{name}: lockstep run {:.1} s",
+            started.elapsed().as_secs_f64()
+        );
+        let diff = differences(&ls, &batch_trace(name));
+        for (col, d) in &diff {
+            assert!(
+                (col == "ff_term" || col == "stroke_cmd") && *d <= 1e-12,
+                "{name}: {col} differs by {d}"
+            );
+        }
+        eprintln!("{name}: lockstep vs batch differs in {diff:?}");
+    }
+    let again = lockstep_trace("ramp_10deg", &base.join("again"));
+    let first = csv(&std::fs::read_to_string(base.join("ramp_10deg/trace.csv")).unwrap());
+    assert_eq!(
+        differences(&first, &again),
+        vec![],
+        "two lockstep runs differ"
+    );
+    let _ = std::fs::remove_dir_all(&base);
+}
+
+#[test]
+fn conventions_the_readme_lists_every_parameter() {
+    let f = wl_params::ParamFile::load(&root().join("config/iha_machine.yaml")).unwrap();
+    let table = wl_node::params::markdown_table(&[f]).unwrap();
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    assert!(
+        readme.contains(&table),
+        "README.md must contain wl_node::params::markdown_table():\n{table}"
+    );
+}
