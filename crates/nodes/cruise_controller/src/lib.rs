@@ -232,9 +232,16 @@ pub async fn run(args: NodeArgs) -> Result<()> {
         // Answer the optimiser's commands in order, each with the state it
         // answers (and, in lockstep, that state's pitch) once they are here.
         while let Some(&(stamp, stroke, engine)) = pending.front() {
-            let js = states.iter().rev().find(|j| convert::same_stamp(convert::secs(&j.header), stamp));
+            let js = states
+                .iter()
+                .rev()
+                .find(|j| convert::same_stamp(convert::secs(&j.header), stamp));
             let pitch = if lockstep {
-                grades.iter().rev().find(|g| convert::same_stamp(g.0, stamp)).map(|g| g.1)
+                grades
+                    .iter()
+                    .rev()
+                    .find(|g| convert::same_stamp(g.0, stamp))
+                    .map(|g| g.1)
             } else {
                 Some(grade)
             };
@@ -245,7 +252,13 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                 _ if lockstep => break,
                 (None, _) => {
                     unmatched += 1;
-                    match states.back() { Some(j) => (j, grade), None => { pending.pop_front(); continue; } }
+                    match states.back() {
+                        Some(j) => (j, grade),
+                        None => {
+                            pending.pop_front();
+                            continue;
+                        }
+                    }
                 }
                 (Some(j), None) => (j, grade),
             };
@@ -262,7 +275,10 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             }
             let Some(mut u) = convert::stack_input(js, setpoint.tick(&g, t_state), pitch) else {
                 bad += 1;
-                warn_input.warn(&format!("{} refused: a joint is missing, its arrays disagree or a value is not finite", topics::JOINT_STATES.name));
+                warn_input.warn(&format!(
+                    "{} refused: a joint is missing, its arrays disagree or a value is not finite",
+                    topics::JOINT_STATES.name
+                ));
                 continue;
             };
             u.t_s = t_state;
