@@ -421,7 +421,7 @@ fn nodes_bad_setpoints_are_refused_and_the_deadman_stops_the_machine() {
         let mut odom_stream = Box::pin(odom.async_stream());
         let mut diag_stream = Box::pin(diag.async_stream());
         let mut log_stream = Box::pin(rosout.async_stream());
-        // Phases in simulated time from the first /odom: drive 10 s; 4 s of
+        // Phases in simulated time: drive until the speed is held; 4 s of
         // NaN, ±inf and 40 m/s at 100 Hz between valid setpoints at 10 Hz;
         // 6 s of silence (deadman); 8 s of the setpoint again.
         let (mut t0, mut t) = (None::<f64>, 0.0);
@@ -431,13 +431,19 @@ fn nodes_bad_setpoints_are_refused_and_the_deadman_stops_the_machine() {
         let mut fast = tokio::time::interval(Duration::from_millis(10));
         let (mut k, wall) = (0u64, Instant::now());
         let bad = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 40.0];
-        while t < 28.0 {
+        // The phases start once the machine holds its speed (b, simulated s),
+        // so a loaded host that is slow to get there does not shift them.
+        let mut b = f64::INFINITY;
+        while t < b + 18.0 {
             tokio::select! {
                 m = odom_stream.next() => if let Some(Ok((o, _))) = m {
                     let s = wl_node::convert::secs(&o.header);
                     let base = *t0.get_or_insert(s);
                     t = s - base;
                     speed.push((t, o.twist.twist.linear.x));
+                    if b.is_infinite() && t > 5.0 && (o.twist.twist.linear.x - TARGET).abs() < 0.03 * TARGET {
+                        b = t + 1.0;
+                    }
                 },
                 m = diag_stream.next() => if let Some(Ok((d, _))) = m {
                     statuses.extend(d.status.into_iter().map(|s| (t, s)));
@@ -447,9 +453,9 @@ fn nodes_bad_setpoints_are_refused_and_the_deadman_stops_the_machine() {
                 },
                 _ = fast.tick() => {
                     k += 1;
-                    let v = if !(10.0..20.0).contains(&t) {
+                    let v = if !(b..b + 10.0).contains(&t) {
                         (k % 5 == 0).then_some(TARGET)
-                    } else if t < 14.0 {
+                    } else if t < b + 4.0 {
                         Some(if k % 10 == 0 { TARGET } else { bad[(k % 4) as usize] })
                     } else {
                         None
@@ -466,7 +472,7 @@ fn nodes_bad_setpoints_are_refused_and_the_deadman_stops_the_machine() {
         }
         let v_at = |s: f64| speed.iter().find(|p| p.0 >= s).map_or(f64::NAN, |p| p.1);
         // The bad values changed nothing: the machine held its speed.
-        for s in [10.5, 12.0, 13.9] {
+        for s in [b + 0.5, b + 2.0, b + 3.9] {
             let v = v_at(s);
             assert!(
                 (v - TARGET).abs() < 0.1 * TARGET,
@@ -485,8 +491,8 @@ fn nodes_bad_setpoints_are_refused_and_the_deadman_stops_the_machine() {
         for node in [nodes::CRUISE_CONTROLLER, nodes::POWER_OPTIMIZER] {
             assert!(
                 in_window(
-                    10.0,
-                    15.5,
+                    b,
+                    b + 5.5,
                     DiagnosticStatus::WARN,
                     "setpoint_rejected",
                     node
@@ -494,7 +500,7 @@ fn nodes_bad_setpoints_are_refused_and_the_deadman_stops_the_machine() {
                 "{node}: no WARN for the refused setpoints: {statuses:?}"
             );
             assert!(
-                in_window(14.5, 21.5, DiagnosticStatus::ERROR, "deadman", node),
+                in_window(b + 4.5, b + 11.5, DiagnosticStatus::ERROR, "deadman", node),
                 "{node}: no deadman ERROR: {statuses:?}"
             );
         }
@@ -507,13 +513,210 @@ fn nodes_bad_setpoints_are_refused_and_the_deadman_stops_the_machine() {
         assert!(refused.len() <= 2 * 8, "{} warnings in 4 s", refused.len());
         // The deadman ramps to standstill; a fresh setpoint drives again.
         assert!(
-            v_at(19.9) < 0.2,
+            v_at(b + 9.9) < 0.2,
             "still moving at {} m/s after the deadman",
-            v_at(19.9)
+            v_at(b + 9.9)
         );
-        assert!(v_at(27.9) > 1.5, "not driving again: {} m/s", v_at(27.9));
+        assert!(v_at(b + 17.9) > 1.5, "not driving again: {} m/s", v_at(b + 17.9));
         drop((odom_stream, diag_stream, log_stream));
         drop((vel, odom, diag, rosout));
+        ros.shutdown().await;
+    });
+}
+
+#[test]
+fn nodes_ctrl_c_on_the_launcher_leaves_a_complete_trace_and_a_partial_summary() {
+    let out = std::env::temp_dir().join(format!("wl_sigint_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let out_arg = out.display().to_string();
+    let mut child = launch(
+        fresh_domain(),
+        &[
+            "--scenario",
+            "config/scenarios/ramp_10deg.yaml",
+            "--out",
+            &out_arg,
+        ],
+    );
+    let stderr = child.stderr.take().expect("stderr");
+    let (tx, rx) = mpsc::channel::<String>();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    let (mut log, mut up, start) = (Vec::new(), 0, Instant::now());
+    while up < 4 {
+        match rx.recv_timeout(Duration::from_secs(1)) {
+            Ok(line) => {
+                up += usize::from(line.contains("INFO  up on domain"));
+                log.push(line);
+            }
+            Err(_) => assert!(
+                start.elapsed() < Duration::from_secs(60),
+                "the node set did not come up:\n{}",
+                log.join("\n")
+            ),
+        }
+    }
+    // Some seconds into the 60 s scenario, Ctrl-C.
+    std::thread::sleep(Duration::from_secs(8));
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(child.id() as i32),
+        nix::sys::signal::Signal::SIGINT,
+    )
+    .expect("SIGINT");
+    let _ = wait_for(&mut child, Duration::from_secs(60));
+    log.extend(rx.try_iter());
+    let log = log.join("\n");
+    assert!(
+        log.contains("interrupted, writing what was recorded"),
+        "{log}"
+    );
+    // The trace is complete up to its last row: every row has the header's
+    // columns, the file ends with a newline, time only increases.
+    let csv = std::fs::read_to_string(out.join("trace.csv")).expect("trace.csv written");
+    assert!(csv.ends_with('\n'), "last row cut short");
+    let mut lines = csv.lines();
+    let cols = lines.next().expect("header").split(',').count();
+    let mut last_t = f64::NEG_INFINITY;
+    let mut rows = 0;
+    for l in lines {
+        let f: Vec<&str> = l.split(',').collect();
+        assert_eq!(
+            f.len(),
+            cols,
+            "row {rows} has {} of {cols} columns",
+            f.len()
+        );
+        let t: f64 = f[0].parse().expect("time");
+        assert!(t > last_t, "time goes back at row {rows}");
+        last_t = t;
+        rows += 1;
+    }
+    assert!(rows > 100, "only {rows} rows");
+    // The summary says it covers only part of the run.
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("summary.json")).expect("summary.json written"),
+    )
+    .expect("summary parses");
+    assert_eq!(
+        summary["partial"],
+        serde_json::Value::Bool(true),
+        "{summary}"
+    );
+    let recorded = summary["recorded_s"].as_f64().expect("recorded_s");
+    assert!(
+        (recorded - last_t).abs() < 0.02 && recorded < 60.0,
+        "{recorded} vs {last_t}"
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn nodes_a_flood_of_setpoints_leaves_the_control_period_and_the_speed_alone() {
+    use wl_msgs::sensor_msgs::JointState;
+    const TARGET: f64 = 2.5;
+    let domain = fresh_domain();
+    let _set = NodeSet::start(domain);
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .expect("runtime");
+    rt.block_on(async {
+        let mut ros = wl_node::Ros::on_domain("flood_test", domain).expect("node");
+        let vel = ros.publisher::<Twist>(&topics::CMD_VEL).expect("publisher");
+        let odom = ros.subscription::<Odometry>(&topics::ODOM).expect("odom");
+        let cmds = ros
+            .subscription::<JointState>(&topics::CRUISE_COMMAND)
+            .expect("commands");
+        ros.spin().expect("spin");
+        let ok = ros
+            .wait_until(Duration::from_secs(60), |n| {
+                vel.get_subscription_count(n) >= 3
+            })
+            .await
+            .expect("wait");
+        assert!(ok, "the nodes' /cmd_vel readers did not match");
+        let twist = Twist {
+            linear: Vector3::new(TARGET, 0.0, 0.0),
+            angular: Vector3::default(),
+        };
+        let mut odom_stream = Box::pin(odom.async_stream());
+        let mut cmd_stream = Box::pin(cmds.async_stream());
+        // 10 Hz until the speed is held, then 4 s of 100 setpoints every
+        // 10 ms (10 kHz), then 2 s at 10 Hz again (simulated time).
+        let (mut t0, mut t) = (None::<f64>, 0.0);
+        let (mut speed, mut stamps) = (Vec::new(), Vec::new());
+        let mut tick = tokio::time::interval(Duration::from_millis(10));
+        let (mut k, mut sent, wall) = (0u64, 0u64, Instant::now());
+        let (mut flood_from, mut flood_to, mut flooded) = (None::<Instant>, None::<Instant>, 0u64);
+        // The flood starts once the machine holds its speed (b, simulated s).
+        let mut b = f64::INFINITY;
+        while t < b + 6.0 {
+            tokio::select! {
+                m = odom_stream.next() => if let Some(Ok((o, _))) = m {
+                    let s = wl_node::convert::secs(&o.header);
+                    let base = *t0.get_or_insert(s);
+                    t = s - base;
+                    speed.push((t, o.twist.twist.linear.x));
+                    if b.is_infinite() && t > 5.0 && (o.twist.twist.linear.x - TARGET).abs() < 0.02 * TARGET {
+                        b = t + 1.0;
+                    }
+                },
+                m = cmd_stream.next() => if let Some(Ok((c, _))) = m {
+                    if let Some(base) = t0 {
+                        stamps.push(wl_node::convert::secs(&c.header) - base);
+                    }
+                },
+                _ = tick.tick() => {
+                    k += 1;
+                    let n = if (b..b + 4.0).contains(&t) { 100 } else { u64::from(k % 10 == 0) };
+                    if n == 100 { flood_from.get_or_insert_with(Instant::now); }
+                    for _ in 0..n {
+                        wl_node::publish(&vel, twist, &topics::CMD_VEL).await;
+                    }
+                    if n == 100 { flood_to = Some(Instant::now()); flooded += n; }
+                    sent += n;
+                }
+            }
+            assert!(
+                wall.elapsed() < Duration::from_secs(180),
+                "the run took too long"
+            );
+        }
+        if let (Some(a), Some(b)) = (flood_from, flood_to) {
+            let rate = flooded as f64 / (b - a).as_secs_f64().max(1e-3);
+            eprintln!("flood: {sent} setpoints sent, {flooded} in the flood at {rate:.0} per second (wall)");
+        }
+        // The controller kept its period: a command for (nearly) every 10 ms
+        // of simulated time during the flood, none of them late by more
+        // than a few periods.
+        let during: Vec<f64> = stamps
+            .iter()
+            .copied()
+            .filter(|s| (b..b + 4.0).contains(s))
+            .collect();
+        assert!(
+            during.len() as f64 >= 0.8 * 400.0,
+            "{} commands in 4 s",
+            during.len()
+        );
+        let gap = during.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
+        assert!(gap < 0.1, "a {gap} s gap between commands during the flood");
+        // And the machine its speed.
+        for p in speed.iter().filter(|p| (b..b + 6.0).contains(&p.0)) {
+            assert!(
+                (p.1 - TARGET).abs() < 0.05 * TARGET,
+                "{} m/s at {} s",
+                p.1,
+                p.0
+            );
+        }
+        drop((odom_stream, cmd_stream));
+        drop((vel, odom, cmds));
         ros.shutdown().await;
     });
 }

@@ -92,6 +92,11 @@ pub struct Summary {
     pub model: String,
     /// Simulated duration.
     pub duration_s: f64,
+    /// Time of the last recorded sample.
+    pub recorded_s: f64,
+    /// The trace stops short of the duration (a run stopped early, e.g.
+    /// the launcher interrupted by Ctrl-C): the figures cover what ran.
+    pub partial: bool,
     /// Plant step.
     pub step_s: f64,
     /// Control period.
@@ -297,6 +302,8 @@ pub fn summarize(scn: &Scenario, trace: &Trace, mode: &str, model: &str) -> Summ
         mode: mode.into(),
         model: model.into(),
         duration_s: scn.duration_s,
+        recorded_s: last.map_or(0.0, |s| s.state.t_s),
+        partial: last.is_none_or(|s| s.state.t_s < scn.duration_s - 1.5 * scn.output_period_s),
         step_s: trace.step_s,
         control_period_s: trace.control_period_s,
         phases,
