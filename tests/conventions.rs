@@ -24,6 +24,7 @@ use wl_sim::{CruiseHalf, StackInput};
 
 /// A domain id of its own (the nodes tests use 20..220).
 fn fresh_domain() -> u16 {
+    crate::util::require_private_network();
     static NEXT: AtomicU16 = AtomicU16::new(0);
     221 + NEXT.fetch_add(1, Ordering::Relaxed) % 12
 }
@@ -84,6 +85,7 @@ async fn within<T>(what: &str, f: impl std::future::Future<Output = T>) -> T {
 
 #[test]
 fn conventions_bad_ros_arguments_exit_with_2_and_say_why() {
+    crate::util::require_private_network();
     for n in nodes::ALL {
         for (args, needle) in [
             (&["--ros-args", "--bogus"][..], "--bogus"),

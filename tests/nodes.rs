@@ -21,6 +21,7 @@ use wl_sim::{summarize, Mode, Profile, Scenario};
 
 /// A domain id no other test of this run uses.
 fn fresh_domain() -> u16 {
+    crate::util::require_private_network();
     static NEXT: AtomicU16 = AtomicU16::new(0);
     let base = (std::process::id() % 50) as u16 * 4;
     20 + (base + NEXT.fetch_add(1, Ordering::Relaxed)) % 200
@@ -308,10 +309,10 @@ fn nodes_the_ramp_through_the_node_set_takes_as_long_as_in_the_batch_simulator()
     ramp_through_the_node_set_matches_the_batch("ramp_10deg_predictive");
 }
 
-#[test]
-fn nodes_the_launcher_reports_a_killed_node_and_stops_the_others() {
-    let mut child = launch(fresh_domain(), &[]);
-    let stderr = child.stderr.take().unwrap();
+/// Reads the launcher's stderr until all four nodes have started and are
+/// up; the rest of its lines, the lines so far, and each node's PID.
+fn until_up(child: &mut Child) -> (mpsc::Receiver<String>, Vec<String>, Vec<(String, u32)>) {
+    let stderr = child.stderr.take().expect("stderr piped");
     let (tx, rx) = mpsc::channel::<String>();
     std::thread::spawn(move || {
         for line in BufReader::new(stderr).lines().map_while(Result::ok) {
@@ -320,15 +321,17 @@ fn nodes_the_launcher_reports_a_killed_node_and_stops_the_others() {
             }
         }
     });
-    let mut log = Vec::new();
-    let mut pid = None;
-    let mut up = 0;
+    let (mut pids, mut up, mut log) = (Vec::new(), 0, Vec::new());
     let start = Instant::now();
-    while pid.is_none() || up < 4 {
+    while pids.len() < 4 || up < 4 {
         match rx.recv_timeout(Duration::from_secs(1)) {
             Ok(line) => {
-                if let Some(rest) = line.strip_prefix("launch: started cruise_controller (pid ") {
-                    pid = rest.trim_end_matches(')').parse::<i32>().ok();
+                if let Some((name, pid)) = line
+                    .strip_prefix("launch: started ")
+                    .and_then(|r| r.split_once(" (pid "))
+                    .and_then(|(n, p)| Some((n.to_string(), p.trim_end_matches(')').parse().ok()?)))
+                {
+                    pids.push((name, pid));
                 }
                 if line.contains("INFO  up on domain") {
                     up += 1;
@@ -342,7 +345,18 @@ fn nodes_the_launcher_reports_a_killed_node_and_stops_the_others() {
             ),
         }
     }
-    let pid = pid.unwrap();
+    (rx, log, pids)
+}
+
+#[test]
+fn nodes_the_launcher_reports_a_killed_node_and_stops_the_others() {
+    let mut child = launch(fresh_domain(), &[]);
+    let (rx, mut log, pids) = until_up(&mut child);
+    let pid = pids
+        .iter()
+        .find(|(n, _)| n == "cruise_controller")
+        .map(|(_, p)| *p as i32)
+        .unwrap();
     nix::sys::signal::kill(
         nix::unistd::Pid::from_raw(pid),
         nix::sys::signal::Signal::SIGKILL,
@@ -719,4 +733,37 @@ fn nodes_a_flood_of_setpoints_leaves_the_control_period_and_the_speed_alone() {
         drop((vel, odom, cmds));
         ros.shutdown().await;
     });
+}
+
+/// `launch --realtime P` runs every node under SCHED_FIFO at priority P
+/// (read back from /proc: policy 1, rt_priority P). Needs the right to use
+/// real-time scheduling (root, as in CI, or CAP_SYS_NICE); without it the
+/// test says so and checks nothing, since the launch then rightly fails.
+#[test]
+fn nodes_launch_realtime_runs_every_node_under_sched_fifo() {
+    let allowed = Command::new("chrt")
+        .args(["-f", "7", "true"])
+        .status()
+        .map(|s| s.success())
+        .unwrap_or(false);
+    if !allowed {
+        eprintln!("SKIPPED: this user may not use SCHED_FIFO (chrt -f 7 true failed)");
+        return;
+    }
+    let mut child = launch(fresh_domain(), &["--realtime", "7"]);
+    let (_rx, log, pids) = until_up(&mut child);
+    for (_, pid) in &pids {
+        let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).expect("node alive");
+        // Fields after the command name: rt_priority is 40, policy 41 (1-based).
+        let rest = &stat[stat.rfind(')').expect("stat format") + 2..];
+        let f: Vec<&str> = rest.split_whitespace().collect();
+        assert_eq!((f[37], f[38]), ("7", "1"), "pid {pid}: rt_priority, policy");
+    }
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(child.id() as i32),
+        nix::sys::signal::Signal::SIGINT,
+    )
+    .unwrap();
+    let st = wait_for(&mut child, Duration::from_secs(30));
+    assert!(st.success(), "{}", log.join("\n"));
 }

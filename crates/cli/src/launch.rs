@@ -57,6 +57,11 @@ pub struct Args {
     /// reproduces `simulate` (needs --scenario).
     #[arg(long, requires = "scenario")]
     pub lockstep: bool,
+    /// Start every node under SCHED_FIFO at this priority (`chrt -f`, 1-99;
+    /// needs root or CAP_SYS_NICE): on a busy machine the control loop's
+    /// tail latency is then its own, not the scheduler's (README "Benchmark").
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=99))]
+    pub realtime: Option<u8>,
 }
 
 /// Set in the environment of a launch re-run inside the namespace.
@@ -160,7 +165,12 @@ fn relay(
     });
 }
 
-fn spawn(name: &'static str, bin_dir: &Path, args: &[String]) -> Result<Proc> {
+fn spawn(
+    name: &'static str,
+    bin_dir: &Path,
+    args: &[String],
+    realtime: Option<u8>,
+) -> Result<Proc> {
     let bin = bin_dir.join(name);
     if !bin.is_file() {
         bail!(
@@ -168,7 +178,15 @@ fn spawn(name: &'static str, bin_dir: &Path, args: &[String]) -> Result<Proc> {
             bin.display()
         );
     }
-    let mut cmd = Command::new(&bin);
+    // chrt execs the node, so the child's PID is the node's.
+    let mut cmd = match realtime {
+        Some(prio) => {
+            let mut c = Command::new("chrt");
+            c.arg("-f").arg(prio.to_string()).arg(&bin);
+            c
+        }
+        None => Command::new(&bin),
+    };
     cmd.args(args)
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
@@ -307,7 +325,7 @@ async fn launch(a: &Args) -> Result<()> {
             args.push("--wait-for-graph".into());
         }
         args.extend(ros_args.iter().cloned());
-        match spawn(name, &bin_dir, &args) {
+        match spawn(name, &bin_dir, &args, a.realtime) {
             Ok(p) => procs.push(p),
             Err(e) => {
                 stop_all(&mut procs);
