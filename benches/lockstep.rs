@@ -13,6 +13,7 @@ use std::process::{Command, Stdio};
 use std::time::Instant;
 
 fn main() -> anyhow::Result<()> {
+    wl_node::require_private_network()?;
     let mut runs = 3;
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {

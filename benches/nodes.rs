@@ -51,6 +51,7 @@ fn quantile(sorted: &[u64], q: f64) -> u64 {
 }
 
 fn main() -> anyhow::Result<()> {
+    wl_node::require_private_network()?;
     let mut cycles: u64 = 10_000;
     let mut realtime: Option<u8> = None;
     let mut it = std::env::args().skip(1);

@@ -49,22 +49,10 @@ pub fn run_with(scn: &Scenario, c: &MachineConfig, mode: Mode) -> Trace {
 pub const MODELS: [VehicleModel; 2] = [VehicleModel::Simplified, VehicleModel::Elaborated];
 
 /// Panics unless this process is in a network namespace that holds only
-/// loopback (`scripts/in-netns`, which `scripts/test.sh` uses), so that a
-/// test which opens DDS participants can never put traffic on the host's
-/// network, even when someone runs it by hand with plain `cargo test`.
-/// `/proc/net/dev` lists the interfaces of the caller's own namespace.
+/// loopback (`wl_node::require_private_network`), so a DDS test run by hand
+/// with plain `cargo test` fails at once instead of reaching the host's network.
 pub fn require_private_network() {
-    let dev = std::fs::read_to_string("/proc/net/dev").unwrap_or_default();
-    let others: Vec<&str> = dev
-        .lines()
-        .skip(2)
-        .filter_map(|l| l.split(':').next())
-        .map(str::trim)
-        .filter(|n| *n != "lo")
-        .collect();
-    assert!(
-        others.is_empty(),
-        "this test opens DDS participants and must run inside a private network \
-         namespace: scripts/in-netns cargo test … (scripts/test.sh does); interfaces here: {others:?}"
-    );
+    if let Err(e) = wl_node::require_private_network() {
+        panic!("{e}");
+    }
 }

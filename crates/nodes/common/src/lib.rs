@@ -189,6 +189,30 @@ pub fn load_scenario(path: &Path) -> Result<Scenario> {
     Ok(Scenario::parse(&text, &path.display().to_string())?)
 }
 
+/// `Ok` only in a network namespace that holds just loopback (as
+/// `scripts/in-netns` makes): the project's tests and benchmarks call it
+/// before opening DDS participants, so that run by hand they cannot put
+/// traffic on the host's network. `/proc/net/dev` lists the interfaces of
+/// the caller's own namespace. (The nodes themselves do not call it: on a
+/// real machine they belong on its network.)
+pub fn require_private_network() -> Result<()> {
+    let dev = std::fs::read_to_string("/proc/net/dev").context("cannot read /proc/net/dev")?;
+    let others: Vec<&str> = dev
+        .lines()
+        .skip(2)
+        .filter_map(|l| l.split(':').next())
+        .map(str::trim)
+        .filter(|n| *n != "lo")
+        .collect();
+    if !others.is_empty() {
+        anyhow::bail!(
+            "this opens DDS participants and must run inside a private network namespace: \
+             scripts/in-netns CMD (scripts/test.sh does); interfaces here: {others:?}"
+        );
+    }
+    Ok(())
+}
+
 /// Resolves on Ctrl-C (SIGINT) or SIGTERM.
 pub async fn shutdown_signal() -> Result<()> {
     let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
