@@ -587,3 +587,145 @@ fn conventions_the_readme_lists_every_parameter() {
         "README.md must contain wl_node::params::markdown_table():\n{table}"
     );
 }
+
+/// A rosbag2 bag in sqlite3 storage (the tables `ros2 bag record -s
+/// sqlite3` makes, as far as a reader needs them) with `/clock` every 10 ms
+/// of simulated time, logged 1 ms apart, and `/cmd_vel` at 10 Hz of the
+/// given (from_s, speed) steps, logged just after the clock passed.
+fn cmd_vel_bag(dir: &std::path::Path, steps: &[(f64, f64)], until_s: f64) {
+    use wl_msgs::geometry_msgs::{Twist, Vector3};
+    let _ = std::fs::remove_dir_all(dir);
+    std::fs::create_dir_all(dir).unwrap();
+    let db = rusqlite::Connection::open(dir.join("bag_0.db3")).unwrap();
+    db.execute_batch(
+        "CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL, \
+         serialization_format TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL);
+         CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL, \
+         timestamp INTEGER NOT NULL, data BLOB NOT NULL);
+         INSERT INTO topics VALUES (1, '/clock', 'rosgraph_msgs/msg/Clock', 'cdr', '');
+         INSERT INTO topics VALUES (2, '/cmd_vel', 'geometry_msgs/msg/Twist', 'cdr', '');",
+    )
+    .unwrap();
+    fn cdr<M: serde::Serialize>(m: &M) -> Vec<u8> {
+        let mut v = vec![0, 1, 0, 0];
+        v.extend(cdr_encoding::to_vec::<M, byteorder::LittleEndian>(m).unwrap());
+        v
+    }
+    let add = |topic: i64, ns: i64, data: Vec<u8>| {
+        db.execute(
+            "INSERT INTO messages(topic_id, timestamp, data) VALUES (?1, ?2, ?3)",
+            rusqlite::params![topic, ns, data],
+        )
+        .unwrap();
+    };
+    let t0 = 1_700_000_000_000_000_000i64;
+    for k in 0..=(until_s * 100.0).round() as i64 {
+        let sim = k as f64 * 0.01;
+        add(
+            1,
+            t0 + k * 1_000_000,
+            cdr(&Clock {
+                clock: convert::stamp(sim),
+            }),
+        );
+        if k % 10 == 3 {
+            let v = steps.iter().rev().find(|s| s.0 <= sim).map_or(0.0, |s| s.1);
+            let tw = Twist {
+                linear: Vector3::new(v, 0.0, 0.0),
+                angular: Vector3::default(),
+            };
+            add(2, t0 + k * 1_000_000 + 500_000, cdr(&tw));
+        }
+    }
+}
+
+/// `ros2 bag play` into the node set, in lockstep: `launch --lockstep
+/// --cmd-vel-bag` publishes the bag's /cmd_vel one per control period and
+/// the nodes pair the k-th with the k-th state, so the run equals
+/// `simulate --cmd-vel-bag` of the same bag (as the scenario's lockstep
+/// equals its batch run: ff_term and stroke_cmd to 1e-12, all else exact),
+/// an invalid recorded setpoint included, and the setpoint column is the
+/// bag's.
+#[test]
+fn conventions_a_recorded_cmd_vel_replayed_in_lockstep_reproduces_the_batch_replay() {
+    let base = std::env::temp_dir().join(format!("wl-conv-replay-{}", std::process::id()));
+    let bag = base.join("bag");
+    // 2.5 m/s, a NaN (refused: the last valid setpoint stands), 4 m/s, 1 m/s.
+    let steps = [(0.5, 2.5), (6.0, f64::NAN), (7.0, 4.0), (14.0, 1.0)];
+    cmd_vel_bag(&bag, &steps, 20.0);
+    let scn = base.join("ramp.yaml");
+    std::fs::write(
+        &scn,
+        "name: replay_ramp\nduration_s: 20\nmode: feedback_ff\nterrain:\n  segments:\n    - {length_m: 15, slope_deg: 0}\n    - {length_m: 60, slope_deg: 6}\nsetpoint:\n  - {t_s: 0, speed_kmh: 20}\n",
+    )
+    .unwrap();
+    let run = |args: &[&str], out: &str| {
+        let out = base.join(out);
+        let o = Command::new(env!("CARGO_BIN_EXE_wheel-loader"))
+            .current_dir(root())
+            .args(args)
+            .arg(&scn)
+            .arg("--cmd-vel-bag")
+            .arg(&bag)
+            .arg("--out")
+            .arg(&out)
+            .env("ROS_DOMAIN_ID", fresh_domain().to_string())
+            .stdin(Stdio::null())
+            .output()
+            .expect("wheel-loader runs");
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert!(o.status.success(), "{args:?} failed:\n{err}");
+        (
+            csv(&std::fs::read_to_string(out.join("trace.csv")).unwrap()),
+            err,
+        )
+    };
+    let (batch, _) = run(&["simulate", "--quiet"], "batch");
+    let started = Instant::now();
+    let (ls, log) = run(&["launch", "--lockstep", "--scenario"], "lockstep");
+    eprintln!(
+        "replay: lockstep run {:.1} s",
+        started.elapsed().as_secs_f64()
+    );
+    assert!(
+        log.contains("lockstep setpoint refused"),
+        "the NaN was not refused:\n{log}"
+    );
+    let diff = differences(&ls, &batch);
+    for (col, d) in &diff {
+        assert!(
+            (col == "ff_term" || col == "stroke_cmd") && *d <= 1e-12,
+            "{col} differs by {d}"
+        );
+    }
+    eprintln!("replay: lockstep vs batch differs in {diff:?}");
+    // The operator was the bag, not the scenario's 20 km/h: the setpoint
+    // column follows the recorded steps (from the tick after the message).
+    let col = |name: &str| batch[0].iter().position(|c| c == name).unwrap();
+    let (t, sp, v) = (col("t_s"), col("setpoint_mps"), col("speed_mps"));
+    let at = |t_s: f64| {
+        let row = batch[1..]
+            .iter()
+            .find(|r| r[t].parse::<f64>().unwrap() >= t_s - 1e-9)
+            .unwrap();
+        (
+            row[sp].parse::<f64>().unwrap(),
+            row[v].parse::<f64>().unwrap(),
+        )
+    };
+    assert_eq!(at(0.2).0, 0.0);
+    assert_eq!(at(5.0).0, 2.5);
+    assert_eq!(at(10.0).0, 4.0);
+    assert_eq!(at(19.0).0, 1.0);
+    assert!(
+        (at(6.9).1 - 2.5).abs() < 0.1,
+        "the NaN moved the machine: {:?}",
+        at(6.9)
+    );
+    assert!(
+        (at(13.9).1 - 4.0).abs() < 0.2,
+        "4 m/s not reached: {:?}",
+        at(13.9)
+    );
+    let _ = std::fs::remove_dir_all(&base);
+}

@@ -27,8 +27,10 @@ use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use wl_msgs::geometry_msgs::{Twist, Vector3};
+use wl_msgs::rosgraph_msgs::Clock;
 use wl_msgs::std_msgs::Float64MultiArray;
 use wl_msgs::topics::{self, nodes};
+use wl_node::next_or_pending;
 use wl_node::{publish, Ros};
 use wl_sim::record::{decode_sample, decode_terms, Recorder};
 
@@ -57,6 +59,13 @@ pub struct Args {
     /// reproduces `simulate` (needs --scenario).
     #[arg(long, requires = "scenario")]
     pub lockstep: bool,
+    /// Replay the `/cmd_vel` of a rosbag2 bag (e.g. from `ros2 bag record
+    /// -a`) into the node set in lockstep, as `ros2 bag play` would but paced
+    /// by the plant: one message per control period, the k-th for the k-th
+    /// state (`-p lockstep_operator:=cmd_vel`), so the run equals
+    /// `simulate --cmd-vel-bag` with the same bag.
+    #[arg(long, value_name = "BAG", requires = "lockstep")]
+    pub cmd_vel_bag: Option<PathBuf>,
     /// Start every node under SCHED_FIFO at this priority (`chrt -f`, 1-99;
     /// needs root or CAP_SYS_NICE): on a busy machine the control loop's
     /// tail latency is then its own, not the scheduler's (README "Benchmark").
@@ -270,12 +279,16 @@ async fn launch(a: &Args) -> Result<()> {
     let params = std::path::absolute(&a.params_file)
         .with_context(|| format!("bad path {}", a.params_file.display()))?;
     // Check files before starting anything (a bad key is an error here, not a dead node).
-    let setup = match &a.scenario {
+    let mut setup = match &a.scenario {
         Some(s) => Some(crate::simulate::setup(s, &params, None, None)?),
         None => {
             wl_params::MachineConfig::load(&params)?;
             None
         }
+    };
+    let replay = match (&mut setup, &a.cmd_vel_bag) {
+        (Some(s), Some(bag)) => Some(s.replay_cmd_vel(bag)?),
+        _ => None,
     };
     let domain = wl_node::domain_id()?;
     let bin_dir = std::env::current_exe()
@@ -300,6 +313,9 @@ async fn launch(a: &Args) -> Result<()> {
     if a.lockstep {
         ros_args.extend(["-p".into(), "lockstep:=true".into()]);
     }
+    if replay.is_some() {
+        ros_args.extend(["-p".into(), "lockstep_operator:=cmd_vel".into()]);
+    }
     eprintln!(
         "launch: ROS_DOMAIN_ID {domain}; {}",
         match &setup {
@@ -315,7 +331,7 @@ async fn launch(a: &Args) -> Result<()> {
 
     // The recorder joins first, so the plant's wait for the graph sees it.
     let recorder = match &setup {
-        Some(_) => Some(RecorderNode::new()?),
+        Some(_) => Some(RecorderNode::new(replay.is_some())?),
         None => None,
     };
     let mut procs = Vec::new();
@@ -335,7 +351,7 @@ async fn launch(a: &Args) -> Result<()> {
     }
 
     let outcome = match (recorder, &setup) {
-        (Some(rec), Some(s)) => rec.drive(s, &mut procs, a).await,
+        (Some(rec), Some(s)) => rec.drive(s, replay.as_ref(), &mut procs, a).await,
         _ => supervise(&mut procs).await,
     };
     stop_all(&mut procs);
@@ -363,24 +379,46 @@ struct RecorderNode {
     vel: ros2_client::Publisher<Twist>,
     samples: ros2_client::Subscription<Float64MultiArray>,
     terms: ros2_client::Subscription<Float64MultiArray>,
+    /// The plant's clock, which paces a replay.
+    clock: Option<ros2_client::Subscription<Clock>>,
 }
 
+/// How many control periods a replay's messages run ahead of the plant:
+/// enough that the plant never waits for one, few enough that the writer's
+/// history (keep last 10) never drops one that is not yet acknowledged.
+const REPLAY_AHEAD: u64 = 4;
+
+/// The `/cmd_vel` readers a replay waits for: plant, optimiser, controller.
+const REPLAY_READERS: usize = 3;
+
 impl RecorderNode {
-    fn new() -> Result<Self> {
+    fn new(replay: bool) -> Result<Self> {
         let mut ros = Ros::new("launch")?;
         let vel = ros.publisher::<Twist>(&topics::CMD_VEL)?;
         let samples = ros.subscription::<Float64MultiArray>(&topics::PLANT_SAMPLE)?;
         let terms = ros.subscription::<Float64MultiArray>(&topics::CRUISE_TERMS)?;
+        let clock = if replay {
+            Some(ros.subscription::<Clock>(&topics::CLOCK)?)
+        } else {
+            None
+        };
         ros.spin()?;
         Ok(Self {
             ros,
             vel,
             samples,
             terms,
+            clock,
         })
     }
 
-    async fn drive(self, s: &crate::simulate::Setup, procs: &mut [Proc], a: &Args) -> Result<()> {
+    async fn drive(
+        self,
+        s: &crate::simulate::Setup,
+        replay: Option<&crate::replay::Replay>,
+        procs: &mut [Proc],
+        a: &Args,
+    ) -> Result<()> {
         let scn = &s.scenario;
         let period = s.config.cruise.period_s;
         let twist = |t: f64| Twist {
@@ -392,7 +430,10 @@ impl RecorderNode {
         let mut done = false;
         let mut interrupted = false;
         let mut failure = None;
+        // A replay's next tick to send, once its readers have matched.
+        let mut replay_next: Option<u64> = None;
         {
+            let mut clock_stream = self.clock.as_ref().map(|c| Box::pin(c.async_stream()));
             let mut sample_stream = Box::pin(self.samples.async_stream());
             let mut terms_stream = Box::pin(self.terms.async_stream());
             let stop = wl_node::shutdown_signal();
@@ -429,11 +470,24 @@ impl RecorderNode {
                         Some(Err(_)) => bad += 1,
                         None => break,
                     },
-                    _ = keepalive.tick() => {
+                    m = next_or_pending(clock_stream.as_mut()) => match (m, replay, replay_next) {
+                        (Some(Ok((c, _))), Some(r), Some(next)) => {
+                            let k = (c.clock.as_secs_f64() / period).round().max(0.0) as u64;
+                            replay_next = Some(self.play(r, next, k + REPLAY_AHEAD).await);
+                        }
+                        (Some(_), _, _) => {}
+                        (None, _, _) => break,
+                    },
+                    _ = keepalive.tick(), if replay.is_none() => {
                         let t = if rec.is_empty() { 0.0 } else { last_t + period };
                         publish(&self.vel, twist(t), &topics::CMD_VEL).await;
                     }
                     _ = check.tick() => {
+                        if let (Some(r), None) = (replay, replay_next) {
+                            if self.replay_matched()? {
+                                replay_next = Some(self.play(r, 0, REPLAY_AHEAD).await);
+                            }
+                        }
                         if let Some(why) = find_dead(procs) { failure = Some(why); break; }
                         if progress.elapsed() > Duration::from_secs(10) {
                             progress = Instant::now();
@@ -484,8 +538,26 @@ impl RecorderNode {
         Ok(())
     }
 
+    /// Whether the replay's readers and the plant's clock have matched.
+    fn replay_matched(&self) -> Result<bool> {
+        let node = self.ros.node()?;
+        Ok(self.vel.get_subscription_count(node) >= REPLAY_READERS
+            && self
+                .clock
+                .as_ref()
+                .is_some_and(|c| c.get_publisher_count(node) >= 1))
+    }
+
+    /// Publishes the replay's ticks `from..=to`; the next one to send.
+    async fn play(&self, r: &crate::replay::Replay, from: u64, to: u64) -> u64 {
+        for k in from..=to {
+            publish(&self.vel, r.at_tick(k), &topics::CMD_VEL).await;
+        }
+        to.max(from.saturating_sub(1)) + 1
+    }
+
     async fn shutdown(self) {
-        drop((self.vel, self.samples, self.terms));
+        drop((self.vel, self.samples, self.terms, self.clock));
         self.ros.shutdown().await;
     }
 }

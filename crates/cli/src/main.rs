@@ -11,6 +11,7 @@ mod compare;
 mod launch;
 mod plots;
 mod record;
+mod replay;
 mod simulate;
 
 /// Simulation and cruise control of a hydrostatic wheel-loader drive.

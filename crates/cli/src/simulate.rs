@@ -33,6 +33,12 @@ pub struct Args {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Take the operator's speed from the `/cmd_vel` of a rosbag2 bag (e.g.
+    /// one `ros2 bag record -a` made) instead of the scenario's profile,
+    /// placed on the simulated time by the bag's `/clock` (see
+    /// `launch --cmd-vel-bag`, which replays it through the node set).
+    #[arg(long, value_name = "BAG")]
+    pub cmd_vel_bag: Option<PathBuf>,
 }
 
 /// Everything a run needs, resolved from files and overrides.
@@ -92,6 +98,32 @@ pub fn setup_with(
     })
 }
 
+impl Setup {
+    /// Replaces the scenario's setpoint profile by a bag's `/cmd_vel`.
+    pub fn replay_cmd_vel(&mut self, bag: &Path) -> Result<crate::replay::Replay> {
+        if self.mode == Mode::Fixed {
+            bail!("--cmd-vel-bag needs a controller mode, not `fixed`");
+        }
+        let c = &self.config;
+        let r = crate::replay::Replay::from_bag(bag, c.plant.step_s, c.cruise.period_s)?;
+        self.scenario.setpoint_mps = r.speed_profile();
+        eprintln!(
+            "{}: {} {} messages from {}, placed by {}; {} setpoint changes",
+            self.scenario.name,
+            r.messages,
+            wl_msgs::topics::CMD_VEL.name,
+            bag.display(),
+            if r.clocked {
+                "its /clock"
+            } else {
+                "their log times (no /clock in the bag)"
+            },
+            self.scenario.setpoint_mps.change_times().count()
+        );
+        Ok(r)
+    }
+}
+
 /// Runs a resolved setup; `progress` sees the finished fraction.
 pub fn execute(s: &Setup, progress: &mut dyn FnMut(f64)) -> Result<Trace> {
     let c = &s.config;
@@ -132,13 +164,20 @@ pub fn write_outputs(s: &Setup, trace: &Trace, summary: &Summary, out: &Path) ->
 
 /// `wheel-loader simulate`.
 pub fn run(a: &Args) -> Result<()> {
-    let s = setup_with(
+    let mut s = setup_with(
         &a.scenario,
         &a.params,
         &a.overlay,
         a.model.as_deref(),
         a.mode.as_deref(),
     )?;
+    if let Some(bag) = &a.cmd_vel_bag {
+        if s.replay_cmd_vel(bag)?.steers() {
+            eprintln!(
+                "note: the bag steers (angular.z); the batch simulator replays the speed only"
+            );
+        }
+    }
     let started = std::time::Instant::now();
     let bar = indicatif::ProgressBar::new(1000);
     bar.set_style(

@@ -34,5 +34,5 @@ pub use file::{node_matches, parse_value, Entry, Origin, ParamFile, Section};
 pub use imu::{read_terrain_pitch, TerrainPitchConfig};
 pub use machine::{read_machine, read_plant, PlantConfig};
 pub use reader::{Range, Reader, Spec};
-pub use ros::{read_node_ros, NodeRosConfig, ServiceMapping};
+pub use ros::{read_node_ros, LockstepOperator, NodeRosConfig, ServiceMapping};
 pub use value::ParamValue;

@@ -16,6 +16,17 @@ pub enum ServiceMapping {
     Enhanced,
 }
 
+/// Where the operator's input comes from in lockstep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LockstepOperator {
+    /// The scenario's setpoint profile, read at each state's time.
+    Scenario,
+    /// `/cmd_vel`, one message per control period, the k-th for the k-th
+    /// state (a player paced by the plant, `launch --lockstep --cmd-vel-bag`):
+    /// Twist has no stamp, so order is the only tie to simulated time.
+    CmdVel,
+}
+
 /// A node's ROS-level settings.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct NodeRosConfig {
@@ -23,15 +34,25 @@ pub struct NodeRosConfig {
     pub use_sim_time: bool,
     /// The node set runs in lockstep (the plant waits for each command).
     pub lockstep: bool,
+    /// The operator in lockstep.
+    pub lockstep_operator: LockstepOperator,
     /// Mapping of the node's parameter services.
     pub service_mapping: ServiceMapping,
 }
 
-/// Reads `use_sim_time`, `lockstep` and `parameter_service_mapping`.
+/// Reads `use_sim_time`, `lockstep`, `lockstep_operator` and
+/// `parameter_service_mapping`.
 pub fn read_node_ros(r: &Reader) -> Result<NodeRosConfig, ParamError> {
     Ok(NodeRosConfig {
         use_sim_time: r.bool("use_sim_time")?,
         lockstep: r.bool("lockstep")?,
+        lockstep_operator: r.choice(
+            "lockstep_operator",
+            &[
+                ("scenario", LockstepOperator::Scenario),
+                ("cmd_vel", LockstepOperator::CmdVel),
+            ],
+        )?,
         service_mapping: r.choice(
             "parameter_service_mapping",
             &[

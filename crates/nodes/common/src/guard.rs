@@ -107,6 +107,14 @@ impl Throttle {
         }
     }
 
+    /// The warning for a `/joint_states` sample the cores cannot take.
+    pub fn warn_bad_joint_states(&mut self) {
+        self.warn(&format!(
+            "{} refused: a joint is missing, its arrays disagree or a value is not finite",
+            wl_msgs::topics::JOINT_STATES.name
+        ));
+    }
+
     /// Warns `msg` unless one went out less than `every` ago.
     pub fn warn(&mut self, msg: &str) {
         let now = Instant::now();

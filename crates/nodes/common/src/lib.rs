@@ -24,7 +24,10 @@ use std::collections::BTreeMap;
 use std::future::Future;
 use std::path::Path;
 use std::process::ExitCode;
-use wl_params::{Entry, MachineConfig, NodeParams, NodeRosConfig, Origin, ParamFile, NODE_NAMES};
+use wl_params::{
+    Entry, LockstepOperator, MachineConfig, NodeParams, NodeRosConfig, Origin, ParamFile,
+    NODE_NAMES,
+};
 use wl_sim::{Mode, Scenario};
 
 /// Parameters and world, loaded and checked.
@@ -177,8 +180,88 @@ impl Setup {
     /// with a scenario: the scenario's profile, as the batch simulator
     /// reads it; otherwise `None` (the latest `/cmd_vel` counts).
     pub fn scripted_setpoint(&self, stamp_s: f64) -> Option<f64> {
-        (self.node_ros().lockstep && self.scripted)
+        let r = self.node_ros();
+        (r.lockstep && self.scripted && r.lockstep_operator == LockstepOperator::Scenario)
             .then(|| self.scenario.setpoint_mps.at(self.state_time_s(stamp_s)))
+    }
+
+    /// In lockstep the operator is the scenario, read at the state's time as
+    /// the batch simulator reads it, or the replay's message for the state
+    /// (`paired`, from [`Self::paired_operator`]).
+    pub fn lockstep_setpoint(
+        &self,
+        paired: Option<&mut PairedOperator>,
+        stamp_s: f64,
+    ) -> LockstepSetpoint {
+        match (paired, self.scripted_setpoint(stamp_s)) {
+            (Some(p), _) => p.for_state(stamp_s).map_or(LockstepSetpoint::Wait, |tw| {
+                LockstepSetpoint::Value(tw.linear.x)
+            }),
+            (None, Some(v)) => LockstepSetpoint::Value(v),
+            (None, None) => LockstepSetpoint::Free,
+        }
+    }
+
+    /// In lockstep with `lockstep_operator: cmd_vel`, the `/cmd_vel`
+    /// messages are paired with the states by their order; otherwise
+    /// `None` (each message counts when it arrives).
+    pub fn paired_operator(&self) -> Option<PairedOperator> {
+        let r = self.node_ros();
+        (r.lockstep && r.lockstep_operator == LockstepOperator::CmdVel)
+            .then(|| PairedOperator::new(self.period_s()))
+    }
+}
+
+/// The operator's setpoint for a state, as [`Setup::lockstep_setpoint`] finds it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LockstepSetpoint {
+    /// Not in lockstep: each `/cmd_vel` counts when it arrives.
+    Free,
+    /// This one, received at the state's time.
+    Value(f64),
+    /// The replay's message for the state has not come yet.
+    Wait,
+}
+
+/// The operator's messages of a lockstep replay, the k-th for the state at
+/// k control periods: the player sends one per period and reliable delivery
+/// keeps their order, so the pairing does not depend on timing.
+#[derive(Debug, Clone)]
+pub struct PairedOperator {
+    period_s: f64,
+    /// Index of the front message.
+    first: u64,
+    queue: std::collections::VecDeque<wl_msgs::geometry_msgs::Twist>,
+}
+
+impl PairedOperator {
+    /// Empty, for states every `period_s`.
+    pub fn new(period_s: f64) -> Self {
+        Self {
+            period_s,
+            first: 0,
+            queue: Default::default(),
+        }
+    }
+
+    /// The next message.
+    pub fn push(&mut self, m: wl_msgs::geometry_msgs::Twist) {
+        self.queue.push_back(m);
+    }
+
+    /// The message for the state stamped `stamp_s`, once it has arrived;
+    /// older ones are dropped (states come in order).
+    pub fn for_state(&mut self, stamp_s: f64) -> Option<wl_msgs::geometry_msgs::Twist> {
+        let k = (stamp_s / self.period_s).round().max(0.0) as u64;
+        while self.first < k && !self.queue.is_empty() {
+            self.queue.pop_front();
+            self.first += 1;
+        }
+        if self.first == k {
+            self.queue.front().copied()
+        } else {
+            None
+        }
     }
 }
 
@@ -211,6 +294,16 @@ pub fn require_private_network() -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// The next item of an optional stream; never, when there is none (a
+/// subscription a mode does not make).
+pub async fn next_or_pending<S: futures::Stream + Unpin>(s: Option<&mut S>) -> Option<S::Item> {
+    use futures::StreamExt;
+    match s {
+        Some(s) => s.next().await,
+        None => std::future::pending().await,
+    }
 }
 
 /// Resolves on Ctrl-C (SIGINT) or SIGTERM.

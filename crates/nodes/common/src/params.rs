@@ -31,13 +31,14 @@ use wl_msgs::rcl_interfaces::{self as rcl, parameter_type as pt, RosService};
 use wl_params::{Entry, MachineConfig, Origin, ParamFile, ParamValue, Range, Spec};
 
 /// Keys no node may change while running (prefixes end in `.`).
-const READ_ONLY: [&str; 9] = [
+const READ_ONLY: [&str; 10] = [
     "machine.",
     "period_s",
     "step_s",
     "model",
     "use_sim_time",
     "lockstep",
+    "lockstep_operator",
     "parameter_service_mapping",
     "reference_",
     "seed",

@@ -24,8 +24,9 @@ use wl_msgs::sensor_msgs::{Imu, JointState};
 use wl_msgs::std_msgs::Float64MultiArray;
 use wl_msgs::topics::{self, nodes};
 use wl_node::guard::{fault_report, grade_checked, StampCheck, Throttle};
+use wl_node::next_or_pending;
 use wl_node::params::ParamServer;
-use wl_node::{convert, publish, NodeArgs, Ros, Setup};
+use wl_node::{convert, publish, LockstepSetpoint, NodeArgs, Ros, Setup};
 use wl_sim::imu::Odometer;
 use wl_sim::record::encode_terms;
 use wl_sim::{CruiseHalf, Mode};
@@ -33,14 +34,6 @@ use wl_sim::{CruiseHalf, Mode};
 /// How many recent `/joint_states` samples are kept to find the one a
 /// command answers.
 const KEEP: usize = 16;
-
-/// The next item of an optional stream; never, when there is none.
-async fn next_or_pending<S: futures::Stream + Unpin>(s: Option<&mut S>) -> Option<S::Item> {
-    match s {
-        Some(s) => s.next().await,
-        None => std::future::pending().await,
-    }
-}
 
 /// Runs the node until SIGINT/SIGTERM.
 pub async fn run(args: NodeArgs) -> Result<()> {
@@ -107,6 +100,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     // as the batch simulator does.
     let g = c.cruise.params.guard.clone();
     let mut setpoint = SetpointGuard::default();
+    let mut paired = setup.paired_operator();
     let (mut now, mut imu_at) = (0.0f64, None::<f64>);
     let mut seen = Faults::default();
     let mut js_stamps = StampCheck::new(1.0, 10.0, 50);
@@ -120,8 +114,11 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             biased;
             r = &mut stop => { r?; break; }
             m = vel_stream.next() => match m {
-                Some(Ok((tw, _))) => if let Err(e) = setpoint.receive(&g, tw.linear.x, now) {
-                    warn_setpoint.warn(&format!("{} refused: {e}; the last valid setpoint stands", topics::CMD_VEL.name));
+                Some(Ok((tw, _))) => match paired.as_mut() {
+                    Some(p) => p.push(tw),
+                    None => if let Err(e) = setpoint.receive(&g, tw.linear.x, now) {
+                        warn_setpoint.warn(&format!("{} refused: {e}; the last valid setpoint stands", topics::CMD_VEL.name));
+                    },
                 },
                 Some(Err(e)) => warn_input.warn(&format!("bad {} sample: {e}", topics::CMD_VEL.name)),
                 None => break,
@@ -262,23 +259,22 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                 }
                 (Some(j), None) => (j, grade),
             };
-            pending.pop_front();
             let t = convert::secs(&js.header);
+            let operator = setup.lockstep_setpoint(paired.as_mut(), t);
+            if operator == LockstepSetpoint::Wait {
+                break;
+            }
+            pending.pop_front();
             // The plant's own count of its time (the stamp loses the last bits).
             let t_state = setup.state_time_s(t);
-            // In lockstep with a scenario the operator is the scenario, read at
-            // the state's time as the batch simulator reads it.
-            if let Some(sp) = setup.scripted_setpoint(t) {
+            if let LockstepSetpoint::Value(sp) = operator {
                 if let Err(e) = setpoint.receive(&g, sp, t_state) {
-                    warn_setpoint.warn(&format!("scenario setpoint refused: {e}"));
+                    warn_setpoint.warn(&format!("lockstep setpoint refused: {e}"));
                 }
             }
             let Some(mut u) = convert::stack_input(js, setpoint.tick(&g, t_state), pitch) else {
                 bad += 1;
-                warn_input.warn(&format!(
-                    "{} refused: a joint is missing, its arrays disagree or a value is not finite",
-                    topics::JOINT_STATES.name
-                ));
+                warn_input.warn_bad_joint_states();
                 continue;
             };
             u.t_s = t_state;

@@ -206,6 +206,10 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let (mut late, mut unmatched, mut bad) = (0u64, 0u64, 0u64);
     let mut finished = false;
     let mut lockstep_start: Option<Instant> = None;
+    // Lockstep: the command answering the state out now, and in a replay
+    // the operator's messages (docs: `lockstep_operator`).
+    let mut held: Option<Command> = None;
+    let mut paired = setup.paired_operator();
     // Health once a second of the world's time would stall with it; the
     // diagnostics go by the wall clock.
     let mut diag_tick = tokio::time::interval(Duration::from_secs(1));
@@ -232,39 +236,23 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                     let cmd = Command { engine_speed_rad_s: engine, stroke, terms: ControlTerms::default() };
                     if lockstep {
                         // Only the answer to the state out now moves the world.
-                        let t = world.time_s();
-                        if !convert::same_stamp(stamp, t) { continue; }
-                        world.set_command(cmd, t);
-                        for _ in 0..ctrl_every {
-                            if world.steps() >= n_steps { break; }
-                            world.step_once();
-                        }
-                        k += 1;
-                        finished = world.steps() >= n_steps;
-                        pubs.publish(&mut world).await;
-                        sent.push_back((world.time_s(), Instant::now()));
-                        if sent.len() > 16 { sent.pop_front(); }
-                        if finished {
-                            let wall = lockstep_start.map_or(0.0, |t0: Instant| t0.elapsed().as_secs_f64());
-                            log::info!(
-                                "scenario {} finished at {:.2} s; lockstep: {} periods in {wall:.3} s wall ({:.3} ms a period)",
-                                setup.scenario.name, world.time_s(), k - 1, 1e3 * wall / (k - 1).max(1) as f64
-                            );
-                        }
-                        continue;
+                        if convert::same_stamp(stamp, world.time_s()) { held = Some(cmd); }
+                    } else {
+                        // Step to now (not beyond the next tick) with the old command.
+                        let next_tick = k as f64 * period;
+                        let t_now = (now - start).as_secs_f64().min(next_tick).min(duration);
+                        world.advance_to(t_now);
+                        world.set_command(cmd, stamp);
                     }
-                    // Step to now (not beyond the next tick) with the old command.
-                    let next_tick = k as f64 * period;
-                    let t_now = (now - start).as_secs_f64().min(next_tick).min(duration);
-                    world.advance_to(t_now);
-                    world.set_command(cmd, stamp);
                 }
                 Some(Err(e)) => { bad += 1; log::warn!("bad {} sample: {e}", topics::CRUISE_COMMAND.name); }
                 None => break,
             },
             m = vel_stream.next() => match m {
                 Some(Ok((tw, _))) => {
-                    if setup.scripted {
+                    if let Some(p) = paired.as_mut() {
+                        p.push(tw);
+                    } else if setup.scripted {
                         world.set_yaw_rate(tw.angular.z);
                     } else {
                         world.set_operator(tw.linear.x, tw.angular.z);
@@ -301,6 +289,48 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                 if world.time_s() >= duration - 1e-9 {
                     finished = true;
                     log::info!("scenario {} finished at {:.2} s", setup.scenario.name, world.time_s());
+                }
+            }
+        }
+        // Lockstep: the command for the state out now (and, in a replay, the
+        // operator's message for it) moves the world one control period.
+        if let Some(cmd) = held {
+            let t = world.time_s();
+            let operator_ready = match paired.as_mut() {
+                Some(p) => match p.for_state(t) {
+                    Some(tw) => {
+                        world.set_operator(tw.linear.x, tw.angular.z);
+                        true
+                    }
+                    None => false,
+                },
+                None => true,
+            };
+            if operator_ready {
+                held = None;
+                world.set_command(cmd, t);
+                for _ in 0..ctrl_every {
+                    if world.steps() >= n_steps {
+                        break;
+                    }
+                    world.step_once();
+                }
+                k += 1;
+                finished = world.steps() >= n_steps;
+                pubs.publish(&mut world).await;
+                sent.push_back((world.time_s(), Instant::now()));
+                if sent.len() > 16 {
+                    sent.pop_front();
+                }
+                if finished {
+                    let wall = lockstep_start.map_or(0.0, |t0: Instant| t0.elapsed().as_secs_f64());
+                    log::info!(
+                        "scenario {} finished at {:.2} s; lockstep: {} periods in {wall:.3} s wall ({:.3} ms a period)",
+                        setup.scenario.name,
+                        world.time_s(),
+                        k - 1,
+                        1e3 * wall / (k - 1).max(1) as f64
+                    );
                 }
             }
         }

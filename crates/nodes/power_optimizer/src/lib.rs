@@ -7,6 +7,7 @@
 
 use anyhow::Result;
 use futures::StreamExt;
+use std::collections::VecDeque;
 use std::time::Duration;
 use wl_control::{Faults, SetpointGuard};
 use wl_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
@@ -15,7 +16,7 @@ use wl_msgs::sensor_msgs::JointState;
 use wl_msgs::topics::{self, nodes};
 use wl_node::guard::{fault_report, StampCheck, Throttle};
 use wl_node::params::ParamServer;
-use wl_node::{convert, publish, NodeArgs, Ros, Setup};
+use wl_node::{convert, publish, LockstepSetpoint, NodeArgs, Ros, Setup};
 use wl_sim::OptimizerHalf;
 
 /// Runs the node until SIGINT/SIGTERM.
@@ -62,48 +63,28 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let (mut ticks, mut bad) = (0u64, 0u64);
     let mut last = wl_control::OptimizerOutput::default();
     let mut last_stamp = 0.0;
+    let mut waiting: VecDeque<JointState> = VecDeque::new();
+    let mut paired = setup.paired_operator();
 
     loop {
         tokio::select! {
             biased;
             r = &mut stop => { r?; break; }
             m = vel_stream.next() => match m {
-                Some(Ok((tw, _))) => if let Err(e) = setpoint.receive(&g, tw.linear.x, last_stamp) {
-                    warn_setpoint.warn(&format!("{} refused: {e}; the last valid setpoint stands", topics::CMD_VEL.name));
+                Some(Ok((tw, _))) => match paired.as_mut() {
+                    Some(p) => p.push(tw),
+                    None => if let Err(e) = setpoint.receive(&g, tw.linear.x, last_stamp) {
+                        warn_setpoint.warn(&format!("{} refused: {e}; the last valid setpoint stands", topics::CMD_VEL.name));
+                    },
                 },
                 Some(Err(e)) => warn_input.warn(&format!("bad {} sample: {e}", topics::CMD_VEL.name)),
                 None => break,
             },
             m = js_stream.next() => match m {
-                Some(Ok((js, _))) => {
-                    let t = convert::secs(&js.header);
-                    if let Err(e) = js_stamps.check(t) {
-                        bad += 1;
-                        warn_input.warn(&format!("{} refused: {e}", topics::JOINT_STATES.name));
-                        continue;
-                    }
-                    // The plant's own count of its time (the stamp loses the last bits).
-                    let t_state = setup.state_time_s(t);
-                    // In lockstep with a scenario the operator is the scenario, read at
-                    // the state's time as the batch simulator reads it.
-                    if let Some(sp) = setup.scripted_setpoint(t) {
-                        if let Err(e) = setpoint.receive(&g, sp, t_state) {
-                            warn_setpoint.warn(&format!("scenario setpoint refused: {e}"));
-                        }
-                    }
-                    let Some(mut u) = convert::stack_input(&js, setpoint.tick(&g, t_state), 0.0) else {
-                        bad += 1;
-                        warn_input.warn(&format!("{} refused: a joint is missing, its arrays disagree or a value is not finite", topics::JOINT_STATES.name));
-                        continue;
-                    };
-                    u.t_s = t_state;
-                    last = half.step(&u);
-                    seen = seen.union(setpoint.take_faults());
-                    last_stamp = t;
-                    ticks += 1;
-                    let cmd = convert::command(last_stamp, last.stroke, last.engine_speed_rad_s);
-                    publish(&cmd_pub, cmd, &topics::OPTIMIZER_COMMAND).await;
-                }
+                Some(Ok((js, _))) => match js_stamps.check(convert::secs(&js.header)) {
+                    Ok(()) => waiting.push_back(js),
+                    Err(e) => { bad += 1; warn_input.warn(&format!("{} refused: {e}", topics::JOINT_STATES.name)); }
+                },
                 Some(Err(e)) => { bad += 1; warn_input.warn(&format!("bad {} sample: {e}", topics::JOINT_STATES.name)); }
                 None => break,
             },
@@ -145,6 +126,36 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                 );
                 publish(&diag_pub, d, &topics::DIAGNOSTICS).await;
             }
+        }
+        // Answer the states in order (in a lockstep replay, each once its
+        // /cmd_vel has come).
+        while let Some(js) = waiting.front() {
+            let t = convert::secs(&js.header);
+            // The plant's own count of its time (the stamp loses the last bits).
+            let t_state = setup.state_time_s(t);
+            match setup.lockstep_setpoint(paired.as_mut(), t) {
+                LockstepSetpoint::Wait => break,
+                LockstepSetpoint::Value(sp) => {
+                    if let Err(e) = setpoint.receive(&g, sp, t_state) {
+                        warn_setpoint.warn(&format!("lockstep setpoint refused: {e}"));
+                    }
+                }
+                LockstepSetpoint::Free => {}
+            }
+            let input = convert::stack_input(js, setpoint.tick(&g, t_state), 0.0);
+            waiting.pop_front();
+            let Some(mut u) = input else {
+                bad += 1;
+                warn_input.warn_bad_joint_states();
+                continue;
+            };
+            u.t_s = t_state;
+            last = half.step(&u);
+            seen = seen.union(setpoint.take_faults());
+            last_stamp = t;
+            ticks += 1;
+            let cmd = convert::command(last_stamp, last.stroke, last.engine_speed_rad_s);
+            publish(&cmd_pub, cmd, &topics::OPTIMIZER_COMMAND).await;
         }
     }
     log::info!("stopping after {ticks} ticks ({bad} bad samples)");
