@@ -18,7 +18,7 @@
   ros__parameters:
     use_sim_time: false                # ROS 2 convention: true takes stamps and timers from /clock (rosgraph_msgs/Clock, published by plant_sim) instead of the system clock
     lockstep: false                    # assumed: false runs on the wall clock; true (launch --lockstep) makes plant_sim advance /clock one control period only after the command for the current one has arrived, as fast as the machine allows
-    lockstep_operator: scenario        # assumed: in lockstep, the operator's setpoint is the scenario's profile (scenario) or one /cmd_vel per control period, the k-th for the k-th state (cmd_vel: launch --lockstep --cmd-vel-bag replays a bag so)
+    lockstep_operator: scenario        # assumed: in lockstep, the operator's setpoint is the scenario's profile (scenario) or the /cmd_vel whose DDS source timestamp is the state's time (cmd_vel: launch --lockstep --cmd-vel-bag replays a bag so)
     parameter_service_mapping: cyclone  # assumed: cyclone (request header in the payload, as rmw_cyclonedds_cpp) | enhanced (header in inline QoS, as rmw_fastrtps_cpp); how ros2 param reaches the node's parameter services
     machine:
       engine:

@@ -61,8 +61,8 @@ pub struct Args {
     pub lockstep: bool,
     /// Replay the `/cmd_vel` of a rosbag2 bag (e.g. from `ros2 bag record
     /// -a`) into the node set in lockstep, as `ros2 bag play` would but paced
-    /// by the plant: one message per control period, the k-th for the k-th
-    /// state (`-p lockstep_operator:=cmd_vel`), so the run equals
+    /// by the plant: one message per control period, stamped with its state's
+    /// time (`-p lockstep_operator:=cmd_vel`), so the run equals
     /// `simulate --cmd-vel-bag` with the same bag.
     #[arg(long, value_name = "BAG", requires = "lockstep")]
     pub cmd_vel_bag: Option<PathBuf>,
@@ -377,28 +377,33 @@ async fn supervise(procs: &mut [Proc]) -> Result<()> {
 struct RecorderNode {
     ros: Ros,
     vel: ros2_client::Publisher<Twist>,
+    /// A replay's `/cmd_vel`, each message stamped with its state's time.
+    replay_vel: Option<wl_node::StampedWriter<Twist>>,
     samples: ros2_client::Subscription<Float64MultiArray>,
     terms: ros2_client::Subscription<Float64MultiArray>,
     /// The plant's clock, which paces a replay.
     clock: Option<ros2_client::Subscription<Clock>>,
 }
 
-/// How many control periods a replay's messages run ahead of the plant:
-/// enough that the plant never waits for one, few enough that the writer's
-/// history (keep last 10) never drops one that is not yet acknowledged.
+/// How many control periods a replay's messages run ahead of the plant's
+/// `/clock`: the plant never waits for one, and the writer's history (keep
+/// last 10) holds every one not yet taken.
 const REPLAY_AHEAD: u64 = 4;
-
-/// The `/cmd_vel` readers a replay waits for: plant, optimiser, controller.
-const REPLAY_READERS: usize = 3;
 
 impl RecorderNode {
     fn new(replay: bool) -> Result<Self> {
         let mut ros = Ros::new("launch")?;
         let vel = ros.publisher::<Twist>(&topics::CMD_VEL)?;
+        let replay_vel = if replay {
+            Some(ros.stamped_writer::<Twist>(&topics::CMD_VEL)?)
+        } else {
+            None
+        };
         let samples = ros.subscription::<Float64MultiArray>(&topics::PLANT_SAMPLE)?;
         let terms = ros.subscription::<Float64MultiArray>(&topics::CRUISE_TERMS)?;
         let clock = if replay {
-            Some(ros.subscription::<Clock>(&topics::CLOCK)?)
+            // Reliably: a lost tick only delays the replay, but many would stall it.
+            Some(ros.reliable_subscription::<Clock>(&topics::CLOCK)?)
         } else {
             None
         };
@@ -406,6 +411,7 @@ impl RecorderNode {
         Ok(Self {
             ros,
             vel,
+            replay_vel,
             samples,
             terms,
             clock,
@@ -430,8 +436,9 @@ impl RecorderNode {
         let mut done = false;
         let mut interrupted = false;
         let mut failure = None;
-        // A replay's next tick to send, once its readers have matched.
-        let mut replay_next: Option<u64> = None;
+        // A replay: the last tick sent, the plant's latest /clock tick, and
+        // that tick at the last check (the same again: no progress).
+        let (mut sent_to, mut clock_k, mut checked_k) = (None::<u64>, None::<u64>, None::<u64>);
         {
             let mut clock_stream = self.clock.as_ref().map(|c| Box::pin(c.async_stream()));
             let mut sample_stream = Box::pin(self.samples.async_stream());
@@ -441,6 +448,7 @@ impl RecorderNode {
             let mut keepalive = tokio::time::interval(Duration::from_millis(50));
             let mut check = tokio::time::interval(Duration::from_millis(100));
             let mut progress = Instant::now();
+            let mut reported_t = None;
             while !done {
                 tokio::select! {
                     biased;
@@ -470,28 +478,44 @@ impl RecorderNode {
                         Some(Err(_)) => bad += 1,
                         None => break,
                     },
-                    m = next_or_pending(clock_stream.as_mut()) => match (m, replay, replay_next) {
-                        (Some(Ok((c, _))), Some(r), Some(next)) => {
+                    m = next_or_pending(clock_stream.as_mut()) => match (m, replay) {
+                        (Some(Ok((c, _))), Some(r)) => {
                             let k = (c.clock.as_secs_f64() / period).round().max(0.0) as u64;
-                            replay_next = Some(self.play(r, next, k + REPLAY_AHEAD).await);
+                            clock_k = clock_k.max(Some(k));
+                            let from = sent_to.map_or(0, |s| s + 1);
+                            sent_to = sent_to.max(self.play(r, from, k + REPLAY_AHEAD).await);
                         }
-                        (Some(_), _, _) => {}
-                        (None, _, _) => break,
+                        (Some(_), _) => {}
+                        (None, _) => break,
                     },
                     _ = keepalive.tick(), if replay.is_none() => {
                         let t = if rec.is_empty() { 0.0 } else { last_t + period };
                         publish(&self.vel, twist(t), &topics::CMD_VEL).await;
                     }
                     _ = check.tick() => {
-                        if let (Some(r), None) = (replay, replay_next) {
-                            if self.replay_matched()? {
-                                replay_next = Some(self.play(r, 0, REPLAY_AHEAD).await);
+                        if let Some(r) = replay {
+                            // No progress since the last check (or none yet): a
+                            // message may have been lost, or sent before its
+                            // readers matched; send the window again (a node
+                            // keeps one message per tick).
+                            if clock_k == checked_k {
+                                let from = clock_k.unwrap_or(0);
+                                let to = sent_to.unwrap_or(0).max(from + REPLAY_AHEAD);
+                                sent_to = sent_to.max(self.play(r, from, to).await);
                             }
+                            checked_k = clock_k;
                         }
                         if let Some(why) = find_dead(procs) { failure = Some(why); break; }
                         if progress.elapsed() > Duration::from_secs(10) {
                             progress = Instant::now();
-                            eprintln!("launch: {} at t = {last_t:.1} / {} s", scn.name, scn.duration_s);
+                            let stalled = match (reported_t == Some(last_t), clock_k) {
+                                (false, _) => String::new(),
+                                (true, _) if replay.is_none() => "; no progress".into(),
+                                (true, None) => "; no progress: no /clock from the plant yet".into(),
+                                (true, Some(k)) => format!("; no progress: /clock at tick {k}, /cmd_vel sent up to tick {}", sent_to.unwrap_or(0)),
+                            };
+                            reported_t = Some(last_t);
+                            eprintln!("launch: {} at t = {last_t:.1} / {} s{stalled}", scn.name, scn.duration_s);
                         }
                     }
                 }
@@ -538,26 +562,24 @@ impl RecorderNode {
         Ok(())
     }
 
-    /// Whether the replay's readers and the plant's clock have matched.
-    fn replay_matched(&self) -> Result<bool> {
-        let node = self.ros.node()?;
-        Ok(self.vel.get_subscription_count(node) >= REPLAY_READERS
-            && self
-                .clock
-                .as_ref()
-                .is_some_and(|c| c.get_publisher_count(node) >= 1))
-    }
-
-    /// Publishes the replay's ticks `from..=to`; the next one to send.
-    async fn play(&self, r: &crate::replay::Replay, from: u64, to: u64) -> u64 {
+    /// Publishes the replay's ticks `from..=to`, each stamped with its
+    /// state's time; the last one sent.
+    async fn play(&self, r: &crate::replay::Replay, from: u64, to: u64) -> Option<u64> {
+        let w = self.replay_vel.as_ref()?;
         for k in from..=to {
-            publish(&self.vel, r.at_tick(k), &topics::CMD_VEL).await;
+            w.publish_at(r.at_tick(k), r.tick_time_s(k)).await;
         }
-        to.max(from.saturating_sub(1)) + 1
+        (to >= from).then_some(to)
     }
 
     async fn shutdown(self) {
-        drop((self.vel, self.samples, self.terms, self.clock));
+        drop((
+            self.vel,
+            self.replay_vel,
+            self.samples,
+            self.terms,
+            self.clock,
+        ));
         self.ros.shutdown().await;
     }
 }

@@ -1,7 +1,7 @@
 //! Replaying a recorded `/cmd_vel` (`--cmd-vel-bag BAG`): the bag's
 //! operator messages put on the simulated timeline, one per control period,
 //! for `simulate` (as the scenario's setpoint profile) and for
-//! `launch --lockstep` (published on `/cmd_vel`, the k-th for the k-th
+//! `launch --lockstep` (published on `/cmd_vel`, each stamped with its
 //! state, see `lockstep_operator` in config/iha_machine.yaml).
 //!
 //! A message counts from the simulated time at which it was recorded: the

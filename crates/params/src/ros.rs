@@ -21,9 +21,8 @@ pub enum ServiceMapping {
 pub enum LockstepOperator {
     /// The scenario's setpoint profile, read at each state's time.
     Scenario,
-    /// `/cmd_vel`, one message per control period, the k-th for the k-th
-    /// state (a player paced by the plant, `launch --lockstep --cmd-vel-bag`):
-    /// Twist has no stamp, so order is the only tie to simulated time.
+    /// `/cmd_vel`, each message for the state its DDS source timestamp names
+    /// (`launch --lockstep --cmd-vel-bag`): a Twist has no stamp of its own.
     CmdVel,
 }
 

@@ -17,7 +17,7 @@ pub mod params;
 mod ros;
 
 pub use args::{AppArgs, ArgsError, NodeArgs, RosArgs};
-pub use ros::{domain_id, parse_domain_id, publish, DomainIdError, Ros};
+pub use ros::{domain_id, parse_domain_id, publish, DomainIdError, Ros, StampedWriter};
 
 use anyhow::{Context as _, Result};
 use std::collections::BTreeMap;
@@ -223,15 +223,15 @@ pub enum LockstepSetpoint {
     Wait,
 }
 
-/// The operator's messages of a lockstep replay, the k-th for the state at
-/// k control periods: the player sends one per period and reliable delivery
-/// keeps their order, so the pairing does not depend on timing.
+/// The operator's messages of a lockstep replay, each for the state its DDS
+/// source timestamp names (the player sets it to the state's simulated
+/// time: a Twist has no stamp). A message sent again (the player repeats
+/// while the plant waits, to make up for a lost one) replaces its twin.
 #[derive(Debug, Clone)]
 pub struct PairedOperator {
     period_s: f64,
-    /// Index of the front message.
-    first: u64,
-    queue: std::collections::VecDeque<wl_msgs::geometry_msgs::Twist>,
+    by_tick: BTreeMap<u64, wl_msgs::geometry_msgs::Twist>,
+    untagged: u64,
 }
 
 impl PairedOperator {
@@ -239,29 +239,38 @@ impl PairedOperator {
     pub fn new(period_s: f64) -> Self {
         Self {
             period_s,
-            first: 0,
-            queue: Default::default(),
+            by_tick: BTreeMap::new(),
+            untagged: 0,
         }
     }
 
-    /// The next message.
-    pub fn push(&mut self, m: wl_msgs::geometry_msgs::Twist) {
-        self.queue.push_back(m);
+    fn tick(&self, t_s: f64) -> u64 {
+        (t_s / self.period_s).round().max(0.0) as u64
+    }
+
+    /// A message and its source timestamp (ns); one without cannot be
+    /// placed and is counted and dropped.
+    pub fn push(&mut self, m: wl_msgs::geometry_msgs::Twist, source_ns: Option<i64>) {
+        match source_ns {
+            Some(ns) => {
+                let k = self.tick(ns as f64 * 1e-9);
+                self.by_tick.insert(k, m);
+            }
+            None => self.untagged += 1,
+        }
+    }
+
+    /// Messages dropped for want of a source timestamp.
+    pub fn untagged(&self) -> u64 {
+        self.untagged
     }
 
     /// The message for the state stamped `stamp_s`, once it has arrived;
     /// older ones are dropped (states come in order).
     pub fn for_state(&mut self, stamp_s: f64) -> Option<wl_msgs::geometry_msgs::Twist> {
-        let k = (stamp_s / self.period_s).round().max(0.0) as u64;
-        while self.first < k && !self.queue.is_empty() {
-            self.queue.pop_front();
-            self.first += 1;
-        }
-        if self.first == k {
-            self.queue.front().copied()
-        } else {
-            None
-        }
+        let k = self.tick(stamp_s);
+        self.by_tick = self.by_tick.split_off(&k);
+        self.by_tick.get(&k).copied()
     }
 }
 
@@ -354,5 +363,37 @@ where
             log::error!("{e:#}");
             ExitCode::from(1)
         }
+    }
+}
+
+#[cfg(test)]
+mod paired_tests {
+    use super::PairedOperator;
+    use wl_msgs::geometry_msgs::{Twist, Vector3};
+
+    fn tw(v: f64) -> Twist {
+        Twist {
+            linear: Vector3::new(v, 0.0, 0.0),
+            angular: Vector3::default(),
+        }
+    }
+
+    #[test]
+    fn messages_pair_with_the_state_their_source_timestamp_names() {
+        let mut p = PairedOperator::new(0.01);
+        // Out of order, one sent twice, one a nanosecond short (as RTPS
+        // fractions convert), one without a timestamp.
+        p.push(tw(2.0), Some(20_000_000));
+        p.push(tw(1.0), Some(9_999_999));
+        p.push(tw(1.0), Some(10_000_000));
+        p.push(tw(9.0), None);
+        assert_eq!(p.untagged(), 1);
+        assert_eq!(p.for_state(0.0), None, "nothing for tick 0 yet");
+        assert_eq!(p.for_state(0.01).map(|t| t.linear.x), Some(1.0));
+        assert_eq!(p.for_state(0.02).map(|t| t.linear.x), Some(2.0));
+        // Older ones are gone once a later state asked.
+        p.push(tw(5.0), Some(30_000_000));
+        assert_eq!(p.for_state(0.03).map(|t| t.linear.x), Some(5.0));
+        assert_eq!(p.for_state(0.01), None);
     }
 }

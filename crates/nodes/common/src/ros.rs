@@ -45,6 +45,29 @@ pub async fn publish<M: Serialize>(p: &Publisher<M>, m: M, t: &Topic) {
     }
 }
 
+/// See [`Ros::stamped_writer`].
+pub struct StampedWriter<M: Serialize> {
+    w: ros2_client::dds::rustdds::no_key::DataWriterCdr<M>,
+    topic: Topic,
+}
+
+impl<M: Serialize> StampedWriter<M> {
+    /// Publishes `m` with the source timestamp `t_s` after the epoch.
+    pub async fn publish_at(&self, m: M, t_s: f64) {
+        let ts = ros2_client::dds::rustdds::Timestamp::from_ticks(timestamp_ticks(t_s));
+        if let Err(e) = self.w.async_write(m, Some(ts)).await {
+            log::warn!("cannot publish {}: {e}", self.topic.name);
+        }
+    }
+}
+
+/// RTPS time (seconds << 32 | 2^-32 fractions) of `t_s` ≥ 0 seconds.
+fn timestamp_ticks(t_s: f64) -> u64 {
+    let t = t_s.max(0.0);
+    let secs = t.floor();
+    ((secs as u64) << 32) + ((t - secs) * 4_294_967_296.0).round() as u64
+}
+
 /// A node on its own context, with its spinner.
 pub struct Ros {
     ctx: Context,
@@ -163,11 +186,46 @@ impl Ros {
         &mut self,
         t: &Topic,
     ) -> Result<Subscription<M>> {
-        let qos = t.qos.reader_profile();
+        self.subscribe(t, t.qos.reader_profile())
+    }
+
+    /// A subscription to `t` read reliably whatever the table says, where the
+    /// writer is ours (reliable) and every message counts: a replay's pace.
+    pub fn reliable_subscription<M: RosType + DeserializeOwned + 'static>(
+        &mut self,
+        t: &Topic,
+    ) -> Result<Subscription<M>> {
+        self.subscribe(t, t.qos.writer_profile())
+    }
+
+    fn subscribe<M: RosType + DeserializeOwned + 'static>(
+        &mut self,
+        t: &Topic,
+        qos: ros2_client::QosProfile,
+    ) -> Result<Subscription<M>> {
         let topic = self.topic::<M>(t, &qos)?;
         self.node_mut()?
             .create_subscription(&topic, Some(qos))
             .map_err(|e| anyhow!("cannot subscribe to {}: {e}", t.name))
+    }
+
+    /// A writer on `t` whose samples carry a DDS source timestamp of our
+    /// choosing (the simulated time they are for): ros2-client's publishers
+    /// stamp the wall clock. Not listed in `ros_discovery_info`.
+    pub fn stamped_writer<M: RosType + Serialize>(
+        &mut self,
+        t: &Topic,
+    ) -> Result<StampedWriter<M>> {
+        let qos = t.qos.writer_profile();
+        let topic = self.topic::<M>(t, &qos)?;
+        let dds_qos = ros2_client::dds::rustdds::QosPolicies::from(&qos);
+        let w = self
+            .ctx
+            .domain_participant()
+            .create_publisher(&dds_qos)
+            .and_then(|p| p.create_datawriter_no_key_cdr::<M>(&topic, Some(dds_qos.clone())))
+            .map_err(|e| anyhow!("cannot publish {}: {e}", t.name))?;
+        Ok(StampedWriter { w, topic: *t })
     }
 
     /// Starts the spinner (match events, parameter services). Call after
@@ -233,6 +291,22 @@ mod tests {
         for bad in ["233", "-1", "x", "65536", "1.5"] {
             let e = parse_domain_id(Some(bad)).unwrap_err();
             assert!(e.to_string().contains("0..=232"), "{e}");
+        }
+    }
+}
+
+#[cfg(test)]
+mod stamp_tests {
+    use super::timestamp_ticks;
+    use ros2_client::dds::rustdds::Timestamp;
+    use ros2_client::ROSTime;
+
+    #[test]
+    fn a_stamped_time_comes_back_to_the_nanosecond() {
+        for t in [0.0, 0.01, 0.5, 12.34, 3599.99] {
+            let ts = Timestamp::from_ticks(timestamp_ticks(t));
+            let ns = ROSTime::try_from(ts).map(|r| r.to_nanos()).unwrap_or(-1);
+            assert!((ns as f64 * 1e-9 - t).abs() < 2e-9, "{t}: {ns} ns");
         }
     }
 }

@@ -114,8 +114,8 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             biased;
             r = &mut stop => { r?; break; }
             m = vel_stream.next() => match m {
-                Some(Ok((tw, _))) => match paired.as_mut() {
-                    Some(p) => p.push(tw),
+                Some(Ok((tw, info))) => match paired.as_mut() {
+                    Some(p) => p.push(tw, info.source_timestamp().map(|t| t.to_nanos())),
                     None => if let Err(e) = setpoint.receive(&g, tw.linear.x, now) {
                         warn_setpoint.warn(&format!("{} refused: {e}; the last valid setpoint stands", topics::CMD_VEL.name));
                     },

@@ -249,9 +249,9 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                 None => break,
             },
             m = vel_stream.next() => match m {
-                Some(Ok((tw, _))) => {
+                Some(Ok((tw, info))) => {
                     if let Some(p) = paired.as_mut() {
-                        p.push(tw);
+                        p.push(tw, info.source_timestamp().map(|t| t.to_nanos()));
                     } else if setup.scripted {
                         world.set_yaw_rate(tw.angular.z);
                     } else {
