@@ -167,7 +167,11 @@ impl ParamFile {
     }
 
     /// Appends `other`'s sections: its values override this file's for the
-    /// same node pattern, as a later `--params-file` does in rcl.
+    /// same node pattern, as a later `--params-file` does in rcl. The text
+    /// kept is this file's, so [`Self::comment_for`] knows this file's lines
+    /// only; entries keep their own file in their origin, which the merged
+    /// path (`a + b`) never equals, so a lookup by origin finds no comment
+    /// rather than a wrong one.
     pub fn overlay(&mut self, other: ParamFile) {
         self.path = format!("{} + {}", self.path, other.path);
         self.sections.extend(other.sections);
