@@ -767,3 +767,41 @@ fn nodes_launch_realtime_runs_every_node_under_sched_fifo() {
     let st = wait_for(&mut child, Duration::from_secs(30));
     assert!(st.success(), "{}", log.join("\n"));
 }
+
+/// Alive and not a zombie.
+fn running(pid: u32) -> bool {
+    std::fs::read_to_string(format!("/proc/{pid}/stat"))
+        .ok()
+        .and_then(|s| {
+            s.rsplit(')')
+                .next()
+                .map(|r| !r.trim_start().starts_with('Z'))
+        })
+        .unwrap_or(false)
+}
+
+#[test]
+fn nodes_a_killed_launcher_takes_its_nodes_with_it() {
+    let mut child = launch(fresh_domain(), &[]);
+    let (_rx, _log, pids) = until_up(&mut child);
+    assert!(pids.iter().all(|(_, p)| running(*p)));
+    // SIGKILL: the launcher cannot stop anything itself.
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let start = Instant::now();
+    while pids.iter().any(|(_, p)| running(*p)) && start.elapsed() < Duration::from_secs(20) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let left: Vec<_> = pids.iter().filter(|(_, p)| running(*p)).collect();
+    for (_, p) in &left {
+        let _ = nix::sys::signal::kill(
+            nix::unistd::Pid::from_raw(*p as i32),
+            nix::sys::signal::Signal::SIGKILL,
+        );
+    }
+    assert!(left.is_empty(), "orphaned nodes: {left:?}");
+    eprintln!(
+        "all four nodes ended {:.2} s after the launcher was killed",
+        start.elapsed().as_secs_f64()
+    );
+}

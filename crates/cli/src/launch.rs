@@ -1,7 +1,9 @@
 //! `wheel-loader launch`: the four nodes as child processes, like
 //! `ros2 launch`. Their log lines come out prefixed with their name; Ctrl-C
 //! (or SIGTERM) stops them all, and so does one of them dying, which is
-//! reported with its exit status and last words.
+//! reported with its exit status and last words. A killed launcher takes
+//! its nodes with it (each asks the kernel for SIGTERM on its parent's
+//! death), so none is left orphaned on the graph.
 //!
 //! With `--scenario` the launcher also joins the DDS graph: it drives
 //! `/cmd_vel` with the scenario's setpoint (one period ahead of the plant's
@@ -203,6 +205,7 @@ fn spawn(
     if std::env::var_os("ROS_DISTRO").is_none() {
         cmd.env("ROS_DISTRO", "jazzy");
     }
+    cmd.env(wl_node::LAUNCHER_PID_ENV, std::process::id().to_string());
     let mut child = cmd
         .spawn()
         .with_context(|| format!("cannot start {}", bin.display()))?;

@@ -326,6 +326,28 @@ pub async fn shutdown_signal() -> Result<()> {
     Ok(())
 }
 
+/// Set by `wheel-loader launch` in each node's environment: its own PID.
+pub const LAUNCHER_PID_ENV: &str = "WL_LAUNCHER_PID";
+
+/// A node the launcher started ends with it, even when the launcher is
+/// killed and cannot stop it (SIGTERM from the kernel on the parent's
+/// death): no orphan keeps the graph, its DDS ports and the CPU.
+fn end_with_the_launcher(name: &str) -> Result<(), String> {
+    let Some(pid) = std::env::var(LAUNCHER_PID_ENV)
+        .ok()
+        .and_then(|p| p.parse::<i32>().ok())
+    else {
+        return Ok(());
+    };
+    nix::sys::prctl::set_pdeathsig(nix::sys::signal::Signal::SIGTERM)
+        .map_err(|e| format!("{name}: cannot ask to end with the launcher: {e}"))?;
+    // The launcher may have died before the request.
+    if nix::unistd::getppid().as_raw() != pid {
+        return Err(format!("{name}: the launcher (pid {pid}) is gone"));
+    }
+    Ok(())
+}
+
 /// The whole `main` of a node: arguments (a bad one: message, exit code
 /// 2; `--help`: usage, 0), logging, a current-thread tokio runtime, `run`,
 /// and the exit code (0, or 1 after logging the error).
@@ -347,6 +369,10 @@ where
         }
     };
     logging::init(&args.ros, name);
+    if let Err(e) = end_with_the_launcher(name) {
+        log::error!("{e}");
+        return ExitCode::from(1);
+    }
     let rt = match tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
