@@ -37,21 +37,47 @@ struct NodeSet(Vec<Child>);
 
 impl NodeSet {
     fn start(domain: u16) -> Self {
-        let set = nodes::ALL
-            .iter()
-            .map(|n| {
-                Command::new(node_bin(n))
-                    .current_dir(root())
-                    .env("ROS_DOMAIN_ID", domain.to_string())
-                    .env("ROS_DISTRO", "jazzy")
-                    .stdin(Stdio::null())
-                    .stdout(Stdio::null())
-                    .stderr(Stdio::null())
-                    .spawn()
-                    .expect("node starts")
-            })
-            .collect();
-        Self(set)
+        Self(nodes::ALL.iter().map(|n| spawn_node(n, domain)).collect())
+    }
+}
+
+/// Node `name` on `domain` with its default arguments, as started by hand.
+fn spawn_node(name: &str, domain: u16) -> Child {
+    Command::new(node_bin(name))
+        .current_dir(root())
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .env("ROS_DISTRO", "jazzy")
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(if std::env::var_os("WL_NODE_LOG").is_some() {
+            Stdio::inherit()
+        } else {
+            Stdio::null()
+        })
+        .spawn()
+        .expect("node starts")
+}
+
+impl NodeSet {
+    /// The PID of node `name` (one this test started).
+    fn pid(&self, name: &str) -> nix::unistd::Pid {
+        let i = nodes::ALL.iter().position(|n| *n == name).expect("a node");
+        nix::unistd::Pid::from_raw(self.0[i].id() as i32)
+    }
+
+    /// Kills node `name` (SIGKILL, also when stopped).
+    fn kill(&mut self, name: &str) {
+        let i = nodes::ALL.iter().position(|n| *n == name).expect("a node");
+        let _ = self.0[i].kill();
+        let _ = self.0[i].wait();
+    }
+
+    /// Kills node `name` (if still running) and starts it again by hand on
+    /// `domain`, with the same arguments.
+    fn restart(&mut self, name: &str, domain: u16) {
+        self.kill(name);
+        let i = nodes::ALL.iter().position(|n| *n == name).expect("a node");
+        self.0[i] = spawn_node(name, domain);
     }
 }
 
@@ -421,13 +447,7 @@ fn nodes_bad_setpoints_are_refused_and_the_deadman_stops_the_machine() {
             .expect("diagnostics");
         let rosout = ros.subscription::<Log>(&topics::ROSOUT).expect("rosout");
         ros.spin().expect("spin");
-        let ok = ros
-            .wait_until(Duration::from_secs(60), |n| {
-                vel.get_subscription_count(n) >= 3
-            })
-            .await
-            .expect("wait");
-        assert!(ok, "the nodes' /cmd_vel readers did not match");
+        readers_matched(&ros, &vel).await;
         let twist = |v: f64| Twist {
             linear: Vector3::new(v, 0.0, 0.0),
             angular: Vector3::default(),
@@ -647,13 +667,7 @@ fn nodes_a_flood_of_setpoints_leaves_the_control_period_and_the_speed_alone() {
             .subscription::<JointState>(&topics::CRUISE_COMMAND)
             .expect("commands");
         ros.spin().expect("spin");
-        let ok = ros
-            .wait_until(Duration::from_secs(60), |n| {
-                vel.get_subscription_count(n) >= 3
-            })
-            .await
-            .expect("wait");
-        assert!(ok, "the nodes' /cmd_vel readers did not match");
+        readers_matched(&ros, &vel).await;
         let twist = Twist {
             linear: Vector3::new(TARGET, 0.0, 0.0),
             angular: Vector3::default(),
@@ -804,4 +818,562 @@ fn nodes_a_killed_launcher_takes_its_nodes_with_it() {
         "all four nodes ended {:.2} s after the launcher was killed",
         start.elapsed().as_secs_f64()
     );
+}
+
+/// Waits until the three nodes' `/cmd_vel` readers have matched `vel`.
+async fn readers_matched(ros: &wl_node::Ros, vel: &ros2_client::Publisher<Twist>) {
+    let ok = ros
+        .wait_until(Duration::from_secs(60), |n| {
+            vel.get_subscription_count(n) >= 3
+        })
+        .await
+        .expect("wait");
+    assert!(ok, "the nodes' /cmd_vel readers did not match");
+}
+
+/// A runtime for a test's own DDS participant.
+fn runtime() -> tokio::runtime::Runtime {
+    tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .expect("runtime")
+}
+
+/// What a test's participant saw of a running node set, each item with its
+/// arrival (wall seconds since the watch began).
+#[derive(Default)]
+struct Seen {
+    /// `/cruise_controller/command`: (arrival, stamp, stroke, engine rad/s).
+    cmds: Vec<(f64, f64, f64, f64)>,
+    /// `/odom`: (arrival, stamp, speed m/s).
+    odom: Vec<(f64, f64, f64)>,
+    /// `/diagnostics` statuses.
+    diag: Vec<(f64, wl_msgs::diagnostic_msgs::DiagnosticStatus)>,
+    /// `/rosout`: (arrival, level, logger, message).
+    logs: Vec<(f64, u8, String, String)>,
+}
+
+impl Seen {
+    /// The speed has been within 3 % of `target` for the last second of
+    /// simulated time (and the machine has run for 3 s).
+    fn holds(&self, target: f64) -> bool {
+        let (Some(first), Some(last)) = (self.odom.first(), self.odom.last()) else {
+            return false;
+        };
+        last.1 - first.1 > 3.0
+            && self
+                .odom
+                .iter()
+                .rev()
+                .take_while(|o| o.1 > last.1 - 1.0)
+                .all(|o| (o.2 - target).abs() < 0.03 * target)
+    }
+
+    /// A `/diagnostics` status of `node` at `level` whose message holds
+    /// `what`, arrived in `[from, to]`.
+    fn status(&self, node: &str, level: u8, what: &str, from: f64, to: f64) -> bool {
+        self.diag.iter().any(|(a, s)| {
+            (from..=to).contains(a)
+                && s.level == level
+                && s.name.contains(node)
+                && s.message.contains(what)
+        })
+    }
+}
+
+/// A participant that drives `/cmd_vel` (20 Hz) and records what comes back.
+struct Watcher {
+    ros: wl_node::Ros,
+    vel: ros2_client::Publisher<Twist>,
+    cmds: ros2_client::Subscription<wl_msgs::sensor_msgs::JointState>,
+    odom: ros2_client::Subscription<Odometry>,
+    diag: ros2_client::Subscription<wl_msgs::diagnostic_msgs::DiagnosticArray>,
+    rosout: ros2_client::Subscription<wl_msgs::rcl_interfaces::Log>,
+    start: Instant,
+    seen: Seen,
+}
+
+impl Watcher {
+    /// Joins `domain` and waits until the node set's `/cmd_vel` readers match.
+    async fn join(domain: u16) -> Self {
+        let mut ros = wl_node::Ros::on_domain("watcher", domain).expect("node");
+        let vel = ros.publisher::<Twist>(&topics::CMD_VEL).expect("publisher");
+        let cmds = ros.subscription(&topics::CRUISE_COMMAND).expect("commands");
+        let odom = ros.subscription(&topics::ODOM).expect("odom");
+        let diag = ros.subscription(&topics::DIAGNOSTICS).expect("diagnostics");
+        let rosout = ros.subscription(&topics::ROSOUT).expect("rosout");
+        ros.spin().expect("spin");
+        readers_matched(&ros, &vel).await;
+        Self {
+            ros,
+            vel,
+            cmds,
+            odom,
+            diag,
+            rosout,
+            start: Instant::now(),
+            seen: Seen::default(),
+        }
+    }
+
+    /// Joins and drives `target` until the machine holds it.
+    async fn holding(domain: u16, target: f64) -> Self {
+        let mut w = Self::join(domain).await;
+        w.drive(&[target], Duration::from_secs(120), |s, _| s.holds(target))
+            .await;
+        w
+    }
+
+    /// Wall seconds since joining.
+    fn now(&self) -> f64 {
+        self.start.elapsed().as_secs_f64()
+    }
+
+    /// Drives the `setpoints` in turn, one each 50 ms, and records until
+    /// `done` (or fails after `limit`).
+    async fn drive(
+        &mut self,
+        setpoints: &[f64],
+        limit: Duration,
+        mut done: impl FnMut(&Seen, f64) -> bool,
+    ) {
+        let twist = |v: f64| Twist {
+            linear: Vector3::new(v, 0.0, 0.0),
+            angular: Vector3::default(),
+        };
+        let mut k = 0;
+        let mut cmd_stream = Box::pin(self.cmds.async_stream());
+        let mut odom_stream = Box::pin(self.odom.async_stream());
+        let mut diag_stream = Box::pin(self.diag.async_stream());
+        let mut log_stream = Box::pin(self.rosout.async_stream());
+        let mut tick = tokio::time::interval(Duration::from_millis(50));
+        let (start, began) = (self.start, Instant::now());
+        let now = || start.elapsed().as_secs_f64();
+        let seen = &mut self.seen;
+        while !done(seen, now()) {
+            tokio::select! {
+                m = cmd_stream.next() => if let Some(Ok((c, _))) = m {
+                    if let Some((stamp, stroke, engine)) = wl_node::convert::parse_command(&c) {
+                        seen.cmds.push((now(), stamp, stroke, engine));
+                    }
+                },
+                m = odom_stream.next() => if let Some(Ok((o, _))) = m {
+                    seen.odom.push((now(), wl_node::convert::secs(&o.header), o.twist.twist.linear.x));
+                },
+                m = diag_stream.next() => if let Some(Ok((d, _))) = m {
+                    let t = now();
+                    seen.diag.extend(d.status.into_iter().map(|s| (t, s)));
+                },
+                m = log_stream.next() => if let Some(Ok((l, _))) = m {
+                    seen.logs.push((now(), l.level, l.name, l.msg));
+                },
+                _ = tick.tick() => {
+                    k += 1;
+                    let v = setpoints[k % setpoints.len()];
+                    wl_node::publish(&self.vel, twist(v), &topics::CMD_VEL).await;
+                }
+            }
+            assert!(
+                began.elapsed() < limit,
+                "not done within {limit:?}; last odom {:?}, last command {:?}",
+                seen.odom.last(),
+                seen.cmds.last()
+            );
+        }
+    }
+
+    async fn shutdown(self) {
+        drop((self.vel, self.cmds, self.odom, self.diag, self.rosout));
+        self.ros.shutdown().await;
+    }
+}
+
+/// A hung plant (SIGSTOP): no `/joint_states`, no `/clock`. The controller's
+/// wall-clock watchdog keeps commanding every period, first holding the
+/// stroke, then (after `guard.state_timeout_s`) ramping it to the safe stroke
+/// at `guard.safe_stroke_rate_per_s`, the batch guard's ramp; ERROR
+/// `state_lost` on `/diagnostics` and `/rosout`. The hung plant is then
+/// killed and started again by hand: the controller resumes bumpless from
+/// the stroke in force. (Not SIGCONT: RustDDS 0.15's event loops end on the
+/// EINTR that a stopped and continued process gets from poll, so a
+/// continued plant would be deaf and dumb on DDS.)
+#[test]
+fn nodes_a_hung_plant_makes_the_controller_ramp_to_the_safe_stroke_and_resume_bumpless() {
+    use nix::sys::signal::{kill, Signal};
+    use wl_msgs::diagnostic_msgs::DiagnosticStatus;
+    const TARGET: f64 = 2.5;
+    let c = config();
+    let g = c.cruise.params.guard.clone();
+    let period = c.cruise.period_s;
+    let domain = fresh_domain();
+    let mut set = NodeSet::start(domain);
+    runtime().block_on(async {
+        let mut w = Watcher::holding(domain, TARGET).await;
+        kill(set.pid(nodes::PLANT_SIM), Signal::SIGSTOP).expect("SIGSTOP");
+        let t_stop = w.now();
+        // 2.5 s hung: 0.5 s held, then 2 s of the ramp.
+        w.drive(&[TARGET], Duration::from_secs(60), |_, now| now > t_stop + 2.5)
+            .await;
+        set.restart(nodes::PLANT_SIM, domain);
+        let t_back = w.now();
+        // The new plant's clock starts again at 0; until it has run 3 s.
+        w.drive(&[TARGET], Duration::from_secs(90), |s, _| {
+            s.odom.last().is_some_and(|o| o.0 > t_back && o.1 > 3.0)
+        })
+        .await;
+        let s = std::mem::take(&mut w.seen);
+        w.shutdown().await;
+
+        // The commands the watchdog sent: stamps after the plant's last
+        // state, running on until the new plant's states (from 0) come.
+        let t_last = s
+            .odom
+            .iter()
+            .filter(|o| o.0 < t_back)
+            .map(|o| o.1)
+            .fold(0.0, f64::max);
+        let cmds = &s.cmds;
+        let first_blind = cmds
+            .iter()
+            .position(|c| c.1 > t_last + 1e-6)
+            .expect("commands while the plant hung");
+        let n_blind = 1 + cmds[first_blind..]
+            .windows(2)
+            .take_while(|p| p[1].1 > p[0].1)
+            .count();
+        let blind = &cmds[first_blind..first_blind + n_blind];
+        let fresh = cmds[..first_blind].last().expect("a command before the hang");
+        let (t_fresh, s_fresh) = (fresh.1, fresh.2);
+        let end = blind.last().expect("blind");
+        let span = end.1 - blind[0].1;
+        eprintln!(
+            "hung plant: {n_blind} watchdog commands over {span:.2} s of stamps ({:.0} Hz), stroke {s_fresh:.3} -> {:.3}",
+            n_blind as f64 / span.max(1e-3),
+            end.2
+        );
+        // They keep coming at the control period (half of the periods at
+        // least, on a loaded host) over the whole hang.
+        assert!(span > 2.0, "watchdog commands over {span:.2} s only");
+        assert!(
+            n_blind as f64 >= 0.5 * span / period,
+            "{n_blind} commands in {span:.2} s"
+        );
+        for b in blind.iter().filter(|b| b.1 - t_fresh <= g.state_timeout_s - period) {
+            assert_eq!(
+                b.2, s_fresh,
+                "not held: {b:?} after {fresh:?} (plant's last state {t_last})"
+            );
+        }
+        // The ramp: never faster than the configured rate, and (but for the
+        // first lost period) exactly it until the safe stroke.
+        for p in blind.windows(2) {
+            let (ds, dt) = (p[1].2 - p[0].2, p[1].1 - p[0].1);
+            assert!(
+                ds <= 1e-12 && -ds <= g.safe_stroke_rate_per_s * dt + 1e-9,
+                "stroke step {ds} in {dt} s"
+            );
+        }
+        let ramp = end.1 - (t_fresh + g.state_timeout_s);
+        let expect = (s_fresh - g.safe_stroke_rate_per_s * ramp).max(g.safe_stroke);
+        assert!(
+            (end.2 - expect).abs() < g.safe_stroke_rate_per_s * 2.0 * period + 1e-6,
+            "stroke {} after {ramp:.2} s of the ramp, expected {expect}",
+            end.2
+        );
+        assert!(
+            end.2 < s_fresh - 0.2 || end.2 == g.safe_stroke,
+            "the ramp did not get far: {} from {s_fresh}",
+            end.2
+        );
+        // The engine command stands while the plant is gone.
+        assert!(blind.iter().all(|b| b.3 == fresh.3));
+        // Reported: ERROR state_lost on /diagnostics and /rosout.
+        assert!(
+            s.status(nodes::CRUISE_CONTROLLER, DiagnosticStatus::ERROR, "state_lost", t_stop, t_back + 1.5),
+            "no ERROR state_lost: {:?}",
+            s.diag.iter().filter(|d| d.1.name.contains(nodes::CRUISE_CONTROLLER)).collect::<Vec<_>>()
+        );
+        assert!(
+            s.logs.iter().any(|l| l.1 >= 40 && l.2 == nodes::CRUISE_CONTROLLER && l.3.contains("state_lost")),
+            "no ERROR on /rosout: {:?}",
+            s.logs
+        );
+        // Resumed without a jump: the controller restarts from the stroke
+        // in force (its last command; bumpless, so its first stroke is
+        // that one within the safe-stroke rate's 0.0025 a period), then
+        // controls the new plant from standstill: the droop guard backs the
+        // stroke off at 0.02 a period while the new engine comes up from
+        // idle, and single periods step by up to 0.06 and back (seen before
+        // old-timeline states were dropped on the new plant's first state;
+        // not seen since). A jump to the restarted controller's own stroke,
+        // or from the old plant's 0.7 to zero, would be far more than the
+        // 0.1 asserted over the first second.
+        let after = &cmds[first_blind + n_blind..];
+        let first = after.first().expect("no command after the plant came back");
+        let bridge = g.safe_stroke_rate_per_s * period;
+        let d0 = (first.2 - end.2).abs();
+        assert!(d0 <= bridge + 1e-9, "the first stroke after the hang jumps by {d0}");
+        let mut max_ds = 0.0f64;
+        let mut prev = end;
+        for a in after.iter().take_while(|a| a.1 < first.1 + 1.0) {
+            max_ds = max_ds.max((a.2 - prev.2).abs());
+            prev = a;
+        }
+        eprintln!("after the hang: first stroke {:.4} (from {:.4}), largest step in 1 s {max_ds:.4}", first.2, end.2);
+        assert!(max_ds < 0.1, "stroke step {max_ds} after the hang");
+    });
+    drop(set);
+}
+
+/// After the controller was killed (at wall time `t_kill`) and a new one
+/// started (`t_new`): the plant reported the gap in its commands (ERROR
+/// while none came, WARN with its length when they came again), and the
+/// new controller started bumpless from the measured state: its first
+/// stroke is the one in force (the last of the old controller, which the
+/// plant kept) within 0.02, as in the batch restart test
+/// (`safety_a_restarted_controller_starts_bumpless_from_the_measured_state`),
+/// and so is every step in its first second; its engine command (the
+/// optimiser's, which ran on) moves less than the governor's droop.
+fn check_bumpless_restart(s: &Seen, t_kill: f64, t_new: f64) {
+    use wl_msgs::diagnostic_msgs::DiagnosticStatus;
+    let old = s
+        .cmds
+        .iter()
+        .rfind(|c| c.0 < t_kill)
+        .expect("commands before the kill");
+    let new: Vec<_> = s.cmds.iter().filter(|c| c.0 > t_new).collect();
+    let first = new.first().expect("commands from the new controller");
+    let (ds, dn) = ((first.2 - old.2).abs(), (first.3 - old.3).abs());
+    let c = config();
+    let e = &c.plant.plant.engine;
+    let droop = e.droop * e.speed_max_rad_s;
+    let mut max_ds = ds;
+    let mut prev = **first;
+    for n in new.iter().take_while(|n| n.1 < first.1 + 1.0) {
+        max_ds = max_ds.max((n.2 - prev.2).abs());
+        prev = **n;
+    }
+    eprintln!(
+        "restart: stroke in force {:.4}, first new {:.4} (step {ds:.4}; largest in 1 s {max_ds:.4}); engine command step {dn:.3} rad/s (droop {droop:.1})",
+        old.2, first.2
+    );
+    assert!(ds < 0.02, "the new controller's first stroke jumps by {ds}");
+    assert!(
+        max_ds < 0.02,
+        "stroke step {max_ds} in the new controller's first second"
+    );
+    assert!(dn < droop, "engine command jumps by {dn} rad/s");
+    assert!(
+        s.status(
+            nodes::PLANT_SIM,
+            DiagnosticStatus::ERROR,
+            "commands stopped",
+            t_kill,
+            t_new + 5.0
+        ),
+        "plant_sim did not report the missing commands: {:?}",
+        s.diag
+            .iter()
+            .filter(|d| d.1.name.contains(nodes::PLANT_SIM) && d.0 > t_kill)
+            .collect::<Vec<_>>()
+    );
+    assert!(
+        s.status(
+            nodes::PLANT_SIM,
+            DiagnosticStatus::WARN,
+            "commands resumed after",
+            t_new,
+            f64::INFINITY
+        ),
+        "plant_sim did not report the commands' return: {:?}",
+        s.diag
+            .iter()
+            .filter(|d| d.1.name.contains(nodes::PLANT_SIM) && d.0 > t_kill)
+            .collect::<Vec<_>>()
+    );
+}
+
+/// Done once the new controller has commanded for 1.5 s of stamps and the
+/// plant has had a second to report it.
+fn restarted(s: &Seen, t_new: f64, now: f64) -> bool {
+    let mut new = s.cmds.iter().filter(|c| c.0 > t_new);
+    let first = new.next().map(|c| (c.0, c.1));
+    let last = s.cmds.last().map(|c| c.1);
+    matches!((first, last), (Some((a, t0)), Some(t1)) if t1 > t0 + 1.5 && now > a + 1.5)
+}
+
+/// `launch --respawn`: a killed controller is reported and started again
+/// with the same arguments; the plant reports the gap; the new controller
+/// starts bumpless from the measured state.
+#[test]
+fn nodes_launch_respawn_restarts_a_killed_controller_which_starts_bumpless() {
+    use nix::sys::signal::{kill, Signal};
+    const TARGET: f64 = 2.5;
+    let domain = fresh_domain();
+    let mut child = launch(domain, &["--respawn", "--respawn-delay", "0.5"]);
+    let (rx, mut log, pids) = until_up(&mut child);
+    let pid = pids
+        .iter()
+        .find(|(n, _)| n == nodes::CRUISE_CONTROLLER)
+        .map(|(_, p)| *p)
+        .expect("controller's pid");
+    let (s, t_kill, t_new, new_pid) = runtime().block_on(async {
+        let mut w = Watcher::holding(domain, TARGET).await;
+        kill(nix::unistd::Pid::from_raw(pid as i32), Signal::SIGKILL).expect("SIGKILL");
+        let t_kill = w.now();
+        let (mut t_new, mut new_pid) = (f64::INFINITY, None::<u32>);
+        w.drive(&[TARGET], Duration::from_secs(90), |s, now| {
+            for line in rx.try_iter() {
+                if let Some(p) = line
+                    .strip_prefix("launch: started cruise_controller (pid ")
+                    .and_then(|r| r.trim_end_matches(')').parse().ok())
+                {
+                    (t_new, new_pid) = (now, Some(p));
+                }
+                log.push(line);
+            }
+            restarted(s, t_new, now)
+        })
+        .await;
+        let s = std::mem::take(&mut w.seen);
+        w.shutdown().await;
+        (s, t_kill, t_new, new_pid)
+    });
+    kill(
+        nix::unistd::Pid::from_raw(child.id() as i32),
+        Signal::SIGINT,
+    )
+    .expect("SIGINT");
+    let st = wait_for(&mut child, Duration::from_secs(30));
+    let log = log.join("\n");
+    assert!(
+        log.contains(&format!(
+            "launch: cruise_controller (pid {pid}) died: signal 9 (SIGKILL)"
+        )) && log.contains("restarting it in 0.5 s (restart 1 of 5)"),
+        "{log}"
+    );
+    assert!(new_pid.is_some_and(|p| p != pid), "{log}");
+    assert!(st.success(), "the launch ended with {st:?}:\n{log}");
+    check_bumpless_restart(&s, t_kill, t_new);
+}
+
+/// The same by hand: the controller killed and its binary started again
+/// in the same domain.
+#[test]
+fn nodes_a_controller_restarted_by_hand_starts_bumpless() {
+    const TARGET: f64 = 2.5;
+    let domain = fresh_domain();
+    let mut set = NodeSet::start(domain);
+    runtime().block_on(async {
+        let mut w = Watcher::holding(domain, TARGET).await;
+        // Killed, and after a second (so the plant misses it for longer
+        // than its timeout) started again.
+        let t_kill = w.now();
+        set.kill(nodes::CRUISE_CONTROLLER);
+        w.drive(&[TARGET], Duration::from_secs(60), |_, now| {
+            now > t_kill + 1.0
+        })
+        .await;
+        set.restart(nodes::CRUISE_CONTROLLER, domain);
+        let t_new = w.now();
+        w.drive(&[TARGET], Duration::from_secs(90), |s, now| {
+            restarted(s, t_new, now)
+        })
+        .await;
+        let s = std::mem::take(&mut w.seen);
+        w.shutdown().await;
+        check_bumpless_restart(&s, t_kill, t_new);
+    });
+    drop(set);
+}
+
+/// `guard.*` set at run time through the parameter service holds at once
+/// in both controller nodes: the controller's own, and the optimiser's,
+/// which follows the controller's `/parameter_events`. A lower
+/// `setpoint_max_kmh` refuses a setpoint above it (rate-limited WARN on
+/// `/rosout` from both nodes, naming the new limit), and the standing
+/// setpoint is brought inside it (the machine slows to the new maximum,
+/// with a `deadman_timeout_s` set at run time long enough for it).
+#[test]
+fn nodes_a_run_time_guard_set_holds_at_once_in_both_controllers() {
+    use wl_node::params::ParamClient;
+    use wl_params::ParamValue;
+    const SLOW: f64 = 1.0; // m/s, 3.6 km/h
+    let domain = fresh_domain();
+    let set = NodeSet::start(domain);
+    runtime().block_on(async {
+        let mut pros = wl_node::Ros::on_domain("guard_setter", domain).expect("node");
+        let client = ParamClient::new(
+            &mut pros,
+            "/cruise_controller",
+            ros2_client::ServiceMapping::Cyclone,
+        )
+        .expect("client");
+        pros.spin().expect("spin");
+        client
+            .wait(Duration::from_secs(60))
+            .await
+            .expect("service up");
+        let mut w = Watcher::holding(domain, SLOW).await;
+        let max = |kmh: f64| [("guard.setpoint_max_kmh", ParamValue::Double(kmh))];
+        let r = client.set_atomically(&max(5.0)).await.expect("set");
+        assert!(r.successful, "{}", r.reason);
+        // 2.5 m/s (9 km/h, within the file's 25 km/h) between valid ones.
+        let t_set = w.now();
+        w.drive(&[SLOW, 2.5], Duration::from_secs(60), |_, now| {
+            now > t_set + 3.0
+        })
+        .await;
+        // Lower still, with a long deadman: the standing 1 m/s, now above
+        // the limit (and so refused when sent again), is brought inside it.
+        let lower = [
+            ("guard.setpoint_max_kmh", ParamValue::Double(2.0)),
+            ("guard.deadman_timeout_s", ParamValue::Double(60.0)),
+        ];
+        let r = client.set_atomically(&lower).await.expect("set");
+        assert!(r.successful, "{}", r.reason);
+        let new_max = 2.0 / 3.6;
+        w.drive(&[SLOW], Duration::from_secs(60), |s, _| s.holds(new_max))
+            .await;
+        let s = std::mem::take(&mut w.seen);
+        w.shutdown().await;
+        drop(client);
+        pros.shutdown().await;
+
+        for node in [nodes::CRUISE_CONTROLLER, nodes::POWER_OPTIMIZER] {
+            let refused: Vec<_> = s
+                .logs
+                .iter()
+                .filter(|l| {
+                    l.0 > t_set
+                        && l.1 == 30
+                        && l.2 == node
+                        && l.3.contains("setpoint 2.5 m/s outside the limits [0, 1.38")
+                })
+                .collect();
+            assert!(
+                !refused.is_empty(),
+                "{node}: no WARN refusing 2.5 m/s under the new limit: {:?}",
+                s.logs
+            );
+            assert!(
+                refused.len() <= 8,
+                "{node}: {} warnings in 3 s",
+                refused.len()
+            );
+        }
+        // Until the set the machine held SLOW, after it the new maximum;
+        // the refused 2.5 m/s never moved it.
+        let fastest = s
+            .odom
+            .iter()
+            .filter(|o| o.0 > t_set)
+            .map(|o| o.2)
+            .fold(0.0, f64::max);
+        assert!(
+            fastest < 1.05 * SLOW,
+            "{fastest} m/s among refused setpoints"
+        );
+    });
+    drop(set);
 }

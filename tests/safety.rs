@@ -278,6 +278,82 @@ fn safety_lost_state_holds_a_safe_stroke_and_resumes_without_a_jump() {
     );
 }
 
+/// A node that gets no state for a period ticks without one
+/// (`CruiseHalf::step_without_state`, the cruise_controller's watchdog):
+/// exactly what the batch simulator's `state_loss` does with the last
+/// state replayed stale, so both hold, then ramp to the safe stroke.
+#[test]
+fn safety_a_period_without_state_is_the_batch_state_loss() {
+    let c = config();
+    let g = &c.cruise.params.guard;
+    let p = c.cruise.period_s;
+    let new = || {
+        wl_sim::CruiseHalf::new(
+            Mode::FeedbackFf,
+            &c.plant.plant,
+            &c.optimizer.params,
+            &c.cruise.params,
+            p,
+        )
+    };
+    assert!(new().step_without_state(0.0).is_none(), "nothing to hold");
+    let mut u = wl_sim::StackInput {
+        t_s: 0.0,
+        setpoint_mps: 2.5,
+        motor_speed_rad_s: [2.5 / c.cruise.params.wheel_radius_m; 4],
+        engine_speed_rad_s: 120.0,
+        dp_pa: 80e5,
+        pitch_rad: 0.0,
+        distance_m: f64::NAN,
+        stroke: 0.45,
+        imu_age_s: 0.0,
+        state_fresh: true,
+    };
+    let opt = wl_control::OptimizerOutput {
+        stroke: 0.4,
+        engine_speed_rad_s: 125.0,
+        ..Default::default()
+    };
+    let (mut node, mut batch) = (new(), new());
+    for k in 0..100 {
+        u.t_s = k as f64 * p;
+        assert_eq!(node.step(&u, &opt), batch.step(&u, &opt));
+    }
+    let (t0, s0) = (u.t_s, node.step_without_state(u.t_s + p).map(|c| c.stroke));
+    let s0 = s0.expect("a command");
+    let mut stale = u;
+    let _ = batch.step(
+        &{
+            stale.t_s = t0 + p;
+            stale.state_fresh = false;
+            stale
+        },
+        &opt,
+    );
+    let mut last = s0;
+    for k in 2..300 {
+        let t = t0 + k as f64 * p;
+        let a = node.step_without_state(t).expect("a command");
+        stale.t_s = t;
+        assert_eq!(a, batch.step(&stale, &opt), "at {t}");
+        assert_eq!(node.faults(), batch.faults());
+        let lost = t - t0 > g.state_timeout_s;
+        assert_eq!(node.faults().has(Fault::StateLost), lost, "at {t}");
+        if lost {
+            let step = g.safe_stroke_rate_per_s * p;
+            let want = (last - step).max(g.safe_stroke);
+            assert!(
+                (a.stroke - want).abs() < 1e-12,
+                "{} vs {want} at {t}",
+                a.stroke
+            );
+        } else {
+            assert_eq!(a.stroke, s0, "held at {t}");
+        }
+        last = a.stroke;
+    }
+}
+
 /// Restarts the whole control stack (both nodes) at `at_s`.
 struct Restarting {
     c: MachineConfig,

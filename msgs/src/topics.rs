@@ -325,9 +325,9 @@ pub const PARAMETER_EVENTS: Topic = Topic {
     type_name: "ParameterEvent",
     qos: Qos::state(1000),
     publisher: "every node",
-    subscribers: &[],
+    subscribers: &[POWER_OPTIMIZER],
     rate: "at start and on each accepted set",
-    what: "new (at start) and changed parameters of a node",
+    what: "new (at start) and changed parameters of a node (power_optimizer follows cruise_controller's guard.*)",
 };
 
 /// The whole table, in README order.

@@ -5,6 +5,14 @@
 //! its nodes with it (each asks the kernel for SIGTERM on its parent's
 //! death), so none is left orphaned on the graph.
 //!
+//! With `--respawn` (ros2 launch's `respawn=True`) a node that dies is
+//! reported and started again with the same arguments after
+//! `--respawn-delay` seconds, at most `--respawn-max` times per node; one
+//! more death stops the set as without it. The restarted controllers start
+//! bumpless from the measured state (docs/safety.md). With `--scenario`
+//! plant_sim is not restarted: it holds the scenario's world, and a new
+//! one would start it over.
+//!
 //! With `--scenario` the launcher also joins the DDS graph: it drives
 //! `/cmd_vel` with the scenario's setpoint (one period ahead of the plant's
 //! clock, so each tick sees the setpoint the batch simulator would), records
@@ -73,6 +81,31 @@ pub struct Args {
     /// tail latency is then its own, not the scheduler's (README "Benchmark").
     #[arg(long, value_parser = clap::value_parser!(u8).range(1..=99))]
     pub realtime: Option<u8>,
+    /// Restart a node that dies, with the same arguments (ros2 launch's
+    /// `respawn=True`); without it one node dying stops them all.
+    #[arg(long)]
+    pub respawn: bool,
+    /// Seconds between a node's death and its restart (`respawn_delay`).
+    #[arg(long, default_value_t = 1.0, requires = "respawn", value_parser = parse_delay)]
+    pub respawn_delay: f64,
+    /// Restarts allowed per node; its next death stops the node set.
+    #[arg(long, default_value_t = 5, requires = "respawn")]
+    pub respawn_max: u32,
+}
+
+/// A delay in seconds: finite and not negative.
+fn parse_delay(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("{s:?} is not a delay in seconds (a number >= 0)")),
+    }
+}
+
+/// When and how often a dead node is restarted (`--respawn`).
+#[derive(Debug, Clone, Copy)]
+struct Respawn {
+    delay: Duration,
+    max: u32,
 }
 
 /// Set in the environment of a launch re-run inside the namespace.
@@ -150,11 +183,19 @@ pub fn describe(status: ExitStatus) -> String {
     }
 }
 
-/// A running node and the last lines it wrote.
+/// A running node, the last lines it wrote, and how to start it again.
 struct Proc {
     name: &'static str,
     child: Child,
     tail: Arc<Mutex<VecDeque<String>>>,
+    bin_dir: PathBuf,
+    args: Vec<String>,
+    realtime: Option<u8>,
+    /// Restarted when it dies (`--respawn`, and not exempt).
+    respawn: Option<Respawn>,
+    restarts: u32,
+    /// Dead, to be started again at this instant.
+    restart_at: Option<Instant>,
 }
 
 /// Prints each line of `r` as `[name] line` and keeps the last few.
@@ -217,31 +258,84 @@ fn spawn(
         relay(name, e, tail.clone());
     }
     eprintln!("launch: started {name} (pid {})", child.id());
-    Ok(Proc { name, child, tail })
+    Ok(Proc {
+        name,
+        child,
+        tail,
+        bin_dir: bin_dir.to_path_buf(),
+        args: args.to_vec(),
+        realtime,
+        respawn: None,
+        restarts: 0,
+        restart_at: None,
+    })
 }
 
-/// The first node that has exited, with why.
+impl Proc {
+    /// Starts the node again with the same arguments.
+    fn restart(&mut self) -> Result<()> {
+        let new = spawn(self.name, &self.bin_dir, &self.args, self.realtime)?;
+        self.child = new.child;
+        self.tail = new.tail;
+        self.restarts += 1;
+        self.restart_at = None;
+        Ok(())
+    }
+}
+
+/// Why `p` has exited, if it has: its status and last lines.
+fn death(p: &mut Proc) -> Option<String> {
+    let st = p.child.try_wait().ok()??;
+    // Let the relay threads print its last lines first.
+    std::thread::sleep(Duration::from_millis(100));
+    let last = p
+        .tail
+        .lock()
+        .map(|t| t.iter().cloned().collect::<Vec<_>>().join(" | "))
+        .unwrap_or_default();
+    Some(format!(
+        "{} (pid {}) died: {}{}",
+        p.name,
+        p.child.id(),
+        describe(st),
+        if last.is_empty() {
+            String::new()
+        } else {
+            format!("; its last lines: {last}")
+        }
+    ))
+}
+
+/// Looks after the nodes: one that has died is restarted when its policy
+/// allows (reported on stderr), else the reason to stop them all.
 fn find_dead(procs: &mut [Proc]) -> Option<String> {
     for p in procs.iter_mut() {
-        if let Ok(Some(st)) = p.child.try_wait() {
-            // Let the relay threads print its last lines first.
-            std::thread::sleep(Duration::from_millis(100));
-            let last = p
-                .tail
-                .lock()
-                .map(|t| t.iter().cloned().collect::<Vec<_>>().join(" | "))
-                .unwrap_or_default();
-            return Some(format!(
-                "{} (pid {}) died: {}{}",
-                p.name,
-                p.child.id(),
-                describe(st),
-                if last.is_empty() {
-                    String::new()
-                } else {
-                    format!("; its last lines: {last}")
+        if let Some(at) = p.restart_at {
+            if Instant::now() >= at {
+                if let Err(e) = p.restart() {
+                    return Some(format!("cannot restart {}: {e:#}", p.name));
                 }
-            ));
+            }
+            continue;
+        }
+        let Some(why) = death(p) else { continue };
+        match p.respawn {
+            Some(r) if p.restarts < r.max => {
+                eprintln!(
+                    "launch: {why}; restarting it in {:.1} s (restart {} of {})",
+                    r.delay.as_secs_f64(),
+                    p.restarts + 1,
+                    r.max
+                );
+                p.restart_at = Some(Instant::now() + r.delay);
+            }
+            Some(r) => {
+                return Some(format!(
+                    "{why}; restarted {} times already (--respawn-max {})",
+                    p.restarts, r.max
+                ))
+            }
+            None => return Some(why),
         }
     }
     None
@@ -337,6 +431,10 @@ async fn launch(a: &Args) -> Result<()> {
         Some(_) => Some(RecorderNode::new(replay.is_some())?),
         None => None,
     };
+    let respawn = a.respawn.then(|| Respawn {
+        delay: Duration::from_secs_f64(a.respawn_delay),
+        max: a.respawn_max,
+    });
     let mut procs = Vec::new();
     for name in nodes::ALL {
         let mut args = app.clone();
@@ -345,7 +443,13 @@ async fn launch(a: &Args) -> Result<()> {
         }
         args.extend(ros_args.iter().cloned());
         match spawn(name, &bin_dir, &args, a.realtime) {
-            Ok(p) => procs.push(p),
+            Ok(mut p) => {
+                // The scenario's world lives in plant_sim: a new one would start it over.
+                if !(name == nodes::PLANT_SIM && setup.is_some()) {
+                    p.respawn = respawn;
+                }
+                procs.push(p)
+            }
             Err(e) => {
                 stop_all(&mut procs);
                 return Err(e);

@@ -255,6 +255,17 @@ impl SetpointGuard {
         }
     }
 
+    /// New limits from now on (a run-time parameter set): later setpoints
+    /// are checked against them, and the standing one is brought inside
+    /// them (a lowered top speed holds at once; the reference shaper makes
+    /// the change smooth). The deadman keeps its timer and reads its
+    /// timeout at the next tick.
+    pub fn retune(&mut self, p: &GuardParams) {
+        if self.last_valid_s.is_some() && check_setpoint(p, self.valid_mps).is_err() {
+            self.valid_mps = self.valid_mps.clamp(p.setpoint_min_mps, p.setpoint_max_mps);
+        }
+    }
+
     /// Faults at the last tick; clears the "rejected since" mark.
     pub fn take_faults(&mut self) -> Faults {
         let mut f = Faults::default();
@@ -370,10 +381,13 @@ impl CruiseGuard {
         let mut faults = Faults::default();
 
         // Plant state: fresh, or lost after the timeout (a gap between two
-        // fresh states longer than the timeout counts as a loss too).
+        // fresh states longer than the timeout counts as a loss too, and so
+        // does a jump back by more: a restarted plant's new timeline).
         let mut restart = false;
         if u.state_fresh {
-            let gap = self.last_fresh_s.map_or(f64::INFINITY, |t| u.now_s - t);
+            let gap = self
+                .last_fresh_s
+                .map_or(f64::INFINITY, |t| (u.now_s - t).abs());
             restart = self.lost || gap > p.state_timeout_s;
             self.lost = false;
             self.last_fresh_s = Some(u.now_s);
@@ -537,6 +551,20 @@ mod tests {
     }
 
     #[test]
+    fn new_limits_hold_at_once_for_new_and_standing_setpoints() {
+        let mut p = params();
+        let mut g = SetpointGuard::default();
+        g.receive(&p, 5.0, 0.0).expect("valid");
+        p.setpoint_max_mps = 3.0;
+        g.retune(&p);
+        assert_eq!(g.tick(&p, 0.1), 3.0, "standing setpoint brought inside");
+        assert!(g.receive(&p, 4.0, 0.2).is_err(), "above the new max");
+        assert_eq!(g.tick(&p, 0.3), 3.0);
+        p.deadman_timeout_s = 0.1;
+        assert_eq!(g.tick(&p, 0.35), 0.0, "the new timeout, at once");
+    }
+
+    #[test]
     fn overspeed_scale_falls_from_one_to_zero() {
         let p = params();
         assert_eq!(overspeed_decel_scale(&p, 200.0), 1.0);
@@ -606,6 +634,11 @@ mod tests {
         }
         assert!(lost_seen);
         assert!((stroke - (0.6 - 0.25 * 1.9)).abs() < 0.02, "{stroke}");
+        // A restarted plant's states start again near 0: a new timeline,
+        // the controller restarts from the stroke in force.
+        assert!(!g.tick(&p, &healthy(3.01), stroke).restart);
+        assert!(g.tick(&p, &healthy(0.01), stroke).restart, "new timeline");
+        assert!(!g.tick(&p, &healthy(0.02), stroke).restart);
     }
 
     #[test]

@@ -55,9 +55,11 @@ impl StackInput {
 
 /// When the state comes back after more than the timeout (or at the first
 /// tick), both halves restart from the measured state; they apply the same
-/// rule to the same stamps, so they restart on the same tick.
+/// rule to the same stamps, so they restart on the same tick. A state from
+/// further back than the timeout is a new timeline (a restarted plant) and
+/// counts as a gap too.
 fn state_gap(last_fresh_s: Option<f64>, u: &StackInput, timeout_s: f64) -> bool {
-    last_fresh_s.is_none_or(|t| u.t_s - t > timeout_s)
+    last_fresh_s.is_none_or(|t| (u.t_s - t).abs() > timeout_s)
 }
 
 /// The optimiser half: shaped reference in, open-loop stroke and engine speed out.
@@ -101,6 +103,12 @@ impl OptimizerHalf {
     /// controller's and both halves must shape the same reference).
     pub fn set_params(&mut self, opt: &OptimizerParams) {
         self.opt = opt.clone();
+    }
+
+    /// The cruise controller's new guard settings (its state timeout and
+    /// engine rate), from the next tick on; nothing else of it changes.
+    pub fn set_guard(&mut self, guard: &wl_control::GuardParams) {
+        self.cruise.guard = guard.clone();
     }
 
     /// One tick. A stale state holds the last output; a state back after a
@@ -173,6 +181,8 @@ pub struct CruiseHalf {
     last: Option<Command>,
     faults: Faults,
     resuming: bool,
+    /// The last tick's inputs, replayed (stale) by [`CruiseHalf::step_without_state`].
+    last_input: Option<(StackInput, OptimizerOutput)>,
 }
 
 impl CruiseHalf {
@@ -203,7 +213,22 @@ impl CruiseHalf {
             last: None,
             faults: Faults::default(),
             resuming: false,
+            last_input: None,
         }
+    }
+
+    /// A control period at `t_s` in which no plant state arrived (the
+    /// node's watchdog; the plant's clock may have stopped with it): the
+    /// last tick's inputs are taken again as stale, exactly as the batch
+    /// simulator's `state_loss` fault replays the last state, so the guard
+    /// holds the stroke, then ramps it to the safe stroke once the state is
+    /// `state_timeout_s` old. `None` before the first tick: no command of
+    /// this controller is in force, so there is nothing to hold.
+    pub fn step_without_state(&mut self, t_s: f64) -> Option<Command> {
+        let (mut u, opt) = self.last_input?;
+        u.t_s = t_s;
+        u.state_fresh = false;
+        Some(self.step(&u, &opt))
     }
 
     /// Faults the guard saw at the last tick.
@@ -244,6 +269,7 @@ impl CruiseHalf {
     /// restarts the controller bumpless from the stroke in force; a stale
     /// IMU fades the feed-forward; engine droop caps the stroke.
     pub fn step(&mut self, u: &StackInput, opt: &OptimizerOutput) -> Command {
+        self.last_input = Some((*u, *opt));
         let g = &self.cruise.guard;
         let in_force = self.last.map_or(u.stroke, |c| c.stroke);
         let d = self.guard.tick(

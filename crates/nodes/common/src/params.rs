@@ -683,6 +683,67 @@ impl ParamServer {
     pub fn close(self) {}
 }
 
+/// The cruise controller's `guard.*`, followed from its
+/// `/parameter_events` by the power optimiser, which validates the
+/// setpoints as the controller does: a run-time set of the controller's
+/// limits holds for both halves at once. The values are checked as the
+/// controller checked them (a [`ParamStore`] of its parameters from the
+/// same files); one the files alone make invalid is refused and reported.
+pub struct GuardFollower {
+    node: String,
+    store: ParamStore,
+}
+
+impl GuardFollower {
+    /// Follows the controller in the node's own namespace.
+    pub fn new(setup: &crate::Setup) -> Result<Self> {
+        const CONTROLLER: usize = 2;
+        let name = wl_params::NODE_NAMES[CONTROLLER];
+        let node = crate::RosArgs::expand(name, &setup.namespace);
+        let mut fq = wl_params::NODE_NAMES.map(|n| format!("/{n}"));
+        fq[CONTROLLER] = node.clone();
+        let none = BTreeMap::new();
+        let l = MachineConfig::from_files(&setup.files, &fq, [&none; 4])?;
+        let params = l
+            .nodes
+            .get(CONTROLLER)
+            .ok_or_else(|| anyhow!("no parameters for {name}"))?;
+        let store = ParamStore::new(CONTROLLER, params, &l.config, &setup.files);
+        Ok(Self { node, store })
+    }
+
+    /// The followed node's fully qualified name.
+    pub fn node(&self) -> &str {
+        &self.node
+    }
+
+    /// The controller's guard after `e`, when `e` is its event and declares
+    /// or changes a `guard.*` key; `Err` with the reason when refused.
+    pub fn apply(
+        &mut self,
+        e: &rcl::ParameterEvent,
+    ) -> Option<Result<wl_control::GuardParams, String>> {
+        if e.node != self.node {
+            return None;
+        }
+        let guard: Vec<rcl::Parameter> = e
+            .new_parameters
+            .iter()
+            .chain(&e.changed_parameters)
+            .filter(|p| p.name.starts_with("guard."))
+            .cloned()
+            .collect();
+        if guard.is_empty() {
+            return None;
+        }
+        let o = self.store.set_atomically(&guard);
+        Some(match o.results.iter().find(|r| !r.successful) {
+            Some(r) => Err(r.reason.clone()),
+            None => Ok(self.store.config.cruise.params.guard.clone()),
+        })
+    }
+}
+
 /// The README's table of every node's parameters (from the parameter
 /// files and the loader's checks, the one source): type, range or choices,
 /// whether it can be set while running, and the file's comment. The

@@ -11,12 +11,19 @@
 //! have arrived it runs as `feedback_ff`. The other modes leave both alone:
 //! handling 100 Hz `/odom` besides the commands adds jitter to the command
 //! stream for nothing.
+//!
+//! On the wall clock (not in lockstep) a watchdog stands in for a lost
+//! plant: when no command has gone out for a few periods it ticks every
+//! period without a state ([`wl_sim::CruiseHalf::step_without_state`]),
+//! which holds the stroke, then ramps it to the guard's safe stroke, and
+//! reports `state_lost` (docs/safety.md). It keeps the monotonic wall
+//! clock even under `use_sim_time`: the plant's `/clock` stops with it.
 
 use anyhow::Result;
 use futures::StreamExt;
 use std::collections::VecDeque;
 use std::time::Duration;
-use wl_control::{Faults, SetpointGuard};
+use wl_control::{Fault, Faults, SetpointGuard};
 use wl_msgs::diagnostic_msgs::{DiagnosticArray, KeyValue};
 use wl_msgs::geometry_msgs::Twist;
 use wl_msgs::nav_msgs::{Odometry, Path};
@@ -34,6 +41,12 @@ use wl_sim::{CruiseHalf, Mode};
 /// How many recent `/joint_states` samples are kept to find the one a
 /// command answers.
 const KEEP: usize = 16;
+
+/// Control periods without a tick before the watchdog ticks in the
+/// state's place: well inside `guard.state_timeout_s` (until then its
+/// commands repeat the one in force), and long enough that a state a few
+/// periods late on a loaded host is answered as usual.
+const WATCHDOG_PERIODS: f64 = 5.0;
 
 /// Runs the node until SIGINT/SIGTERM.
 pub async fn run(args: NodeArgs) -> Result<()> {
@@ -98,12 +111,20 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let mut last: Option<(f64, wl_sim::Command)> = None;
     // The guards (docs/safety.md) keep time by the plant's state stamps,
     // as the batch simulator does.
-    let g = c.cruise.params.guard.clone();
+    let mut g = c.cruise.params.guard.clone();
     let mut setpoint = SetpointGuard::default();
     let mut paired = setup.paired_operator();
     let (mut now, mut imu_at) = (0.0f64, None::<f64>);
     let mut seen = Faults::default();
     let mut js_stamps = StampCheck::new(1.0, 10.0, 50);
+    // The wall-clock watchdog (not in lockstep, where the plant waits for
+    // this node): no tick for `grace` and the controller runs periods
+    // without a state (docs/safety.md, "plant state lost").
+    let grace = Duration::from_secs_f64(WATCHDOG_PERIODS * c.cruise.period_s);
+    let mut watchdog = tokio::time::interval(Duration::from_secs_f64(c.cruise.period_s));
+    watchdog.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+    let mut last_tick: Option<(std::time::Instant, f64)> = None;
+    let (mut blind, mut blind_ticks, mut report) = (false, 0u64, false);
     let (mut warn_setpoint, mut warn_input) = (
         Throttle::new(Duration::from_secs(1)),
         Throttle::new(Duration::from_secs(1)),
@@ -166,7 +187,16 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             m = js_stream.next() => match m {
                 Some(Ok((js, _))) => match js_stamps.check(convert::secs(&js.header)) {
                     Ok(()) => {
-                        now = now.max(convert::secs(&js.header));
+                        // A stamp far back is a restarted plant's (the
+                        // check took its new timeline): the clock goes with it.
+                        // The old timeline's states must not stand in for it.
+                        let t = convert::secs(&js.header);
+                        if t < now - 1.0 {
+                            states.clear();
+                            now = t;
+                        } else {
+                            now = now.max(t);
+                        }
                         states.push_back(js);
                         if states.len() > KEEP { states.pop_front(); }
                     }
@@ -190,41 +220,82 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             req = params.next() => {
                 let stamp = last.as_ref().map_or(0.0, |l| l.0);
                 if let Some(c) = params.handle(req, convert::stamp(stamp)).await {
+                    // At once and bumplessly, guard.* too (docs/safety.md).
                     half.set_params(&c.cruise.params);
+                    g = c.cruise.params.guard.clone();
+                    setpoint.retune(&g);
                 }
             }
-            _ = diag.tick() => {
-                let extra = if !imu_seen && ticks > 0 {
-                    Some("no /imu yet: feed-forward on level ground")
-                } else if bad > 0 || unmatched > 0 {
-                    Some("some inputs were missing or unmatched")
-                } else {
-                    None
-                };
-                let (level, msg) = fault_report(seen, extra);
-                let faults: Vec<&str> = seen.iter().map(|f| f.name()).collect();
-                seen = Faults::default();
-                let mut values = vec![
-                    KeyValue::new("ticks", ticks),
-                    KeyValue::new("unmatched_commands", unmatched),
-                    KeyValue::new("bad_samples", bad),
-                    KeyValue::new("setpoint_mps", setpoint.tick(&g, now)),
-                    KeyValue::new("setpoints_rejected", setpoint.rejected()),
-                    KeyValue::new("faults", faults.join(",")),
-                    KeyValue::new("grade_rad", grade),
-                    KeyValue::new("distance_m", odometer.distance_m()),
-                    KeyValue::new("map", half.map().is_some()),
-                ];
-                if let Some((_, c)) = &last {
-                    values.extend([
-                        KeyValue::new("stroke", c.stroke),
-                        KeyValue::new("reference_mps", c.terms.reference_mps),
-                        KeyValue::new("gain_region", c.terms.region),
-                    ]);
+            _ = diag.tick() => report = true,
+            _ = watchdog.tick(), if !lockstep => {
+                // No tick for a few periods: a period without a state, on
+                // the plant's time as this node last saw it plus the wall
+                // time since (the plant's /clock may be gone with it).
+                let Some((at, t_tick)) = last_tick else { continue };
+                let waited = at.elapsed();
+                if waited < grace { continue; }
+                let t = t_tick + waited.as_secs_f64();
+                let Some(cmd) = half.step_without_state(t) else { continue };
+                seen = seen.union(half.faults());
+                blind_ticks += 1;
+                if half.faults().has(Fault::StateLost) && !blind {
+                    blind = true;
+                    report = true;
+                    let missing = match states.back() {
+                        Some(j) if convert::secs(&j.header) > t_tick + 1e-9 => topics::OPTIMIZER_COMMAND.name,
+                        _ => topics::JOINT_STATES.name,
+                    };
+                    log::error!(
+                        "state_lost: no {missing} for {:.2} s; stroke ramps from {:.3} to the safe stroke {} at {} /s",
+                        waited.as_secs_f64(), last.as_ref().map_or(cmd.stroke, |l| l.1.stroke),
+                        c.cruise.params.guard.safe_stroke, c.cruise.params.guard.safe_stroke_rate_per_s
+                    );
                 }
-                let d = convert::diagnostics(last.as_ref().map_or(0.0, |l| l.0), nodes::CRUISE_CONTROLLER, level, &msg, values);
-                publish(&diag_pub, d, &topics::DIAGNOSTICS).await;
+                let terms = convert::array("terms", encode_terms(t, &cmd.terms));
+                publish(&terms_pub, terms, &topics::CRUISE_TERMS).await;
+                let out = convert::command(t, cmd.stroke, cmd.engine_speed_rad_s);
+                publish(&cmd_pub, out, &topics::CRUISE_COMMAND).await;
+                last = Some((t, cmd));
             }
+        }
+        if std::mem::take(&mut report) {
+            let extra = if !imu_seen && ticks > 0 {
+                Some("no /imu yet: feed-forward on level ground")
+            } else if bad > 0 || unmatched > 0 {
+                Some("some inputs were missing or unmatched")
+            } else {
+                None
+            };
+            let (level, msg) = fault_report(seen, extra);
+            let faults: Vec<&str> = seen.iter().map(|f| f.name()).collect();
+            seen = Faults::default();
+            let mut values = vec![
+                KeyValue::new("ticks", ticks),
+                KeyValue::new("unmatched_commands", unmatched),
+                KeyValue::new("bad_samples", bad),
+                KeyValue::new("setpoint_mps", setpoint.tick(&g, now)),
+                KeyValue::new("setpoints_rejected", setpoint.rejected()),
+                KeyValue::new("faults", faults.join(",")),
+                KeyValue::new("grade_rad", grade),
+                KeyValue::new("distance_m", odometer.distance_m()),
+                KeyValue::new("map", half.map().is_some()),
+                KeyValue::new("blind_ticks", blind_ticks),
+            ];
+            if let Some((_, c)) = &last {
+                values.extend([
+                    KeyValue::new("stroke", c.stroke),
+                    KeyValue::new("reference_mps", c.terms.reference_mps),
+                    KeyValue::new("gain_region", c.terms.region),
+                ]);
+            }
+            let d = convert::diagnostics(
+                last.as_ref().map_or(0.0, |l| l.0),
+                nodes::CRUISE_CONTROLLER,
+                level,
+                &msg,
+                values,
+            );
+            publish(&diag_pub, d, &topics::DIAGNOSTICS).await;
         }
         // Answer the optimiser's commands in order, each with the state it
         // answers (and, in lockstep, that state's pitch) once they are here.
@@ -249,7 +320,12 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                 _ if lockstep => break,
                 (None, _) => {
                     unmatched += 1;
-                    match states.back() {
+                    // Not across timelines (a restarted plant's, or one
+                    // this node has not taken yet).
+                    match states
+                        .back()
+                        .filter(|j| (convert::secs(&j.header) - stamp).abs() <= 1.0)
+                    {
                         Some(j) => (j, grade),
                         None => {
                             pending.pop_front();
@@ -294,6 +370,16 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             let cmd = half.step(&u, &opt);
             seen = seen.union(half.faults()).union(setpoint.take_faults());
             ticks += 1;
+            if let Some((at, t_tick)) = last_tick.filter(|_| blind) {
+                blind = false;
+                log::warn!(
+                    "state back after {:.2} s without one: resuming bumpless from the stroke in force ({:.3} -> {:.3})",
+                    at.elapsed().as_secs_f64().max(t_state - t_tick),
+                    last.as_ref().map_or(cmd.stroke, |l| l.1.stroke),
+                    cmd.stroke
+                );
+            }
+            last_tick = Some((std::time::Instant::now(), t_state));
             let terms = convert::array("terms", encode_terms(stamp, &cmd.terms));
             publish(&terms_pub, terms, &topics::CRUISE_TERMS).await;
             let out = convert::command(stamp, cmd.stroke, cmd.engine_speed_rad_s);

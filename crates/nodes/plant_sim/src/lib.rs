@@ -16,6 +16,11 @@
 //! With a scenario it ends at the scenario's duration; with
 //! `--wait-for-graph` it holds the world at t = 0 until its peers match.
 //!
+//! On the wall clock, no command for the controller's `guard.state_timeout_s`
+//! (a dead or restarting controller) is reported: ERROR on `/diagnostics`
+//! and `/rosout` while the last command stays in force, WARN with the gap's
+//! length when commands come again (docs/safety.md).
+//!
 //! It publishes the world's time on `/clock` before each state. With the
 //! `lockstep` parameter there is no wall clock: it publishes the state at
 //! t_k, waits for the command answering exactly that state, puts it in force
@@ -213,6 +218,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     // Health once a second of the world's time would stall with it; the
     // diagnostics go by the wall clock.
     let mut diag_tick = tokio::time::interval(Duration::from_secs(1));
+    let mut link = CommandLink::new(setup.config.cruise.params.guard.state_timeout_s);
 
     loop {
         tokio::select! {
@@ -225,6 +231,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                         continue;
                     };
                     let now = Instant::now();
+                    link.arrived(now);
                     match sent.iter().position(|(s, _)| convert::same_stamp(*s, stamp)) {
                         Some(i) => {
                             lat.add(now - sent[i].1);
@@ -267,7 +274,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                 }
             }
             _ = diag_tick.tick() => {
-                let d = diagnostics(&world, &lat, late, unmatched, bad);
+                let d = diagnostics(&world, &lat, late, unmatched, bad, link.report());
                 publish(&diag_pub, d, &topics::DIAGNOSTICS).await;
             }
             _ = tick.tick(), if !lockstep || k == 0 => {
@@ -279,6 +286,11 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                     pubs.publish(&mut world).await;
                     sent.push_back((world.time_s(), Instant::now()));
                     continue;
+                }
+                // Reported at once, not only with the next second's health.
+                if link.check(Instant::now()) {
+                    let d = diagnostics(&world, &lat, late, unmatched, bad, link.report());
+                    publish(&diag_pub, d, &topics::DIAGNOSTICS).await;
                 }
                 let t = (k as f64 * period).min(duration);
                 world.advance_to(t);
@@ -356,15 +368,95 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     Ok(())
 }
 
-fn diagnostics(w: &World, lat: &Latencies, late: u64, unmatched: u64, bad: u64) -> DiagnosticArray {
+/// Whether the controller's commands keep coming (wall clock).
+struct CommandLink {
+    timeout: Duration,
+    last: Option<Instant>,
+    /// Since when none has come (flagged).
+    lost_since: Option<Instant>,
+    /// A gap that ended since the last report: its length.
+    ended_gap_s: Option<f64>,
+}
+
+impl CommandLink {
+    fn new(timeout_s: f64) -> Self {
+        Self {
+            timeout: Duration::from_secs_f64(timeout_s.max(0.0)),
+            last: None,
+            lost_since: None,
+            ended_gap_s: None,
+        }
+    }
+
+    /// A command arrived at `now`.
+    fn arrived(&mut self, now: Instant) {
+        if let Some(since) = self.lost_since.take() {
+            let gap = self.last.map_or(now - since, |l| now - l).as_secs_f64();
+            log::warn!(
+                "commands on {} again after {gap:.2} s without one",
+                topics::CRUISE_COMMAND.name
+            );
+            self.ended_gap_s = Some(gap);
+        }
+        self.last = Some(now);
+    }
+
+    /// Flags the loss once no command came for the timeout (only once one
+    /// has: before the controller is up there is nothing to miss); true
+    /// when it just did.
+    fn check(&mut self, now: Instant) -> bool {
+        if let Some(l) = self.last.filter(|_| self.lost_since.is_none()) {
+            if now - l > self.timeout {
+                self.lost_since = Some(l);
+                log::error!(
+                    "no command on {} for {:.2} s: the last one stays in force",
+                    topics::CRUISE_COMMAND.name,
+                    (now - l).as_secs_f64()
+                );
+                return true;
+            }
+        }
+        false
+    }
+
+    /// The link's part of the diagnostics: level and message, if not fine.
+    fn report(&mut self) -> Option<(u8, String)> {
+        if let (Some(l), Some(_)) = (self.last, self.lost_since) {
+            return Some((
+                DiagnosticStatus::ERROR,
+                format!(
+                    "commands stopped: none for {:.1} s, the last one in force",
+                    l.elapsed().as_secs_f64()
+                ),
+            ));
+        }
+        self.ended_gap_s.take().map(|g| {
+            (
+                DiagnosticStatus::WARN,
+                format!("commands resumed after a {g:.2} s gap"),
+            )
+        })
+    }
+}
+
+fn diagnostics(
+    w: &World,
+    lat: &Latencies,
+    late: u64,
+    unmatched: u64,
+    bad: u64,
+    link: Option<(u8, String)>,
+) -> DiagnosticArray {
     let o = w.output();
     let x = w.state();
     let (level, msg) = if x.engine_stalled {
-        (DiagnosticStatus::ERROR, "engine stalled")
+        (DiagnosticStatus::ERROR, "engine stalled".to_string())
+    } else if let Some(l) = link {
+        l
     } else if o.relief_open {
-        (DiagnosticStatus::WARN, "relief valve open")
+        (DiagnosticStatus::WARN, "relief valve open".into())
     } else {
-        (DiagnosticStatus::OK, "running")
+        (DiagnosticStatus::OK, "running".into())
     };
     convert::diagnostics(
         w.time_s(),

@@ -4,6 +4,10 @@
 //! filters) on the latest `/cmd_vel` setpoint and publishes the open-loop
 //! stroke and engine speed on `/power_optimizer/command`, stamped with the
 //! state it answers.
+//!
+//! It validates `/cmd_vel` with the cruise controller's `guard.*` settings
+//! and follows their run-time changes on `/parameter_events`, so both
+//! halves refuse the same setpoints from the moment of the set.
 
 use anyhow::Result;
 use futures::StreamExt;
@@ -12,10 +16,11 @@ use std::time::Duration;
 use wl_control::{Faults, SetpointGuard};
 use wl_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use wl_msgs::geometry_msgs::Twist;
+use wl_msgs::rcl_interfaces::ParameterEvent;
 use wl_msgs::sensor_msgs::JointState;
 use wl_msgs::topics::{self, nodes};
 use wl_node::guard::{fault_report, StampCheck, Throttle};
-use wl_node::params::ParamServer;
+use wl_node::params::{GuardFollower, ParamServer};
 use wl_node::{convert, publish, LockstepSetpoint, NodeArgs, Ros, Setup};
 use wl_sim::OptimizerHalf;
 
@@ -35,6 +40,8 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let diag_pub = ros.publisher::<DiagnosticArray>(&topics::DIAGNOSTICS)?;
     let js_sub = ros.subscription::<JointState>(&topics::JOINT_STATES)?;
     let vel_sub = ros.subscription::<Twist>(&topics::CMD_VEL)?;
+    let events_sub = ros.subscription::<ParameterEvent>(&topics::PARAMETER_EVENTS)?;
+    let mut follower = GuardFollower::new(&setup)?;
     let mut diag = wl_node::clock::Timer::new(&mut ros, 1.0, setup.node_ros().use_sim_time)?;
     let mut params = ParamServer::new(&mut ros, setup.param_store())?;
     ros.spin()?;
@@ -48,11 +55,12 @@ pub async fn run(args: NodeArgs) -> Result<()> {
 
     let mut js_stream = Box::pin(js_sub.async_stream());
     let mut vel_stream = Box::pin(vel_sub.async_stream());
+    let mut events_stream = Box::pin(events_sub.async_stream());
     let stop = wl_node::shutdown_signal();
     tokio::pin!(stop);
     // The setpoint guard (docs/safety.md), on the plant's state stamps as
     // in the batch simulator; the controller runs the same one.
-    let g = c.cruise.params.guard.clone();
+    let mut g = c.cruise.params.guard.clone();
     let mut setpoint = SetpointGuard::default();
     let mut seen = Faults::default();
     let mut js_stamps = StampCheck::new(1.0, 10.0, 50);
@@ -86,6 +94,22 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                     Err(e) => { bad += 1; warn_input.warn(&format!("{} refused: {e}", topics::JOINT_STATES.name)); }
                 },
                 Some(Err(e)) => { bad += 1; warn_input.warn(&format!("bad {} sample: {e}", topics::JOINT_STATES.name)); }
+                None => break,
+            },
+            m = events_stream.next() => match m {
+                Some(Ok((e, _))) => match follower.apply(&e) {
+                    Some(Ok(new)) => {
+                        if new != g {
+                            log::info!("{}'s guard.* changed: following it", follower.node());
+                        }
+                        g = new;
+                        half.set_guard(&g);
+                        setpoint.retune(&g);
+                    }
+                    Some(Err(why)) => log::warn!("{}'s guard.* change not followed: {why}", follower.node()),
+                    None => {}
+                },
+                Some(Err(e)) => log::warn!("bad {} sample: {e}", topics::PARAMETER_EVENTS.name),
                 None => break,
             },
             req = params.next() => {
@@ -159,8 +183,8 @@ pub async fn run(args: NodeArgs) -> Result<()> {
         }
     }
     log::info!("stopping after {ticks} ticks ({bad} bad samples)");
-    drop((js_stream, vel_stream));
-    drop((js_sub, vel_sub));
+    drop((js_stream, vel_stream, events_stream));
+    drop((js_sub, vel_sub, events_sub));
     drop((cmd_pub, diag_pub, diag));
     params.close();
     ros.shutdown().await;
