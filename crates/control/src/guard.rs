@@ -399,7 +399,12 @@ impl CruiseGuard {
         }
         faults.set(Fault::StateLost, self.lost);
         if self.lost || !u.state_fresh {
-            let step = p.safe_stroke_rate_per_s * dt;
+            // The ramp starts at the timeout, also when a tick (late)
+            // straddles it.
+            let lost_for = self
+                .last_fresh_s
+                .map_or(dt, |t| u.now_s - t - p.state_timeout_s);
+            let step = p.safe_stroke_rate_per_s * dt.min(lost_for.max(0.0));
             let target = if self.lost {
                 p.safe_stroke
             } else {

@@ -227,7 +227,10 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                 }
             }
             _ = diag.tick() => report = true,
-            _ = watchdog.tick(), if !lockstep => {
+            due = watchdog.tick(), if !lockstep => {
+                // This node itself stalled (a loaded host): what arrived
+                // meanwhile may not be read yet, so look again next period.
+                if due.elapsed() > grace { continue; }
                 // No tick for a few periods: a period without a state, on
                 // the plant's time as this node last saw it plus the wall
                 // time since (the plant's /clock may be gone with it).
