@@ -136,3 +136,60 @@ fn compare_runs_every_mode_on_the_same_scenario() {
     assert!(out.join("compare.md").exists() && out.join("compare.svg").exists());
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn soak_scenario_writes_the_soak_schedule_and_simulate_traces_and_shades_its_faults() {
+    let out = scratch("soak");
+    std::fs::create_dir_all(&out).expect("scratch dir");
+    let file = out.join("soak.yaml");
+    let st = wheel_loader()
+        .args([
+            "soak-scenario",
+            "--seed",
+            "7",
+            "--duration-s",
+            "120",
+            "--out",
+        ])
+        .arg(&file)
+        .status()
+        .expect("runs");
+    assert!(st.success());
+    let text = std::fs::read_to_string(&file).expect("written");
+    assert_eq!(text, wl_sim::soak::random_scenario(7, 120.0));
+    let st = wheel_loader()
+        .arg("simulate")
+        .arg(&file)
+        .args(["--quiet", "--out"])
+        .arg(&out)
+        .status()
+        .expect("runs");
+    assert!(st.success());
+    let csv = std::fs::read_to_string(out.join("trace.csv")).expect("trace.csv");
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let col = |n: &str| header.iter().position(|c| *c == n).expect(n);
+    let (inj, rep) = (col("faults_injected"), col("faults_reported"));
+    let (mut injected, mut reported) = (0u32, 0u32);
+    for l in lines {
+        let v: Vec<&str> = l.split(',').collect();
+        injected |= v[inj].parse::<u32>().expect("injected bits");
+        reported |= v[rep].parse::<u32>().expect("reported bits");
+    }
+    let scn = wl_sim::Scenario::parse(&text, "soak.yaml").expect("parses");
+    let kinds = scn
+        .faults
+        .iter()
+        .fold(0u32, |b, w| b | 1 << (w.kind as u32));
+    assert_eq!(injected, kinds, "the windows' kinds, as in the scenario");
+    assert!(kinds.count_ones() >= 3, "{kinds:b}");
+    assert_ne!(reported, 0, "and reported");
+    let svg = std::fs::read_to_string(out.join("plots/overview.svg")).expect("overview");
+    assert!(svg.contains("fault state_loss"), "fault windows shaded");
+    let st = wheel_loader()
+        .args(["soak-scenario", "--duration-s", "-1"])
+        .output()
+        .expect("runs");
+    assert_eq!(st.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -6,11 +6,11 @@
 // Helpers below panic on failure, as the tests they serve.
 #![allow(clippy::unwrap_used)]
 
+use crate::util::lockstep::{differences, fresh_domain, launch_lockstep, wheel_loader_bin, Table};
 use crate::util::{config, root, run_with, scenario};
 use futures::StreamExt;
 use std::io::Read;
 use std::process::{Child, Command, Stdio};
-use std::sync::atomic::{AtomicU16, Ordering};
 use std::time::{Duration, Instant};
 use wl_msgs::nav_msgs::Odometry;
 use wl_msgs::rcl_interfaces::{parameter_type, Log};
@@ -21,13 +21,6 @@ use wl_node::convert;
 use wl_node::params::ParamClient;
 use wl_params::ParamValue;
 use wl_sim::{CruiseHalf, StackInput};
-
-/// A domain id of its own (the nodes tests use 20..220).
-fn fresh_domain() -> u16 {
-    crate::util::require_private_network();
-    static NEXT: AtomicU16 = AtomicU16::new(0);
-    221 + NEXT.fetch_add(1, Ordering::Relaxed) % 12
-}
 
 fn node_bin(name: &str) -> std::path::PathBuf {
     std::path::PathBuf::from(env!("CARGO_BIN_EXE_wheel-loader")).with_file_name(name)
@@ -482,66 +475,16 @@ fn conventions_a_parameter_set_changes_the_controller_and_a_bad_one_is_refused()
     );
 }
 
-/// `wheel-loader launch --lockstep` of `name` into `out`; its trace.
-fn lockstep_trace(name: &str, out: &std::path::Path) -> Vec<Vec<String>> {
-    let _ = std::fs::remove_dir_all(out);
-    let mut child = Command::new(env!("CARGO_BIN_EXE_wheel-loader"))
-        .current_dir(root())
-        .args(["launch", "--lockstep", "--scenario"])
-        .arg(format!("config/scenarios/{name}.yaml"))
-        .arg("--out")
-        .arg(out)
-        .env("ROS_DOMAIN_ID", fresh_domain().to_string())
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("launch starts");
-    let mut err = String::new();
-    if let Some(mut e) = child.stderr.take() {
-        let _ = e.read_to_string(&mut err);
-    }
-    let st = child.wait().unwrap();
-    assert!(st.success(), "launch --lockstep {name} failed:\n{err}");
-    csv(&std::fs::read_to_string(out.join("trace.csv")).unwrap())
-}
-
-fn csv(text: &str) -> Vec<Vec<String>> {
-    text.lines()
-        .map(|l| l.split(',').map(String::from).collect())
-        .collect()
-}
-
-/// Columns that differ between two traces, with the largest difference.
-fn differences(a: &[Vec<String>], b: &[Vec<String>]) -> Vec<(String, f64)> {
-    assert_eq!(a.len(), b.len(), "row counts");
-    assert_eq!(a[0], b[0], "columns");
-    let mut out: Vec<(String, f64)> = Vec::new();
-    for (ra, rb) in a[1..].iter().zip(&b[1..]) {
-        for (j, (x, y)) in ra.iter().zip(rb).enumerate() {
-            if x != y {
-                let d = match (x.parse::<f64>(), y.parse::<f64>()) {
-                    (Ok(p), Ok(q)) => (p - q).abs(),
-                    _ => f64::INFINITY,
-                };
-                match out.iter_mut().find(|(c, _)| *c == a[0][j]) {
-                    Some(e) => e.1 = e.1.max(d),
-                    None => out.push((a[0][j].clone(), d)),
-                }
-            }
-        }
-    }
-    out
+/// `wheel-loader launch --lockstep` of the shipped `name` into `out`; its trace.
+fn lockstep_trace(name: &str, out: &std::path::Path) -> Table {
+    let scn = root().join(format!("config/scenarios/{name}.yaml"));
+    Table::parse(&launch_lockstep(&wheel_loader_bin(), &scn, out))
 }
 
 /// The batch trace of `name`, as `simulate` writes it.
-fn batch_trace(name: &str) -> Vec<Vec<String>> {
+fn batch_trace(name: &str) -> Table {
     let scn = scenario(name);
-    let c = config();
-    let trace = run_with(&scn, &c, scn.mode);
-    let mut buf = Vec::new();
-    wl_sim::trace::write_csv(&trace, &mut buf).unwrap();
-    csv(&String::from_utf8(buf).unwrap())
+    Table::from_trace(&run_with(&scn, &config(), scn.mode))
 }
 
 /// Lockstep reproduces the batch simulator: every column bit for bit except
@@ -568,13 +511,24 @@ fn conventions_lockstep_through_the_four_nodes_reproduces_the_batch_simulator() 
         eprintln!("{name}: lockstep vs batch differs in {diff:?}");
     }
     let again = lockstep_trace("ramp_10deg", &base.join("again"));
-    let first = csv(&std::fs::read_to_string(base.join("ramp_10deg/trace.csv")).unwrap());
+    let first = Table::parse(&std::fs::read_to_string(base.join("ramp_10deg/trace.csv")).unwrap());
     assert_eq!(
         differences(&first, &again),
         vec![],
         "two lockstep runs differ"
     );
     let _ = std::fs::remove_dir_all(&base);
+}
+
+/// The topic table names the terms' layout as the codec defines it.
+#[test]
+fn conventions_the_terms_topic_names_the_codec_layout() {
+    let layout = format!("[{}]", wl_sim::record::TERMS_FIELDS.join(", "));
+    assert!(
+        topics::CRUISE_TERMS.what.starts_with(&layout),
+        "{} must start with {layout}",
+        topics::CRUISE_TERMS.what
+    );
 }
 
 #[test]
@@ -676,7 +630,7 @@ fn conventions_a_recorded_cmd_vel_replayed_in_lockstep_reproduces_the_batch_repl
         let err = String::from_utf8_lossy(&o.stderr).to_string();
         assert!(o.status.success(), "{args:?} failed:\n{err}");
         (
-            csv(&std::fs::read_to_string(out.join("trace.csv")).unwrap()),
+            Table::parse(&std::fs::read_to_string(out.join("trace.csv")).unwrap()),
             err,
         )
     };
@@ -701,17 +655,14 @@ fn conventions_a_recorded_cmd_vel_replayed_in_lockstep_reproduces_the_batch_repl
     eprintln!("replay: lockstep vs batch differs in {diff:?}");
     // The operator was the bag, not the scenario's 20 km/h: the setpoint
     // column follows the recorded steps (from the tick after the message).
-    let col = |name: &str| batch[0].iter().position(|c| c == name).unwrap();
-    let (t, sp, v) = (col("t_s"), col("setpoint_mps"), col("speed_mps"));
+    let (t, sp, v) = (
+        batch.col("t_s"),
+        batch.col("setpoint_mps"),
+        batch.col("speed_mps"),
+    );
     let at = |t_s: f64| {
-        let row = batch[1..]
-            .iter()
-            .find(|r| r[t].parse::<f64>().unwrap() >= t_s - 1e-9)
-            .unwrap();
-        (
-            row[sp].parse::<f64>().unwrap(),
-            row[v].parse::<f64>().unwrap(),
-        )
+        let row = batch.rows.iter().find(|r| r[t] >= t_s - 1e-9).unwrap();
+        (row[sp], row[v])
     };
     assert_eq!(at(0.2).0, 0.0);
     assert_eq!(at(5.0).0, 2.5);

@@ -2,15 +2,18 @@
 //! is injected in the batch simulator through a scenario's `faults:`
 //! section (or a machine that differs from its model), and the guard's
 //! detection, reaction and recovery are checked; then a seeded soak of
-//! random setpoints, terrain and faults.
+//! random setpoints, terrain and faults, in the batch simulator and through
+//! the node set in lockstep.
 
+use crate::util::lockstep::{differences, launch_lockstep, wheel_loader_bin, Table};
 use crate::util::{config, scenario};
-use wl_control::{Fault, Faults};
+use wl_control::{Fault, Faults, GuardParams};
 use wl_model::units::{kmh_to_mps, rad_s_to_rpm};
 use wl_model::PlantParams;
 use wl_params::MachineConfig;
 use wl_sim::{
-    Command, ControlStack, Driver, FaultKind, Mode, Observation, Sample, Scenario, Timing, Trace,
+    Command, ControlStack, Driver, FaultKind, Injected, Mode, Observation, Sample, Scenario,
+    Timing, Trace,
 };
 
 /// Runs `scn` through the control stack in `mode`, with its fault log.
@@ -515,128 +518,83 @@ fn safety_shipped_scenarios_raise_no_false_alarm() {
     }
 }
 
-/// A seeded random scenario: setpoint steps, terrain and faults.
-fn random_scenario(seed: u64, duration_s: f64) -> String {
-    let mut rng = fastrand::Rng::with_seed(seed);
-    let mut y = format!("name: soak_{seed}\ndescription: random setpoints, terrain and faults\nduration_s: {duration_s}\noutput_period_s: 0.01\nterrain:\n  segments:\n");
-    // Terrain: 10-150 m segments from 5 deg down to 10 deg up (the thesis's
-    // ramp; the machine cannot start from standstill much above 11 deg, the
-    // relief caps the torque; and it has no service brake, so steeper
-    // descents than engine braking holds run away: see docs/safety.md),
-    // 7 km an hour (it travels at most 25 km/h).
-    let mut s = 0.0;
-    while s < duration_s * 7.0 {
-        let len = 10.0 + 140.0 * rng.f64();
-        let slope = -5.0 + 15.0 * rng.f64();
-        y += &format!("    - {{length_m: {len:.1}, slope_deg: {slope:.2}}}\n");
-        s += len;
-    }
-    y += "setpoint:\n";
-    let mut t = 0.0;
-    while t < duration_s {
-        y += &format!("  - {{t_s: {t:.2}, speed_kmh: {:.2}}}\n", 25.0 * rng.f64());
-        t += 5.0 + 40.0 * rng.f64();
-    }
-    y += "faults:\n";
-    let mut t = 5.0 + 20.0 * rng.f64();
-    let kinds = [
-        "imu_dropout",
-        "setpoint_loss",
-        "setpoint_invalid",
-        "state_loss",
-    ];
-    let bad_values = [".nan", ".inf", "-.inf", "80", "-20"];
-    while t < duration_s - 10.0 {
-        let kind = kinds[rng.usize(..kinds.len())];
-        let len = 0.3 + 6.0 * rng.f64();
-        let value = if kind == "setpoint_invalid" {
-            format!(", value_kmh: {}", bad_values[rng.usize(..bad_values.len())])
-        } else {
-            String::new()
-        };
-        y += &format!(
-            "  - {{kind: {kind}, from_s: {t:.2}, to_s: {:.2}{value}}}\n",
-            t + len
-        );
-        t += len + 2.0 + 60.0 * rng.f64();
-    }
-    y
+/// What a soak found, for its report line.
+struct SoakReport {
+    /// Injected faults long enough to count, reported, by kind.
+    counts: std::collections::BTreeMap<&'static str, usize>,
+    /// How often each physical fault was raised.
+    physical: Vec<(&'static str, usize)>,
+    /// Worst relative residual of line A's flow balance.
+    worst_flow: f64,
+    /// Highest engine speed, rpm.
+    max_rpm: f64,
+    /// Distance driven.
+    distance_m: f64,
+    /// The guards' reports as read from the trace: (tick time, faults from then on).
+    log: Vec<(f64, Faults)>,
 }
 
-/// Line A's flow balance of one recorded step (see scenario_facts), relative.
-fn flow_residual(s: &Sample) -> f64 {
-    let o = &s.out;
-    let motors: f64 = o.q_motor_a_m3_s.iter().sum();
-    let residual = o.q_pump_a_m3_s - motors - o.q_leak_a_m3_s - o.q_relief_a_m3_s
-        + o.q_charge_a_m3_s
-        - o.q_compress_a_m3_s;
-    residual.abs() / o.q_pump_a_m3_s.abs().max(motors.abs()).max(1e-4)
-}
-
-#[test]
-fn safety_soak_random_setpoints_terrain_and_faults() {
-    // CI runs 10 simulated minutes; WL_SOAK_S=3600 runs the full hour.
-    let duration_s: f64 = std::env::var("WL_SOAK_S")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(600.0);
-    let seed: u64 = std::env::var("WL_SOAK_SEED")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(7);
-    let c = config();
-    let g = c.cruise.params.guard.clone();
-    let text = random_scenario(seed, duration_s);
-    let scn = Scenario::parse(&text, "soak.yaml").expect("soak scenario parses");
-    let wall = std::time::Instant::now();
-    let (tr, log) = run_logged(&scn, &c, Mode::FeedbackFf);
-    let wall_s = wall.elapsed().as_secs_f64();
-    let tick = c.cruise.period_s;
-    // No state, output or command goes non-finite; flows balance.
+/// The soak's checks, on a trace as `trace.csv` holds it (the batch run's
+/// or the node set's): no value goes non-finite, the engine never stalls,
+/// line A's flows balance at every sample, the relief energy never falls,
+/// every engine speed above the hold speed is reported as an overspeed
+/// (unless the controller is blind), every injected fault long enough to
+/// count is reported inside its window, and the input faults are reported
+/// only around their windows. The reports come from the trace's
+/// `faults_reported` (a sample carries the command, and so the report, of
+/// the tick before it).
+fn soak_checks(scn: &Scenario, t: &Table, g: &GuardParams, tick: f64) -> SoakReport {
+    let col = |n: &str| t.col(n);
+    let (c_t, c_rpm, c_stall, c_relief_e, c_rep, c_dist) = (
+        col("t_s"),
+        col("engine_speed_rad_s"),
+        col("engine_stalled"),
+        col("relief_energy_j"),
+        col("faults_reported"),
+        col("distance_m"),
+    );
+    let flows = [
+        "q_pump_m3_s",
+        "q_motors_m3_s",
+        "q_leak_a_m3_s",
+        "q_relief_a_m3_s",
+        "q_charge_a_m3_s",
+        "q_compress_a_m3_s",
+    ]
+    .map(col);
+    let mut log: Vec<(f64, Faults)> = Vec::new();
+    for r in &t.rows {
+        let f = Faults::from_bits(r[c_rep] as u16);
+        if log.last().is_none_or(|l| l.1 != f) {
+            // The tick's time (t_s, a sum of steps, drifts by rounding).
+            log.push((((r[c_t] - tick) / tick).round() * tick, f));
+        }
+    }
     let mut worst = 0.0f64;
-    for w in tr.samples.windows(2) {
-        let s = &w[1];
-        let x = &s.state;
-        let vals = [
-            x.engine_speed_rad_s,
-            x.stroke,
-            x.p_a_pa,
-            x.p_b_pa,
-            x.speed_mps,
-            x.distance_m,
-            s.command.stroke,
-            s.command.engine_speed_rad_s,
-            s.command.terms.reference_mps,
-            s.out.dp_pa,
-            s.engine_energy_j,
-            s.relief_energy_j,
-        ];
-        assert!(
-            vals.iter().all(|v| v.is_finite()),
-            "non-finite at {}: {vals:?}",
-            x.t_s
-        );
-        assert!(x.wheel_speed_rad_s.iter().all(|v| v.is_finite()));
-        assert!(!x.engine_stalled, "stalled at {}", x.t_s);
+    for w in t.rows.windows(2) {
+        let (r, x_t) = (&w[1], w[1][c_t]);
+        if let Some(j) = r.iter().position(|v| !v.is_finite()) {
+            panic!("{} is {} at {x_t}", t.cols[j], r[j]);
+        }
+        assert!(r[c_stall] == 0.0, "stalled at {x_t}");
         // Above the hold speed the guard reports it (unless it is blind).
         let blind = scn.faults.iter().any(|w| {
-            w.kind == FaultKind::StateLoss
-                && x.t_s >= w.from_s - tick
-                && x.t_s <= w.to_s + 2.0 * tick
+            w.kind == FaultKind::StateLoss && x_t >= w.from_s - tick && x_t <= w.to_s + 2.0 * tick
         });
-        if x.engine_speed_rad_s > g.overspeed_hold_rad_s && !blind {
+        if r[c_rpm] > g.overspeed_hold_rad_s && !blind {
             assert!(
-                active(&log, Fault::Overspeed, x.t_s - tick),
-                "overspeed unreported at {}",
-                x.t_s
+                active(&log, Fault::Overspeed, x_t - tick),
+                "overspeed unreported at {x_t}"
             );
         }
-        worst = worst.max(flow_residual(s));
+        // Line A: pump = motors + leakage + relief − charge + compression.
+        let [pump, motors, leak, relief, charge, compress] = flows.map(|j| r[j]);
+        let residual = pump - motors - leak - relief + charge - compress;
+        worst = worst.max(residual.abs() / pump.abs().max(motors.abs()).max(1e-4));
         // Energy: the relief only ever dissipates.
         assert!(
-            s.relief_energy_j >= w[0].relief_energy_j,
-            "relief energy fell at {}",
-            x.t_s
+            r[c_relief_e] >= w[0][c_relief_e],
+            "relief energy fell at {x_t}"
         );
     }
     assert!(worst < 1e-9, "worst flow-balance residual {worst}");
@@ -696,16 +654,136 @@ fn safety_soak_random_setpoints_terrain_and_faults() {
             );
         }
     }
-    let physical: Vec<(&str, usize)> = [Fault::EngineDroop, Fault::ReliefOpen, Fault::Overspeed]
+    // The trace also shows which windows were open (t_s, the plant's sum
+    // of steps, may sit a rounding off the world's steps × step at an edge).
+    let c_inj = col("faults_injected");
+    for r in &t.rows {
+        let edge = |e: f64| (e - r[c_t]).abs() < 1e-6;
+        if scn.faults.iter().any(|w| edge(w.from_s) || edge(w.to_s)) {
+            continue;
+        }
+        let open = Injected::from_bits(r[c_inj] as u8);
+        for k in FaultKind::ALL {
+            let want = scn.faults.iter().any(|w| w.kind == k && w.active(r[c_t]));
+            assert_eq!(open.has(k), want, "{} at {}", k.name(), r[c_t]);
+        }
+    }
+    let physical = [Fault::EngineDroop, Fault::ReliefOpen, Fault::Overspeed]
         .iter()
         .map(|f| (f.name(), raised(&log, *f).len()))
         .collect();
+    SoakReport {
+        counts,
+        physical,
+        worst_flow: worst,
+        max_rpm: t
+            .rows
+            .iter()
+            .map(|r| rad_s_to_rpm(r[c_rpm]))
+            .fold(0.0, f64::max),
+        distance_m: t.rows.last().map_or(0.0, |r| r[c_dist]),
+        log,
+    }
+}
+
+impl SoakReport {
+    /// One line for the log.
+    fn line(&self, scn: &Scenario) -> String {
+        format!(
+            "{} faults injected, reported: {:?}; physical faults raised: {:?}; worst flow residual {:.1e}; \
+             engine max {:.0} rpm; distance {:.0} m",
+            scn.faults.len(),
+            self.counts,
+            self.physical,
+            self.worst_flow,
+            self.max_rpm,
+            self.distance_m
+        )
+    }
+}
+
+/// An environment variable's value, else `default`.
+fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T {
+    std::env::var(name)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+/// The soak scenario of `WL_SOAK_SEED` (default 7), `duration_s` long.
+fn soak_scenario(duration_s: f64) -> (u64, String, Scenario) {
+    let seed: u64 = env_or("WL_SOAK_SEED", 7);
+    let text = wl_sim::soak::random_scenario(seed, duration_s);
+    let scn = Scenario::parse(&text, "soak.yaml").expect("soak scenario parses");
+    (seed, text, scn)
+}
+
+#[test]
+fn safety_soak_random_setpoints_terrain_and_faults() {
+    // CI runs 10 simulated minutes; WL_SOAK_S=3600 runs the full hour.
+    let duration_s: f64 = env_or("WL_SOAK_S", 600.0);
+    let (seed, _, scn) = soak_scenario(duration_s);
+    let c = config();
+    let wall = std::time::Instant::now();
+    let (tr, log) = run_logged(&scn, &c, scn.mode);
+    let wall_s = wall.elapsed().as_secs_f64();
+    let table = Table::from_trace(&tr);
+    drop(tr);
+    let report = soak_checks(&scn, &table, &c.cruise.params.guard, c.cruise.period_s);
+    // The trace's faults_reported is the stack's own fault log, tick for tick.
+    assert_eq!(report.log.len(), log.len(), "fault changes");
+    for (a, b) in report.log.iter().zip(&log) {
+        assert!((a.0 - b.0).abs() < 1e-9 && a.1 == b.1, "{a:?} vs {b:?}");
+    }
     eprintln!(
-        "soak seed {seed}: {duration_s} s simulated in {wall_s:.1} s wall; {} faults injected, reported: {counts:?}; \
-         physical faults raised: {physical:?}; worst flow residual {worst:.1e}; engine max {:.0} rpm; distance {:.0} m",
-        scn.faults.len(),
-        max_rpm(&tr),
-        tr.samples.last().map_or(0.0, |s| s.state.distance_m)
+        "soak seed {seed}: {duration_s} s simulated in {wall_s:.1} s wall; {}",
+        report.line(&scn)
     );
-    assert!(counts.len() == 4, "every kind injected: {counts:?}");
+    assert!(
+        report.counts.len() == 4,
+        "every kind injected: {:?}",
+        report.counts
+    );
+}
+
+/// The same soak through the four nodes in lockstep (`launch --lockstep`):
+/// the same checks on its `trace.csv`, and the batch run's trace to the
+/// bit (but the feed-forward and stroke command's last bits, as in
+/// `conventions_lockstep_*`). CI runs 120 simulated seconds;
+/// `WL_SOAK_NODES_S` sets the length, `WL_SOAK_BIN` another `wheel-loader`
+/// (e.g. `target/release/wheel-loader`, its nodes beside it).
+#[test]
+fn safety_soak_through_the_node_set_in_lockstep_equals_the_batch_soak() {
+    let duration_s: f64 = env_or("WL_SOAK_NODES_S", 120.0);
+    let (seed, text, scn) = soak_scenario(duration_s);
+    let c = config();
+    let dir = std::env::temp_dir().join(format!("wl-soak-nodes-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    let path = dir.join("soak.yaml");
+    std::fs::write(&path, &text).expect("scenario written");
+    let bin =
+        std::env::var_os("WL_SOAK_BIN").map_or_else(wheel_loader_bin, std::path::PathBuf::from);
+    let wall = std::time::Instant::now();
+    let nodes = Table::parse(&launch_lockstep(&bin, &path, &dir.join("out")));
+    let wall_s = wall.elapsed().as_secs_f64();
+    let report = soak_checks(&scn, &nodes, &c.cruise.params.guard, c.cruise.period_s);
+    let batch = Table::from_trace(&run_logged(&scn, &c, scn.mode).0);
+    let diff = differences(&nodes, &batch);
+    for (col, d) in &diff {
+        assert!(
+            (col == "ff_term" || col == "stroke_cmd") && *d <= 1e-12,
+            "{col} differs from the batch run by {d}"
+        );
+    }
+    eprintln!(
+        "soak through the node set, seed {seed}: {duration_s} s simulated in {wall_s:.1} s wall ({}); {}; vs batch {diff:?}",
+        bin.display(),
+        report.line(&scn)
+    );
+    assert!(
+        report.counts.len() == 4,
+        "every kind injected: {:?}",
+        report.counts
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

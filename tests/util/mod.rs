@@ -56,3 +56,5 @@ pub fn require_private_network() {
         panic!("{e}");
     }
 }
+
+pub mod lockstep;

@@ -506,8 +506,9 @@ impl RecorderNode {
         } else {
             None
         };
-        let samples = ros.subscription::<Float64MultiArray>(&topics::PLANT_SAMPLE)?;
-        let terms = ros.subscription::<Float64MultiArray>(&topics::CRUISE_TERMS)?;
+        // Keep-all: a lockstep run outpaces the recorder when the machine is busy.
+        let samples = ros.recording_subscription::<Float64MultiArray>(&topics::PLANT_SAMPLE)?;
+        let terms = ros.recording_subscription::<Float64MultiArray>(&topics::CRUISE_TERMS)?;
         let clock = if replay {
             // Reliably: a lost tick only delays the replay, but many would stall it.
             Some(ros.reliable_subscription::<Clock>(&topics::CLOCK)?)

@@ -13,6 +13,7 @@ mod plots;
 mod record;
 mod replay;
 mod simulate;
+mod soak;
 
 /// Simulation and cruise control of a hydrostatic wheel-loader drive.
 #[derive(Parser)]
@@ -36,6 +37,8 @@ enum Cmd {
     Record(record::Args),
     /// Draw simulate's plots from a rosbag2 bag of the node set (MCAP or sqlite3 storage).
     BagPlot(bag_plot::Args),
+    /// Write the soak's seeded random scenario (setpoints, terrain, fault windows) for simulate or launch --lockstep.
+    SoakScenario(soak::Args),
 }
 
 fn main() -> ExitCode {
@@ -47,6 +50,7 @@ fn main() -> ExitCode {
         Cmd::Launch(a) => launch::run(&a),
         Cmd::Record(a) => record::run(&a),
         Cmd::BagPlot(a) => bag_plot::run(&a),
+        Cmd::SoakScenario(a) => soak::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

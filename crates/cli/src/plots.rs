@@ -5,7 +5,7 @@ use std::path::Path;
 use wl_analysis::plot::{write_svg, Figure, LineStyle, Panel, Series};
 use wl_model::units::{mps_to_kmh, pa_to_bar, rad_s_to_rpm, rad_to_deg};
 use wl_model::WHEEL_NAMES;
-use wl_sim::{Sample, Scenario, Summary, Trace};
+use wl_sim::{FaultKind, Sample, Scenario, Summary, Trace};
 
 fn series(label: &str, trace: &Trace, f: impl Fn(&Sample) -> f64) -> Series {
     let x = trace.samples.iter().map(|s| s.state.t_s).collect();
@@ -59,7 +59,38 @@ fn engine_panel(trace: &Trace) -> Panel {
         }))
 }
 
-fn shaded(mut fig: Figure, summary: &Summary, end_s: f64) -> Figure {
+/// The injected fault windows as the trace recorded them (`faults_injected`):
+/// (start, end, kind) of each run of samples with the kind's bit set.
+fn fault_windows(trace: &Trace) -> Vec<(f64, f64, FaultKind)> {
+    let mut out = Vec::new();
+    for k in FaultKind::ALL {
+        let mut from: Option<f64> = None;
+        for s in &trace.samples {
+            match (s.faults_injected.has(k), from) {
+                (true, None) => from = Some(s.state.t_s),
+                (false, Some(a)) => {
+                    out.push((a, s.state.t_s, k));
+                    from = None;
+                }
+                _ => {}
+            }
+        }
+        if let (Some(a), Some(last)) = (from, trace.samples.last()) {
+            out.push((a, last.state.t_s, k));
+        }
+    }
+    out
+}
+
+fn shaded(
+    mut fig: Figure,
+    summary: &Summary,
+    faults: &[(f64, f64, FaultKind)],
+    end_s: f64,
+) -> Figure {
+    for (a, b, k) in faults {
+        fig = fig.with_shade(*a, *b, format!("fault {}", k.name()));
+    }
     for seg in &summary.segments {
         if seg.slope_deg.abs() < 1e-9 {
             continue;
@@ -85,7 +116,8 @@ pub fn write_run_plots(scn: &Scenario, trace: &Trace, summary: &Summary, out: &P
         scn.name, scn.description, summary.model, summary.mode
     );
     let end = scn.duration_s;
-    let fig = |t: &str| shaded(Figure::new(t, "time [s]"), summary, end);
+    let faults = fault_windows(trace);
+    let fig = |t: &str| shaded(Figure::new(t, "time [s]"), summary, &faults, end);
 
     let overview = fig(&title)
         .with_panel(speed_panel(trace))

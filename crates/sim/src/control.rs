@@ -4,6 +4,7 @@
 use crate::runner::{Command, Driver, Observation};
 use crate::scenario::Mode;
 use crate::split::{CruiseHalf, OptimizerHalf, StackInput};
+use wl_control::guard::SetpointRejected;
 use wl_control::{CruiseParams, Faults, GuardParams, OptimizerParams, SetpointGuard};
 use wl_model::PlantParams;
 
@@ -53,29 +54,44 @@ impl ControlStack {
     }
 }
 
+/// What both halves read from `obs`: the setpoint through the setpoint
+/// guard (a setpoint is received only when one arrived), the plant values
+/// as observed; and why the setpoint was refused, if it was (the guard
+/// counts and reports it; a node also logs it). The batch stack and the
+/// controller nodes in lockstep (after the same [`crate::FaultInjector`])
+/// both read their inputs through it.
+pub fn guarded_input(
+    setpoint: &mut SetpointGuard,
+    g: &GuardParams,
+    obs: &Observation,
+) -> (StackInput, Option<SetpointRejected>) {
+    let refused = if obs.setpoint_received {
+        setpoint.receive(g, obs.setpoint_mps, obs.t_s).err()
+    } else {
+        None
+    };
+    let u = StackInput {
+        t_s: obs.t_s,
+        setpoint_mps: setpoint.tick(g, obs.t_s),
+        motor_speed_rad_s: obs.motor_speed_rad_s,
+        engine_speed_rad_s: obs.engine_speed_rad_s,
+        dp_pa: obs.dp_pa,
+        pitch_rad: obs.pitch_rad,
+        distance_m: obs.distance_m,
+        stroke: obs.stroke,
+        imu_age_s: obs.imu_age_s,
+        state_fresh: obs.state_fresh,
+    };
+    (u, refused)
+}
+
 impl Driver for ControlStack {
     fn command(&mut self, obs: &Observation) -> Command {
-        if obs.setpoint_received {
-            // A rejected setpoint is counted and reported by the guard.
-            let _ = self
-                .setpoint
-                .receive(&self.guard, obs.setpoint_mps, obs.t_s);
-        }
-        let u = StackInput {
-            t_s: obs.t_s,
-            setpoint_mps: self.setpoint.tick(&self.guard, obs.t_s),
-            motor_speed_rad_s: obs.motor_speed_rad_s,
-            engine_speed_rad_s: obs.engine_speed_rad_s,
-            dp_pa: obs.dp_pa,
-            pitch_rad: obs.pitch_rad,
-            distance_m: obs.distance_m,
-            stroke: obs.stroke,
-            imu_age_s: obs.imu_age_s,
-            state_fresh: obs.state_fresh,
-        };
+        let (u, _) = guarded_input(&mut self.setpoint, &self.guard, obs);
         let oo = self.optimizer.step(&u);
-        let c = self.cruise.step(&u, &oo);
-        let f = self.setpoint.take_faults().union(self.cruise.faults());
+        let mut c = self.cruise.step(&u, &oo);
+        let f = self.setpoint.take_faults().union(c.terms.faults);
+        c.terms.faults = f;
         if self.log.last().is_none_or(|l| l.1 != f) {
             self.log.push((obs.t_s, f));
         }

@@ -1,6 +1,9 @@
 //! Fault injection: a scenario's `faults:` windows applied to what the
 //! driver observes, so the batch simulator (and later the node tests)
-//! exercise the guards of `wl_control::guard` with the same schedule.
+//! exercise the guards of `wl_control::guard` with the same schedule. The
+//! node set in lockstep applies the same injector to what each controller
+//! node observes (its state, pitch and scripted setpoint), so a faulted
+//! scenario through `launch --lockstep` equals `simulate`.
 //!
 //! ```yaml
 //! faults:
@@ -28,6 +31,14 @@ pub enum FaultKind {
 }
 
 impl FaultKind {
+    /// Every kind, in bit order of [`Injected`].
+    pub const ALL: [FaultKind; 4] = [
+        FaultKind::ImuDropout,
+        FaultKind::SetpointLoss,
+        FaultKind::SetpointInvalid,
+        FaultKind::StateLoss,
+    ];
+
     /// Name as in scenario files.
     pub fn name(self) -> &'static str {
         match self {
@@ -56,6 +67,47 @@ impl FaultWindow {
     /// Is it active at `t_s`?
     pub fn active(&self, t_s: f64) -> bool {
         t_s >= self.from_s && t_s < self.to_s
+    }
+}
+
+/// The kinds of fault injected at a time (a bit per [`FaultKind`], in
+/// [`FaultKind::ALL`] order: 1 `imu_dropout`, 2 `setpoint_loss`,
+/// 4 `setpoint_invalid`, 8 `state_loss`), as recorded in the trace.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct Injected(u8);
+
+impl Injected {
+    /// The kinds whose window holds `t_s`.
+    pub fn at(windows: &[FaultWindow], t_s: f64) -> Self {
+        let mut bits = 0;
+        for w in windows.iter().filter(|w| w.active(t_s)) {
+            bits |= Self::bit(w.kind);
+        }
+        Self(bits)
+    }
+
+    fn bit(k: FaultKind) -> u8 {
+        1 << FaultKind::ALL.iter().position(|g| *g == k).unwrap_or(0)
+    }
+
+    /// Is `k` injected?
+    pub fn has(self, k: FaultKind) -> bool {
+        self.0 & Self::bit(k) != 0
+    }
+
+    /// None injected.
+    pub fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+
+    /// The raw bits (for the recorded samples).
+    pub fn bits(self) -> u8 {
+        self.0
+    }
+
+    /// From raw bits.
+    pub fn from_bits(b: u8) -> Self {
+        Self(b)
     }
 }
 
@@ -114,5 +166,34 @@ impl FaultInjector {
             self.last_state = Some(obs.clone());
         }
         obs
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn window(kind: FaultKind, from_s: f64, to_s: f64) -> FaultWindow {
+        FaultWindow {
+            kind,
+            from_s,
+            to_s,
+            value_mps: f64::NAN,
+        }
+    }
+
+    #[test]
+    fn the_open_windows_are_a_bit_per_kind() {
+        let w = [
+            window(FaultKind::ImuDropout, 1.0, 2.0),
+            window(FaultKind::StateLoss, 1.5, 3.0),
+        ];
+        assert!(Injected::at(&w, 0.5).is_empty());
+        assert_eq!(Injected::at(&w, 1.0).bits(), 1);
+        let both = Injected::at(&w, 1.75);
+        assert_eq!(both.bits(), 0b1001);
+        assert!(both.has(FaultKind::StateLoss) && !both.has(FaultKind::SetpointLoss));
+        assert_eq!(Injected::at(&w, 2.0).bits(), 8, "the end is excluded");
+        assert_eq!(Injected::from_bits(both.bits()), both);
     }
 }

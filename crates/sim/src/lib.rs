@@ -20,13 +20,14 @@ pub mod metrics;
 pub mod record;
 pub mod runner;
 pub mod scenario;
+pub mod soak;
 pub mod split;
 pub mod terrain;
 pub mod trace;
 pub mod world;
 
-pub use control::{simulate, ControlStack, Stack};
-pub use faults::{FaultInjector, FaultKind, FaultWindow};
+pub use control::{guarded_input, simulate, ControlStack, Stack};
+pub use faults::{FaultInjector, FaultKind, FaultWindow, Injected};
 pub use metrics::{summarize, Summary};
 pub use runner::{
     run, Command, ControlTerms, Driver, FixedDriver, Observation, Sample, Timing, Trace,

@@ -5,11 +5,13 @@
 //! so `trace.csv`, `summary.json` and the plots come from the same code.
 //!
 //! The codec is lossless: `decode_sample(&encode_sample(s, t))` gives back
-//! `s` and `t` exactly (flags travel as 0/1, the motor setting as its
-//! displacement fraction).
+//! `s` and `t` exactly (flags travel as 0/1, bit fields as integers, the
+//! motor setting as its displacement fraction).
 
+use crate::faults::Injected;
 use crate::runner::{Command, ControlTerms, Sample, Trace};
 use std::collections::BTreeMap;
+use wl_control::Faults;
 use wl_model::{MotorSetting, PlantInput, PlantOutput, PlantState, WHEEL_NAMES};
 
 /// Names of the numbers of an encoded sample, in order (units in the suffix,
@@ -88,6 +90,7 @@ pub fn sample_fields() -> Vec<String> {
         "engine_energy_j",
         "relief_energy_j",
         "fuel_g",
+        "faults_injected",
         "command_stamp_s",
     ] {
         f.push(n.into());
@@ -163,6 +166,7 @@ pub fn encode_sample(s: &Sample, command_stamp_s: f64) -> Vec<f64> {
         s.engine_energy_j,
         s.relief_energy_j,
         s.fuel_g,
+        f64::from(s.faults_injected.bits()),
         command_stamp_s,
     ]);
     v
@@ -176,6 +180,13 @@ impl Cursor<'_> {
     }
     fn b(&mut self) -> Option<bool> {
         self.f().map(|v| v != 0.0)
+    }
+    /// A bit field that travelled as a number.
+    fn bits<T: TryFrom<u64>>(&mut self) -> Option<T> {
+        let v = self.f()?;
+        (v >= 0.0 && v.fract() == 0.0)
+            .then(|| T::try_from(v as u64).ok())
+            .flatten()
     }
     fn four(&mut self) -> Option<[f64; 4]> {
         Some([self.f()?, self.f()?, self.f()?, self.f()?])
@@ -261,12 +272,14 @@ pub fn decode_sample(v: &[f64]) -> Option<(Sample, f64)> {
         engine_energy_j: c.f()?,
         relief_energy_j: c.f()?,
         fuel_g: c.f()?,
+        faults_injected: Injected::from_bits(c.bits()?),
     };
     Some((sample, c.f()?))
 }
 
-/// Names of the numbers of encoded terms.
-pub const TERMS_FIELDS: [&str; 8] = [
+/// Names of the numbers of encoded terms (`faults`: the bits of
+/// `wl_control::Faults`, in `Fault::ALL` order).
+pub const TERMS_FIELDS: [&str; 9] = [
     "stamp_s",
     "reference_mps",
     "open_loop_stroke",
@@ -275,6 +288,7 @@ pub const TERMS_FIELDS: [&str; 8] = [
     "d",
     "ff",
     "region",
+    "faults",
 ];
 
 /// The controller's terms for the state stamped `stamp_s`.
@@ -288,26 +302,29 @@ pub fn encode_terms(stamp_s: f64, t: &ControlTerms) -> Vec<f64> {
         t.d,
         t.ff,
         t.region,
+        f64::from(t.faults.bits()),
     ]
 }
 
-/// The inverse of [`encode_terms`].
+/// The inverse of [`encode_terms`]; `None` if `v` has the wrong length or
+/// the fault bits are not a bit field.
 pub fn decode_terms(v: &[f64]) -> Option<(f64, ControlTerms)> {
-    match *v {
-        [stamp, reference_mps, open_loop_stroke, p, i, d, ff, region] => Some((
-            stamp,
-            ControlTerms {
-                reference_mps,
-                open_loop_stroke,
-                p,
-                i,
-                d,
-                ff,
-                region,
-            },
-        )),
-        _ => None,
+    if v.len() != TERMS_FIELDS.len() {
+        return None;
     }
+    let mut c = Cursor(v.iter());
+    let stamp = c.f()?;
+    let terms = ControlTerms {
+        reference_mps: c.f()?,
+        open_loop_stroke: c.f()?,
+        p: c.f()?,
+        i: c.f()?,
+        d: c.f()?,
+        ff: c.f()?,
+        region: c.f()?,
+        faults: Faults::from_bits(c.bits()?),
+    };
+    Some((stamp, terms))
 }
 
 /// Stamps as integer microseconds, so a stamp that went through a ROS
@@ -421,6 +438,7 @@ mod tests {
             engine_energy_j: 1e6,
             relief_energy_j: 2.0,
             fuel_g: 3.5,
+            faults_injected: Injected::from_bits(0b1001),
         }
     }
 
@@ -439,14 +457,24 @@ mod tests {
 
     #[test]
     fn the_recorder_joins_terms_by_the_command_stamp() {
+        let mut faults = Faults::default();
+        faults.set(wl_control::Fault::StateLost, true);
+        faults.set(wl_control::Fault::Overspeed, true);
         let terms = ControlTerms {
             reference_mps: 3.0,
             p: 0.1,
             region: 1.0,
+            faults,
             ..ControlTerms::default()
         };
-        let (stamp, back) = decode_terms(&encode_terms(1.24, &terms)).unwrap();
+        let encoded = encode_terms(1.24, &terms);
+        assert_eq!(encoded.len(), TERMS_FIELDS.len());
+        let (stamp, back) = decode_terms(&encoded).unwrap();
         assert_eq!((stamp, back), (1.24, terms));
+        assert_eq!(decode_terms(&encoded[1..]), None);
+        let mut not_bits = encoded.clone();
+        not_bits[8] = 0.5;
+        assert_eq!(decode_terms(&not_bits), None);
         let mut r = Recorder::new();
         let mut late = sample();
         late.state.t_s = 1.26;

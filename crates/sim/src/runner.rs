@@ -1,9 +1,11 @@
 //! The fixed-step batch runner: terrain and profiles in, plant stepped,
 //! a driver (fixed commands or the control stack) sampled at its period.
 
+use crate::faults::Injected;
 use crate::scenario::{Commands, Scenario};
 use crate::world::World;
 use serde::Serialize;
+use wl_control::Faults;
 use wl_model::{PlantInput, PlantOutput, PlantParams, PlantState};
 
 /// What the driver's sensors see at a control tick.
@@ -50,6 +52,9 @@ pub struct ControlTerms {
     pub ff: f64,
     /// Gain region in use (0, 1, 2; −1 when there is no feedback).
     pub region: f64,
+    /// Faults the guards reported at the tick (setpoint guard and
+    /// controller guard), so the trace shows what was detected.
+    pub faults: Faults,
 }
 
 /// Actuator commands.
@@ -104,6 +109,8 @@ pub struct Sample {
     pub relief_energy_j: f64,
     /// Fuel burnt so far (the engine's BSFC map at its speed and torque).
     pub fuel_g: f64,
+    /// The scenario's fault windows open at the sample's time.
+    pub faults_injected: Injected,
 }
 
 /// A whole run.

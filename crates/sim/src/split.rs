@@ -292,6 +292,7 @@ impl CruiseHalf {
                 terms: ControlTerms::default(),
             });
             c.stroke = stroke;
+            c.terms.faults = d.faults;
             self.last = Some(c);
             return c;
         }
@@ -422,6 +423,7 @@ impl CruiseHalf {
                 } else {
                     -1.0
                 },
+                faults: d.faults,
             },
         };
         self.last = Some(c);

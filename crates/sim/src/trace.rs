@@ -1,5 +1,15 @@
 //! The trace as CSV: one row per output sample, SI units, each column
 //! named with its unit suffix.
+//!
+//! Line A's flows close: `q_pump_m3_s = q_motors_m3_s + q_leak_a_m3_s +
+//! q_relief_a_m3_s − q_charge_a_m3_s + q_compress_a_m3_s` (`q_relief_m3_s`
+//! is the relief flow's magnitude, either direction). Faults are bit
+//! fields: `faults_injected` the scenario's windows open at the sample's
+//! time ([`crate::Injected`]: 1 `imu_dropout`, 2 `setpoint_loss`,
+//! 4 `setpoint_invalid`, 8 `state_loss`), `faults_reported` what the guards
+//! reported at the tick whose command is in force (`wl_control::Faults`:
+//! 1 `setpoint_rejected`, 2 `deadman`, 4 `imu_stale`, 8 `state_lost`,
+//! 16 `engine_droop`, 32 `relief_open`, 64 `overspeed`).
 
 use crate::runner::{Sample, Trace};
 use std::io::{self, Write};
@@ -41,6 +51,10 @@ pub fn columns() -> Vec<String> {
         "q_pump_m3_s",
         "q_motors_m3_s",
         "q_relief_m3_s",
+        "q_leak_a_m3_s",
+        "q_relief_a_m3_s",
+        "q_charge_a_m3_s",
+        "q_compress_a_m3_s",
         "engine_torque_nm",
         "engine_torque_max_nm",
         "pump_torque_nm",
@@ -56,13 +70,16 @@ pub fn columns() -> Vec<String> {
         "d_term",
         "ff_term",
         "gain_region",
+        "faults_injected",
+        "faults_reported",
     ] {
         c.push(s.into());
     }
     c
 }
 
-fn row(s: &Sample) -> Vec<f64> {
+/// A sample's values, in [`columns`] order (what a CSV row holds).
+pub fn row(s: &Sample) -> Vec<f64> {
     let x = &s.state;
     let o = &s.out;
     let mut r = vec![
@@ -91,6 +108,10 @@ fn row(s: &Sample) -> Vec<f64> {
         o.q_pump_a_m3_s,
         o.q_motor_a_m3_s.iter().sum(),
         o.relief_flow_m3_s,
+        o.q_leak_a_m3_s,
+        o.q_relief_a_m3_s,
+        o.q_charge_a_m3_s,
+        o.q_compress_a_m3_s,
         o.engine_torque_nm,
         o.engine_torque_max_nm,
         o.pump_torque_nm,
@@ -106,6 +127,8 @@ fn row(s: &Sample) -> Vec<f64> {
         s.command.terms.d,
         s.command.terms.ff,
         s.command.terms.region,
+        f64::from(s.faults_injected.bits()),
+        f64::from(s.command.terms.faults.bits()),
     ]);
     r
 }
@@ -145,6 +168,7 @@ mod tests {
             engine_energy_j: 0.0,
             relief_energy_j: 0.0,
             fuel_g: 0.0,
+            faults_injected: Default::default(),
         };
         assert_eq!(super::columns().len(), super::row(&s).len());
     }

@@ -13,6 +13,7 @@
 //! stamp of the command in force, which the recorder uses to join each
 //! sample with the controller's terms.
 
+use crate::faults::Injected;
 use crate::runner::{Command, ControlTerms, Observation, Sample};
 use crate::scenario::Scenario;
 use wl_model::{step, wheel_speed_ratios, PlantInput, PlantOutput, PlantParams, PlantState};
@@ -310,6 +311,7 @@ impl World {
                     engine_energy_j: self.engine_energy_j,
                     relief_energy_j: self.relief_energy_j,
                     fuel_g: self.fuel_g,
+                    faults_injected: Injected::at(&self.scn.faults, self.time_s()),
                 },
                 command_stamp_s: self.cmd_stamp_s,
             });

@@ -107,12 +107,20 @@ impl Setup {
             .into_iter()
             .nth(index)
             .context("no parameters for the node")?;
-        let (scenario, scripted) = match &args.app.scenario {
+        let (mut scenario, scripted) = match &args.app.scenario {
             Some(p) => (load_scenario(p)?, true),
             None => (Scenario::flat("cmd_vel", f64::INFINITY), false),
         };
         if let Some(m) = scenario.model {
             config.plant.plant.model = m;
+        }
+        if scripted && !config.ros[index].lockstep && !scenario.faults.is_empty() {
+            log::warn!(
+                "{}: its {} faults are injected in lockstep only (launch --lockstep); ignored on the wall clock",
+                scenario.file,
+                scenario.faults.len()
+            );
+            scenario.faults.clear();
         }
         let mode = if scripted {
             scenario.mode
@@ -180,9 +188,17 @@ impl Setup {
     /// with a scenario: the scenario's profile, as the batch simulator
     /// reads it; otherwise `None` (the latest `/cmd_vel` counts).
     pub fn scripted_setpoint(&self, stamp_s: f64) -> Option<f64> {
-        let r = self.node_ros();
-        (r.lockstep && self.scripted && r.lockstep_operator == LockstepOperator::Scenario)
+        self.scenario_operates()
             .then(|| self.scenario.setpoint_mps.at(self.state_time_s(stamp_s)))
+    }
+
+    /// In lockstep with the scenario as the operator (`lockstep_operator:
+    /// scenario`): `/cmd_vel` is then ignored by the controllers, as the
+    /// batch runner has no other operator (a stray message would otherwise
+    /// count as a fresh setpoint during an injected `setpoint_loss`).
+    pub fn scenario_operates(&self) -> bool {
+        let r = self.node_ros();
+        r.lockstep && self.scripted && r.lockstep_operator == LockstepOperator::Scenario
     }
 
     /// In lockstep the operator is the scenario, read at the state's time as
@@ -210,6 +226,40 @@ impl Setup {
         (r.lockstep && r.lockstep_operator == LockstepOperator::CmdVel)
             .then(|| PairedOperator::new(self.period_s()))
     }
+}
+
+/// What a controller node reads in lockstep of the state `u` (its time
+/// already the plant's) with the operator's setpoint `setpoint_mps`: the
+/// observation passed through the scenario's fault windows by `faults`
+/// (built from `Setup::scenario`'s `faults:`), as the batch runner passes
+/// its observations, then read through the setpoint guard with
+/// `wl_sim::guarded_input`; and why the setpoint was refused, if it was. A
+/// lost state is the last one again, marked stale: the node still answers
+/// the fresh state's stamp, so the plant's handshake goes on.
+pub fn lockstep_input(
+    u: &wl_sim::StackInput,
+    setpoint_mps: f64,
+    faults: &mut wl_sim::FaultInjector,
+    setpoint: &mut wl_control::SetpointGuard,
+    g: &wl_control::GuardParams,
+) -> (
+    wl_sim::StackInput,
+    Option<wl_control::guard::SetpointRejected>,
+) {
+    let obs = faults.apply(wl_sim::Observation {
+        t_s: u.t_s,
+        setpoint_mps,
+        motor_speed_rad_s: u.motor_speed_rad_s,
+        engine_speed_rad_s: u.engine_speed_rad_s,
+        dp_pa: u.dp_pa,
+        pitch_rad: u.pitch_rad,
+        distance_m: u.distance_m,
+        stroke: u.stroke,
+        imu_age_s: u.imu_age_s,
+        setpoint_received: true,
+        state_fresh: u.state_fresh,
+    });
+    wl_sim::guarded_input(setpoint, g, &obs)
 }
 
 /// The operator's setpoint for a state, as [`Setup::lockstep_setpoint`] finds it.

@@ -198,6 +198,22 @@ impl Ros {
         self.subscribe(t, t.qos.writer_profile())
     }
 
+    /// A subscription to `t` that keeps every sample until it is taken
+    /// (history keep-all; the rest of the table's reader QoS): a recorder
+    /// that falls behind a lockstep run, which outpaces the wall clock,
+    /// must not lose samples to a keep-last depth (the reliable writer
+    /// keeps what is not yet acknowledged, the reader what is not taken).
+    pub fn recording_subscription<M: RosType + DeserializeOwned + 'static>(
+        &mut self,
+        t: &Topic,
+    ) -> Result<Subscription<M>> {
+        let qos = t
+            .qos
+            .reader_profile()
+            .history(ros2_client::qos::History::KeepAll);
+        self.subscribe(t, qos)
+    }
+
     fn subscribe<M: RosType + DeserializeOwned + 'static>(
         &mut self,
         t: &Topic,

@@ -33,10 +33,10 @@ use wl_msgs::topics::{self, nodes};
 use wl_node::guard::{fault_report, grade_checked, StampCheck, Throttle};
 use wl_node::next_or_pending;
 use wl_node::params::ParamServer;
-use wl_node::{convert, publish, LockstepSetpoint, NodeArgs, Ros, Setup};
+use wl_node::{convert, lockstep_input, publish, LockstepSetpoint, NodeArgs, Ros, Setup};
 use wl_sim::imu::Odometer;
 use wl_sim::record::encode_terms;
-use wl_sim::{CruiseHalf, Mode};
+use wl_sim::{CruiseHalf, FaultInjector, Mode};
 
 /// How many recent `/joint_states` samples are kept to find the one a
 /// command answers.
@@ -114,6 +114,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let mut g = c.cruise.params.guard.clone();
     let mut setpoint = SetpointGuard::default();
     let mut paired = setup.paired_operator();
+    let mut injector = FaultInjector::new(&setup.scenario.faults);
     let (mut now, mut imu_at) = (0.0f64, None::<f64>);
     let mut seen = Faults::default();
     let mut js_stamps = StampCheck::new(1.0, 10.0, 50);
@@ -137,6 +138,8 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             m = vel_stream.next() => match m {
                 Some(Ok((tw, info))) => match paired.as_mut() {
                     Some(p) => p.push(tw, info.source_timestamp().map(|t| t.to_nanos())),
+                    // In lockstep the scenario is the only operator.
+                    None if setup.scenario_operates() => {}
                     None => if let Err(e) = setpoint.receive(&g, tw.linear.x, now) {
                         warn_setpoint.warn(&format!("{} refused: {e}; the last valid setpoint stands", topics::CMD_VEL.name));
                     },
@@ -344,19 +347,13 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                 break;
             }
             pending.pop_front();
-            // The plant's own count of its time (the stamp loses the last bits).
-            let t_state = setup.state_time_s(t);
-            if let LockstepSetpoint::Value(sp) = operator {
-                if let Err(e) = setpoint.receive(&g, sp, t_state) {
-                    warn_setpoint.warn(&format!("lockstep setpoint refused: {e}"));
-                }
-            }
-            let Some(mut u) = convert::stack_input(js, setpoint.tick(&g, t_state), pitch) else {
+            let Some(mut u) = convert::stack_input(js, f64::NAN, pitch) else {
                 bad += 1;
                 warn_input.warn_bad_joint_states();
                 continue;
             };
-            u.t_s = t_state;
+            // The plant's own count of its time (the stamp loses the last bits).
+            u.t_s = setup.state_time_s(t);
             u.imu_age_s = if lockstep {
                 0.0
             } else {
@@ -365,24 +362,39 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             if odometer.started() {
                 u.distance_m = odometer.distance_m();
             }
+            // In lockstep: the operator's setpoint and the scenario's faults,
+            // read at the state's time as the batch runner reads them (a lost
+            // state is the last one again, marked stale; the answer still
+            // carries the fresh stamp, so the plant steps on).
+            match operator {
+                LockstepSetpoint::Value(sp) => {
+                    let refused;
+                    (u, refused) = lockstep_input(&u, sp, &mut injector, &mut setpoint, &g);
+                    if let Some(e) = refused {
+                        warn_setpoint.warn(&format!("lockstep setpoint refused: {e}"));
+                    }
+                }
+                _ => u.setpoint_mps = setpoint.tick(&g, u.t_s),
+            }
             let opt = wl_control::OptimizerOutput {
                 stroke,
                 engine_speed_rad_s: engine,
                 ..Default::default()
             };
-            let cmd = half.step(&u, &opt);
-            seen = seen.union(half.faults()).union(setpoint.take_faults());
+            let mut cmd = half.step(&u, &opt);
+            cmd.terms.faults = cmd.terms.faults.union(setpoint.take_faults());
+            seen = seen.union(cmd.terms.faults);
             ticks += 1;
             if let Some((at, t_tick)) = last_tick.filter(|_| blind) {
                 blind = false;
                 log::warn!(
                     "state back after {:.2} s without one: resuming bumpless from the stroke in force ({:.3} -> {:.3})",
-                    at.elapsed().as_secs_f64().max(t_state - t_tick),
+                    at.elapsed().as_secs_f64().max(u.t_s - t_tick),
                     last.as_ref().map_or(cmd.stroke, |l| l.1.stroke),
                     cmd.stroke
                 );
             }
-            last_tick = Some((std::time::Instant::now(), t_state));
+            last_tick = Some((std::time::Instant::now(), u.t_s));
             let terms = convert::array("terms", encode_terms(stamp, &cmd.terms));
             publish(&terms_pub, terms, &topics::CRUISE_TERMS).await;
             let out = convert::command(stamp, cmd.stroke, cmd.engine_speed_rad_s);

@@ -21,8 +21,8 @@ use wl_msgs::sensor_msgs::JointState;
 use wl_msgs::topics::{self, nodes};
 use wl_node::guard::{fault_report, StampCheck, Throttle};
 use wl_node::params::{GuardFollower, ParamServer};
-use wl_node::{convert, publish, LockstepSetpoint, NodeArgs, Ros, Setup};
-use wl_sim::OptimizerHalf;
+use wl_node::{convert, lockstep_input, publish, LockstepSetpoint, NodeArgs, Ros, Setup};
+use wl_sim::{FaultInjector, OptimizerHalf};
 
 /// Runs the node until SIGINT/SIGTERM.
 pub async fn run(args: NodeArgs) -> Result<()> {
@@ -73,6 +73,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let mut last_stamp = 0.0;
     let mut waiting: VecDeque<JointState> = VecDeque::new();
     let mut paired = setup.paired_operator();
+    let mut injector = FaultInjector::new(&setup.scenario.faults);
 
     loop {
         tokio::select! {
@@ -81,6 +82,8 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             m = vel_stream.next() => match m {
                 Some(Ok((tw, info))) => match paired.as_mut() {
                     Some(p) => p.push(tw, info.source_timestamp().map(|t| t.to_nanos())),
+                    // In lockstep the scenario is the only operator.
+                    None if setup.scenario_operates() => {}
                     None => if let Err(e) = setpoint.receive(&g, tw.linear.x, last_stamp) {
                         warn_setpoint.warn(&format!("{} refused: {e}; the last valid setpoint stands", topics::CMD_VEL.name));
                     },
@@ -157,16 +160,11 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             let t = convert::secs(&js.header);
             // The plant's own count of its time (the stamp loses the last bits).
             let t_state = setup.state_time_s(t);
-            match setup.lockstep_setpoint(paired.as_mut(), t) {
-                LockstepSetpoint::Wait => break,
-                LockstepSetpoint::Value(sp) => {
-                    if let Err(e) = setpoint.receive(&g, sp, t_state) {
-                        warn_setpoint.warn(&format!("lockstep setpoint refused: {e}"));
-                    }
-                }
-                LockstepSetpoint::Free => {}
+            let operator = setup.lockstep_setpoint(paired.as_mut(), t);
+            if operator == LockstepSetpoint::Wait {
+                break;
             }
-            let input = convert::stack_input(js, setpoint.tick(&g, t_state), 0.0);
+            let input = convert::stack_input(js, f64::NAN, 0.0);
             waiting.pop_front();
             let Some(mut u) = input else {
                 bad += 1;
@@ -174,6 +172,18 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                 continue;
             };
             u.t_s = t_state;
+            // In lockstep: the operator's setpoint through the scenario's
+            // faults, read at the state's time as the batch runner reads them.
+            match operator {
+                LockstepSetpoint::Value(sp) => {
+                    let refused;
+                    (u, refused) = lockstep_input(&u, sp, &mut injector, &mut setpoint, &g);
+                    if let Some(e) = refused {
+                        warn_setpoint.warn(&format!("lockstep setpoint refused: {e}"));
+                    }
+                }
+                _ => u.setpoint_mps = setpoint.tick(&g, t_state),
+            }
             last = half.step(&u);
             seen = seen.union(setpoint.take_faults());
             last_stamp = t;

@@ -1,0 +1,113 @@
+//! Runs through the node set in lockstep (`wheel-loader launch --lockstep`)
+//! and the trace tables they are checked and compared on.
+
+// Helpers below panic on failure, as the tests they serve.
+#![allow(clippy::unwrap_used)]
+
+use super::{require_private_network, root};
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicU16, Ordering};
+use wl_sim::Trace;
+
+/// A domain id of its own for the conventions and lockstep tests (the
+/// nodes tests use 20..220); refuses to run outside a private namespace.
+pub fn fresh_domain() -> u16 {
+    require_private_network();
+    static NEXT: AtomicU16 = AtomicU16::new(0);
+    221 + NEXT.fetch_add(1, Ordering::Relaxed) % 12
+}
+
+/// The `wheel-loader` the tests built (its node executables beside it).
+pub fn wheel_loader_bin() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_wheel-loader"))
+}
+
+/// `<bin> launch --lockstep --scenario <scenario> --out <out>`, run to
+/// its end; the `trace.csv` it wrote. `bin` is a `wheel-loader` whose
+/// directory holds the node executables.
+pub fn launch_lockstep(bin: &Path, scenario: &Path, out: &Path) -> String {
+    let _ = std::fs::remove_dir_all(out);
+    let mut child = Command::new(bin)
+        .current_dir(root())
+        .args(["launch", "--lockstep", "--scenario"])
+        .arg(scenario)
+        .arg("--out")
+        .arg(out)
+        .env("ROS_DOMAIN_ID", fresh_domain().to_string())
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("launch starts");
+    let mut err = String::new();
+    if let Some(mut e) = child.stderr.take() {
+        let _ = e.read_to_string(&mut err);
+    }
+    let st = child.wait().unwrap();
+    assert!(
+        st.success(),
+        "launch --lockstep {} failed:\n{err}",
+        scenario.display()
+    );
+    std::fs::read_to_string(out.join("trace.csv")).unwrap()
+}
+
+/// A trace as named columns of numbers: `trace.csv` read back, or a
+/// batch trace laid out as `trace.csv` lays it out.
+pub struct Table {
+    /// Column names, as in the header.
+    pub cols: Vec<String>,
+    /// Rows, one per sample.
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl Table {
+    /// Parses `trace.csv` text.
+    pub fn parse(text: &str) -> Self {
+        let mut lines = text.lines();
+        let cols = lines.next().unwrap().split(',').map(String::from).collect();
+        let rows = lines
+            .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+            .collect();
+        Self { cols, rows }
+    }
+
+    /// The batch trace as `trace.csv` would hold it (the same code).
+    pub fn from_trace(t: &Trace) -> Self {
+        Self {
+            cols: wl_sim::trace::columns(),
+            rows: t.samples.iter().map(wl_sim::trace::row).collect(),
+        }
+    }
+
+    /// Index of the column `name`.
+    pub fn col(&self, name: &str) -> usize {
+        self.cols
+            .iter()
+            .position(|c| c == name)
+            .unwrap_or_else(|| panic!("no column {name}"))
+    }
+}
+
+/// Columns that differ between two tables (bit for bit, as the CSV text
+/// would), with the largest difference.
+pub fn differences(a: &Table, b: &Table) -> Vec<(String, f64)> {
+    assert_eq!(a.rows.len(), b.rows.len(), "row counts");
+    assert_eq!(a.cols, b.cols, "columns");
+    let mut out: Vec<(String, f64)> = Vec::new();
+    for (ra, rb) in a.rows.iter().zip(&b.rows) {
+        for (j, (x, y)) in ra.iter().zip(rb).enumerate() {
+            if x.to_bits() != y.to_bits() {
+                let d = (x - y).abs();
+                let d = if d.is_nan() { f64::INFINITY } else { d };
+                match out.iter_mut().find(|(c, _)| *c == a.cols[j]) {
+                    Some(e) => e.1 = e.1.max(d),
+                    None => out.push((a.cols[j].clone(), d)),
+                }
+            }
+        }
+    }
+    out
+}
