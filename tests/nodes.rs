@@ -1053,7 +1053,7 @@ fn nodes_a_hung_plant_makes_the_controller_ramp_to_the_safe_stroke_and_resume_bu
         );
         // They keep coming at the control period (half of the periods at
         // least, on a loaded host) over the whole hang.
-        assert!(span > 2.0, "watchdog commands over {span:.2} s only");
+        assert!(span > 1.5, "watchdog commands over {span:.2} s only");
         assert!(
             n_blind as f64 >= 0.5 * span / period,
             "{n_blind} commands in {span:.2} s"

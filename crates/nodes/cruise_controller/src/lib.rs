@@ -13,7 +13,7 @@
 //! stream for nothing.
 //!
 //! On the wall clock (not in lockstep) a watchdog stands in for a lost
-//! plant: when no command has gone out for a few periods it ticks every
+//! plant: when no command has gone out for `guard.state_timeout_s` it ticks every
 //! period without a state ([`wl_sim::CruiseHalf::step_without_state`]),
 //! which holds the stroke, then ramps it to the guard's safe stroke, and
 //! reports `state_lost` (docs/safety.md). It keeps the monotonic wall
@@ -42,10 +42,9 @@ use wl_sim::{CruiseHalf, FaultInjector, Mode};
 /// command answers.
 const KEEP: usize = 16;
 
-/// Control periods without a tick before the watchdog ticks in the
-/// state's place: well inside `guard.state_timeout_s` (until then its
-/// commands repeat the one in force), and long enough that a state a few
-/// periods late on a loaded host is answered as usual.
+/// A watchdog tick this many control periods late means this node itself
+/// was stalled: what arrived meanwhile is read before any state is taken
+/// for lost.
 const WATCHDOG_PERIODS: f64 = 5.0;
 
 /// Runs the node until SIGINT/SIGTERM.
@@ -237,9 +236,12 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                 // No tick for a few periods: a period without a state, on
                 // the plant's time as this node last saw it plus the wall
                 // time since (the plant's /clock may be gone with it).
+                // Only once the state counts as lost: until then the last
+                // command stands at the plant as it is, and the command
+                // stream stays the answers to states.
                 let Some((at, t_tick)) = last_tick else { continue };
                 let waited = at.elapsed();
-                if waited < grace { continue; }
+                if waited.as_secs_f64() <= g.state_timeout_s { continue; }
                 let t = t_tick + waited.as_secs_f64();
                 let Some(cmd) = half.step_without_state(t) else { continue };
                 seen = seen.union(half.faults());
