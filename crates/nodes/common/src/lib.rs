@@ -228,6 +228,33 @@ impl Setup {
     }
 }
 
+/// The stack input a controller node takes for the state `u` (its time
+/// already the plant's): in lockstep the operator's setpoint through the
+/// scenario's faults ([`lockstep_input`]; a refused setpoint warned through
+/// `warn`), otherwise the setpoint guard's standing setpoint.
+pub fn operator_input(
+    u: wl_sim::StackInput,
+    operator: LockstepSetpoint,
+    faults: &mut wl_sim::FaultInjector,
+    setpoint: &mut wl_control::SetpointGuard,
+    g: &wl_control::GuardParams,
+    warn: &mut guard::Throttle,
+) -> wl_sim::StackInput {
+    match operator {
+        LockstepSetpoint::Value(sp) => {
+            let (u, refused) = lockstep_input(&u, sp, faults, setpoint, g);
+            if let Some(e) = refused {
+                warn.warn(&format!("lockstep setpoint refused: {e}"));
+            }
+            u
+        }
+        _ => wl_sim::StackInput {
+            setpoint_mps: setpoint.tick(g, u.t_s),
+            ..u
+        },
+    }
+}
+
 /// What a controller node reads in lockstep of the state `u` (its time
 /// already the plant's) with the operator's setpoint `setpoint_mps`: the
 /// observation passed through the scenario's fault windows by `faults`

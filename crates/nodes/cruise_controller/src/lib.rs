@@ -33,7 +33,7 @@ use wl_msgs::topics::{self, nodes};
 use wl_node::guard::{fault_report, grade_checked, StampCheck, Throttle};
 use wl_node::next_or_pending;
 use wl_node::params::ParamServer;
-use wl_node::{convert, lockstep_input, publish, LockstepSetpoint, NodeArgs, Ros, Setup};
+use wl_node::{convert, operator_input, publish, LockstepSetpoint, NodeArgs, Ros, Setup};
 use wl_sim::imu::Odometer;
 use wl_sim::record::encode_terms;
 use wl_sim::{CruiseHalf, FaultInjector, Mode};
@@ -368,16 +368,14 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             // read at the state's time as the batch runner reads them (a lost
             // state is the last one again, marked stale; the answer still
             // carries the fresh stamp, so the plant steps on).
-            match operator {
-                LockstepSetpoint::Value(sp) => {
-                    let refused;
-                    (u, refused) = lockstep_input(&u, sp, &mut injector, &mut setpoint, &g);
-                    if let Some(e) = refused {
-                        warn_setpoint.warn(&format!("lockstep setpoint refused: {e}"));
-                    }
-                }
-                _ => u.setpoint_mps = setpoint.tick(&g, u.t_s),
-            }
+            u = operator_input(
+                u,
+                operator,
+                &mut injector,
+                &mut setpoint,
+                &g,
+                &mut warn_setpoint,
+            );
             let opt = wl_control::OptimizerOutput {
                 stroke,
                 engine_speed_rad_s: engine,

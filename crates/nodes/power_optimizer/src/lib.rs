@@ -21,7 +21,7 @@ use wl_msgs::sensor_msgs::JointState;
 use wl_msgs::topics::{self, nodes};
 use wl_node::guard::{fault_report, StampCheck, Throttle};
 use wl_node::params::{GuardFollower, ParamServer};
-use wl_node::{convert, lockstep_input, publish, LockstepSetpoint, NodeArgs, Ros, Setup};
+use wl_node::{convert, operator_input, publish, LockstepSetpoint, NodeArgs, Ros, Setup};
 use wl_sim::{FaultInjector, OptimizerHalf};
 
 /// Runs the node until SIGINT/SIGTERM.
@@ -174,16 +174,14 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             u.t_s = t_state;
             // In lockstep: the operator's setpoint through the scenario's
             // faults, read at the state's time as the batch runner reads them.
-            match operator {
-                LockstepSetpoint::Value(sp) => {
-                    let refused;
-                    (u, refused) = lockstep_input(&u, sp, &mut injector, &mut setpoint, &g);
-                    if let Some(e) = refused {
-                        warn_setpoint.warn(&format!("lockstep setpoint refused: {e}"));
-                    }
-                }
-                _ => u.setpoint_mps = setpoint.tick(&g, t_state),
-            }
+            u = operator_input(
+                u,
+                operator,
+                &mut injector,
+                &mut setpoint,
+                &g,
+                &mut warn_setpoint,
+            );
             last = half.step(&u);
             seen = seen.union(setpoint.take_faults());
             last_stamp = t;
