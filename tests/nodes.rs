@@ -130,14 +130,8 @@ fn nodes_a_twist_brings_the_machine_to_that_speed_as_fast_as_the_batch_simulator
 
     let domain = fresh_domain();
     let _set = NodeSet::start(domain);
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .unwrap();
-    let measured = rt.block_on(async {
-        let mut ros = wl_node::Ros::on_domain("twist_test", domain).unwrap();
-        let vel = ros.publisher::<Twist>(&topics::CMD_VEL).unwrap();
-        let odom = ros.subscription::<Odometry>(&topics::ODOM).unwrap();
+    let measured = runtime().block_on(async {
+        let (mut ros, vel, odom) = driver("twist_test", domain);
         ros.spin().unwrap();
         // Every /cmd_vel reader (plant, optimiser, controller) matched.
         let ok = ros
@@ -434,14 +428,8 @@ fn nodes_bad_setpoints_are_refused_and_the_deadman_stops_the_machine() {
     const TARGET: f64 = 2.5;
     let domain = fresh_domain();
     let _set = NodeSet::start(domain);
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .expect("runtime");
-    rt.block_on(async {
-        let mut ros = wl_node::Ros::on_domain("safety_test", domain).expect("node");
-        let vel = ros.publisher::<Twist>(&topics::CMD_VEL).expect("publisher");
-        let odom = ros.subscription::<Odometry>(&topics::ODOM).expect("odom");
+    runtime().block_on(async {
+        let (mut ros, vel, odom) = driver("safety_test", domain);
         let diag = ros
             .subscription::<DiagnosticArray>(&topics::DIAGNOSTICS)
             .expect("diagnostics");
@@ -655,14 +643,8 @@ fn nodes_a_flood_of_setpoints_leaves_the_control_period_and_the_speed_alone() {
     const TARGET: f64 = 2.5;
     let domain = fresh_domain();
     let _set = NodeSet::start(domain);
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .expect("runtime");
-    rt.block_on(async {
-        let mut ros = wl_node::Ros::on_domain("flood_test", domain).expect("node");
-        let vel = ros.publisher::<Twist>(&topics::CMD_VEL).expect("publisher");
-        let odom = ros.subscription::<Odometry>(&topics::ODOM).expect("odom");
+    runtime().block_on(async {
+        let (mut ros, vel, odom) = driver("flood_test", domain);
         let cmds = ros
             .subscription::<JointState>(&topics::CRUISE_COMMAND)
             .expect("commands");
@@ -831,6 +813,22 @@ async fn readers_matched(ros: &wl_node::Ros, vel: &ros2_client::Publisher<Twist>
     assert!(ok, "the nodes' /cmd_vel readers did not match");
 }
 
+/// A test's own participant on `domain`, with a `/cmd_vel` publisher and an
+/// `/odom` reader; the test adds what else it reads, then spins it.
+fn driver(
+    name: &str,
+    domain: u16,
+) -> (
+    wl_node::Ros,
+    ros2_client::Publisher<Twist>,
+    ros2_client::Subscription<Odometry>,
+) {
+    let mut ros = wl_node::Ros::on_domain(name, domain).expect("node");
+    let vel = ros.publisher::<Twist>(&topics::CMD_VEL).expect("publisher");
+    let odom = ros.subscription::<Odometry>(&topics::ODOM).expect("odom");
+    (ros, vel, odom)
+}
+
 /// A runtime for a test's own DDS participant.
 fn runtime() -> tokio::runtime::Runtime {
     tokio::runtime::Builder::new_current_thread()
@@ -896,10 +894,8 @@ struct Watcher {
 impl Watcher {
     /// Joins `domain` and waits until the node set's `/cmd_vel` readers match.
     async fn join(domain: u16) -> Self {
-        let mut ros = wl_node::Ros::on_domain("watcher", domain).expect("node");
-        let vel = ros.publisher::<Twist>(&topics::CMD_VEL).expect("publisher");
+        let (mut ros, vel, odom) = driver("watcher", domain);
         let cmds = ros.subscription(&topics::CRUISE_COMMAND).expect("commands");
-        let odom = ros.subscription(&topics::ODOM).expect("odom");
         let diag = ros.subscription(&topics::DIAGNOSTICS).expect("diagnostics");
         let rosout = ros.subscription(&topics::ROSOUT).expect("rosout");
         ros.spin().expect("spin");
