@@ -990,9 +990,8 @@ impl Watcher {
 /// at `guard.safe_stroke_rate_per_s`, the batch guard's ramp; ERROR
 /// `state_lost` on `/diagnostics` and `/rosout`. The hung plant is then
 /// killed and started again by hand: the controller resumes bumpless from
-/// the stroke in force. (Not SIGCONT: RustDDS 0.15's event loops end on the
-/// EINTR that a stopped and continued process gets from poll, so a
-/// continued plant would be deaf and dumb on DDS.)
+/// the stroke in force. (Not SIGCONT: a continued node loses its DDS and
+/// exits, see `nodes_a_paused_and_continued_node_keeps_working_or_exits_and_is_respawned`.)
 #[test]
 fn nodes_a_hung_plant_makes_the_controller_ramp_to_the_safe_stroke_and_resume_bumpless() {
     use nix::sys::signal::{kill, Signal};
@@ -1370,4 +1369,95 @@ fn nodes_a_run_time_guard_set_holds_at_once_in_both_controllers() {
         );
     });
     drop(set);
+}
+
+/// SIGSTOP then SIGCONT (Ctrl-Z and `fg`, a debugger, a container pause)
+/// of the controller, five times over, under `launch --respawn`. RustDDS
+/// ends its threads on the EINTR that poll returns after such a pause, so a
+/// continued node is either still served by DDS (its commands go on) or has
+/// noticed within a second that its DDS is gone and exited with status 70,
+/// which the launcher reports and `--respawn` restarts. Either way the
+/// machine holds its speed again afterwards; a node that lives on deaf
+/// (the failure before the watch) fails the test: no commands, no exit.
+#[test]
+fn nodes_a_paused_and_continued_node_keeps_working_or_exits_and_is_respawned() {
+    use nix::sys::signal::{kill, Signal};
+    const TARGET: f64 = 2.5;
+    let signal = |pid: u32, s: Signal| kill(nix::unistd::Pid::from_raw(pid as i32), s);
+    let domain = fresh_domain();
+    let mut child = launch(domain, &["--respawn", "--respawn-delay", "0.5"]);
+    let (rx, mut log, pids) = until_up(&mut child);
+    let mut pid = pids
+        .iter()
+        .find(|(n, _)| n == nodes::CRUISE_CONTROLLER)
+        .map(|(_, p)| *p)
+        .expect("controller's pid");
+    let (mut kept, mut exited) = (Vec::new(), Vec::new());
+    runtime().block_on(async {
+        let mut w = Watcher::holding(domain, TARGET).await;
+        for _round in 0..5 {
+            signal(pid, Signal::SIGSTOP).expect("SIGSTOP");
+            let t_stop = w.now();
+            w.drive(&[TARGET], Duration::from_secs(10), |_, now| {
+                now > t_stop + 0.4
+            })
+            .await;
+            signal(pid, Signal::SIGCONT).expect("SIGCONT");
+            let t_cont = w.now();
+            let mut t_exit = None;
+            let mut new_pid = None;
+            w.drive(&[TARGET], Duration::from_secs(60), |s, now| {
+                for line in rx.try_iter() {
+                    if let Some(p) = line
+                        .strip_prefix("launch: started cruise_controller (pid ")
+                        .and_then(|r| r.trim_end_matches(')').parse::<u32>().ok())
+                    {
+                        new_pid = Some(p);
+                    }
+                    log.push(line);
+                }
+                if t_exit.is_none() && !running(pid) {
+                    t_exit = Some(now);
+                }
+                let commanding_since = |t: f64| s.cmds.iter().any(|c| c.0 > t);
+                match (t_exit, new_pid) {
+                    // Exited: done once the new controller commands and
+                    // the machine holds its speed again.
+                    (Some(_), Some(_)) => commanding_since(now - 0.2) && s.holds(TARGET),
+                    (Some(_), None) => false,
+                    // Alive: done once it has commanded for 1.5 s after the pause.
+                    (None, _) => now > t_cont + 1.5 && commanding_since(t_cont + 1.0),
+                }
+            })
+            .await;
+            match (t_exit, new_pid) {
+                (Some(t), Some(p)) => {
+                    exited.push(t - t_cont);
+                    pid = p;
+                }
+                _ => kept.push(t_cont - t_stop),
+            }
+        }
+        w.drive(&[TARGET], Duration::from_secs(60), |s, _| s.holds(TARGET))
+            .await;
+        w.shutdown().await;
+    });
+    signal(child.id(), Signal::SIGINT).expect("SIGINT");
+    let st = wait_for(&mut child, Duration::from_secs(30));
+    let log = log.join("\n");
+    eprintln!(
+        "5 pauses of the controller: {} kept working, {} exited (after SIGCONT: {exited:.2?} s) and were respawned",
+        kept.len(),
+        exited.len()
+    );
+    for t in &exited {
+        assert!(*t < 1.0, "noticed {t:.2} s after SIGCONT:\n{log}");
+    }
+    if !exited.is_empty() {
+        assert!(
+            log.contains("DDS stopped") && log.contains("died: exit code 70"),
+            "{log}"
+        );
+    }
+    assert!(st.success(), "the launch ended with {st:?}:\n{log}");
 }

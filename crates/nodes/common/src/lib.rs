@@ -11,6 +11,7 @@
 pub mod args;
 pub mod clock;
 pub mod convert;
+pub mod dds_watch;
 pub mod guard;
 pub mod logging;
 pub mod params;

@@ -11,6 +11,7 @@ use tokio::task::JoinHandle;
 use wl_msgs::topics::Topic;
 use wl_msgs::RosType;
 
+use crate::dds_watch::DdsWatch;
 use crate::RosArgs;
 
 /// A `ROS_DOMAIN_ID` that is not a domain id.
@@ -70,6 +71,8 @@ fn timestamp_ticks(t_s: f64) -> u64 {
 
 /// A node on its own context, with its spinner.
 pub struct Ros {
+    /// First, so that it is dropped (the watch ended) before the participant.
+    watch: DdsWatch,
     ctx: Context,
     node: Option<Node>,
     spinner: Option<JoinHandle<()>>,
@@ -107,8 +110,16 @@ impl Ros {
         if !crate::args::valid_token(name) || !crate::args::valid_namespace(ns) {
             bail!("bad node name {ns:?} / {name:?}");
         }
+        // One participant made at a time in this process, so that the threads
+        // that appear are this one's (tests open several side by side).
+        static OPENING: std::sync::Mutex<()> = std::sync::Mutex::new(());
+        let opening = OPENING.lock().unwrap_or_else(|e| e.into_inner());
+        let before = crate::dds_watch::rustdds_threads();
         let ctx = Context::with_options(ContextOptions::new().domain_id(domain))
             .map_err(|e| anyhow!("cannot open a DDS participant on domain {domain}: {e}"))?;
+        let fq_name = crate::RosArgs::expand(name, ns);
+        let watch = DdsWatch::start(&fq_name, before, crate::dds_watch::exit_on_lost);
+        drop(opening);
         let node_name =
             NodeName::new(ns, name).map_err(|e| anyhow!("bad node name {ns}/{name}: {e:?}"))?;
         let rosout = args.rosout.unwrap_or(true);
@@ -120,7 +131,6 @@ impl Ros {
                     .start_parameter_services(false),
             )
             .map_err(|e| anyhow!("cannot create node {name}: {e}"))?;
-        let fq_name = crate::RosArgs::expand(name, ns);
         if rosout {
             crate::logging::attach_rosout(
                 node.logging_handle(),
@@ -128,6 +138,7 @@ impl Ros {
             );
         }
         Ok(Self {
+            watch,
             ctx,
             node: Some(node),
             spinner: None,
@@ -290,6 +301,7 @@ impl Ros {
                 log::warn!("spinner did not stop within 2 s");
             }
         }
+        drop(self.watch);
         drop(self.ctx);
     }
 }
