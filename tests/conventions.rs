@@ -259,7 +259,12 @@ fn state(k: u64) -> (f64, JointState, Odometry, JointState) {
     let mut odom = Odometry::default();
     odom.header.stamp = convert::stamp(t);
     odom.pose.pose.orientation = convert::orientation(0.0, 0.0);
-    (t, js, odom, convert::command(t, 0.4, 150.0))
+    let opt = convert::command(&wl_node::core::DriveCommand {
+        stamp: convert::stamp_of(&js.header),
+        stroke: 0.4,
+        engine_speed_rad_s: 150.0,
+    });
+    (t, js, odom, opt)
 }
 
 #[test]
@@ -387,9 +392,9 @@ fn conventions_a_parameter_set_changes_the_controller_and_a_bad_one_is_refused()
             let stroke = within("the command", async {
                 loop {
                     let (m, _) = commands.next().await.unwrap().unwrap();
-                    let (s, stroke, _) = convert::parse_command(&m).unwrap();
-                    if convert::same_stamp(s, t) {
-                        break stroke;
+                    let c = convert::drive_command(&m).unwrap();
+                    if c.stamp == wl_node::core::Stamp::from_secs(t) {
+                        break c.stroke;
                     }
                 }
             })

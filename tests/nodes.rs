@@ -949,8 +949,8 @@ impl Watcher {
         while !done(seen, now()) {
             tokio::select! {
                 m = cmd_stream.next() => if let Some(Ok((c, _))) = m {
-                    if let Some((stamp, stroke, engine)) = wl_node::convert::parse_command(&c) {
-                        seen.cmds.push((now(), stamp, stroke, engine));
+                    if let Some(c) = wl_node::convert::drive_command(&c) {
+                        seen.cmds.push((now(), c.stamp.secs(), c.stroke, c.engine_speed_rad_s));
                     }
                 },
                 m = odom_stream.next() => if let Some(Ok((o, _))) = m {

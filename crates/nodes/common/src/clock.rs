@@ -66,3 +66,45 @@ impl Timer {
         }
     }
 }
+
+/// The node's monotonic wall time, the one place a node reads the system
+/// clock: the cores get `now` from it as the time since the node started.
+#[derive(Debug, Clone, Copy)]
+pub struct Monotonic {
+    start: std::time::Instant,
+}
+
+impl Monotonic {
+    /// Starts counting now.
+    pub fn start() -> Self {
+        Self {
+            start: std::time::Instant::now(),
+        }
+    }
+
+    /// The time since the start.
+    pub fn now(&self) -> Duration {
+        self.start.elapsed()
+    }
+
+    /// A message received now, from the writer `info` names.
+    pub fn rx(&self, info: &ros2_client::MessageInfo) -> wl_node_core::Rx {
+        wl_node_core::Rx {
+            now: self.now(),
+            source: wl_node_core::SourceId(Some(info.publisher_gid().to_bytes16())),
+        }
+    }
+
+    /// Something received now from no known writer (an undecodable sample).
+    pub fn rx_now(&self) -> wl_node_core::Rx {
+        wl_node_core::Rx::at(self.now())
+    }
+}
+
+/// A tokio interval every `period_s` that skips the ticks it missed (a
+/// stalled node does not fire a burst of them after).
+pub fn every(period_s: f64) -> tokio::time::Interval {
+    let mut i = tokio::time::interval(Duration::from_secs_f64(period_s));
+    i.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+    i
+}

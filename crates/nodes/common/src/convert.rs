@@ -16,6 +16,7 @@ use wl_msgs::nav_msgs::{Odometry, Path};
 use wl_msgs::sensor_msgs::{Imu, JointState};
 use wl_msgs::std_msgs::{Float64MultiArray, Header};
 use wl_msgs::topics::joints;
+use wl_node_core::{Diagnostic, DriveCommand, Stamp, StateSample};
 use wl_sim::{StackInput, Terrain, World};
 
 /// A stamp from simulated seconds.
@@ -28,9 +29,36 @@ pub fn secs(h: &Header) -> f64 {
     h.stamp.as_secs_f64()
 }
 
-/// Stamps compared to the microsecond (they travel as sec/nanosec).
-pub fn same_stamp(a_s: f64, b_s: f64) -> bool {
-    (a_s - b_s).abs() < 0.5e-6
+/// A header's stamp as the cores' identity of a state (exact nanoseconds).
+pub fn stamp_of(h: &Header) -> Stamp {
+    Stamp(h.stamp.to_nanos())
+}
+
+/// The wire form of a core's stamp (exact).
+pub fn time(s: Stamp) -> Time {
+    Time::from_nanos(s.0)
+}
+
+/// The DDS source timestamp of a sample (a lockstep replay sets it to the
+/// state's time a `/cmd_vel` is for).
+pub fn source_stamp(info: &ros2_client::MessageInfo) -> Option<Stamp> {
+    info.source_timestamp().map(|t| Stamp(t.to_nanos()))
+}
+
+/// The operator's input of a Twist.
+pub fn twist(t: &Twist) -> wl_node_core::Twist {
+    wl_node_core::Twist {
+        speed_mps: t.linear.x,
+        yaw_rate_rad_s: t.angular.z,
+    }
+}
+
+/// A `/joint_states` sample as the controller cores take it.
+pub fn state_sample(js: &JointState) -> StateSample {
+    StateSample {
+        stamp: stamp_of(&js.header),
+        input: stack_input(js, f64::NAN, 0.0),
+    }
 }
 
 /// The orientation of a machine on grade `grade_rad` heading `yaw_rad` (REP 103).
@@ -127,22 +155,27 @@ pub fn stack_input(js: &JointState, setpoint_mps: f64, pitch_rad: f64) -> Option
 
 /// A drive command as a `JointState` (as topic_based_ros2_control uses it):
 /// `pump_swash` position = stroke, `engine` velocity = engine speed; the
-/// interfaces not commanded are NaN.
-pub fn command(stamp_s: f64, stroke: f64, engine_speed_rad_s: f64) -> JointState {
+/// interfaces not commanded are NaN. The stamp is the answered state's, exactly.
+pub fn command(c: &DriveCommand) -> JointState {
     JointState {
-        header: Header::new(stamp(stamp_s), ""),
+        header: Header::new(time(c.stamp), ""),
         name: vec![joints::PUMP_SWASH.into(), joints::ENGINE.into()],
-        position: vec![stroke, f64::NAN],
-        velocity: vec![f64::NAN, engine_speed_rad_s],
+        position: vec![c.stroke, f64::NAN],
+        velocity: vec![f64::NAN, c.engine_speed_rad_s],
         effort: vec![],
     }
 }
 
-/// A drive command read back: (stamp, stroke, engine speed).
-pub fn parse_command(js: &JointState) -> Option<(f64, f64, f64)> {
+/// A drive command read back; `None` when a joint is missing or a value
+/// is not finite.
+pub fn drive_command(js: &JointState) -> Option<DriveCommand> {
     let stroke = at(&js.position, joint(js, joints::PUMP_SWASH)?)?;
     let engine = at(&js.velocity, joint(js, joints::ENGINE)?)?;
-    (stroke.is_finite() && engine.is_finite()).then_some((secs(&js.header), stroke, engine))
+    (stroke.is_finite() && engine.is_finite()).then_some(DriveCommand {
+        stamp: stamp_of(&js.header),
+        stroke,
+        engine_speed_rad_s: engine,
+    })
 }
 
 /// `/odom`: pose in `odom` (z = terrain elevation, orientation with the
@@ -173,10 +206,10 @@ pub fn odometry(w: &World) -> Odometry {
 
 /// `/imu` carrying the measured grade (and the heading from `/odom`); rates
 /// and accelerations are marked not provided.
-pub fn imu(stamp_s: f64, grade_rad: f64, yaw_rad: f64, noise_std_rad: f64) -> Imu {
+pub fn imu(stamp: Time, grade_rad: f64, yaw_rad: f64, noise_std_rad: f64) -> Imu {
     let var = noise_std_rad.max(1e-4).powi(2);
     Imu {
-        header: Header::new(stamp(stamp_s), "imu_link"),
+        header: Header::new(stamp, "imu_link"),
         orientation: orientation(grade_rad, yaw_rad),
         orientation_covariance: [var, 0.0, 0.0, 0.0, var, 0.0, 0.0, 0.0, var],
         angular_velocity: Vector3::default(),
@@ -228,6 +261,16 @@ pub fn array(label: &str, data: Vec<f64>) -> Float64MultiArray {
     Float64MultiArray::vector(label, data)
 }
 
+/// A core's status as one node's `/diagnostics`.
+pub fn diagnostic(node: &str, d: Diagnostic) -> DiagnosticArray {
+    let values = d
+        .values
+        .into_iter()
+        .map(|(key, value)| KeyValue { key, value })
+        .collect();
+    diagnostics(d.stamp_s, node, d.level.byte(), d.message, values)
+}
+
 /// One node's `/diagnostics`.
 pub fn diagnostics(
     stamp_s: f64,
@@ -264,14 +307,19 @@ mod tests {
 
     #[test]
     fn commands_round_trip_and_reject_missing_values() {
-        let c = command(1.25, 0.4, 150.0);
-        assert_eq!(parse_command(&c), Some((1.25, 0.4, 150.0)));
+        let d = DriveCommand {
+            stamp: Stamp(1_250_000_001),
+            stroke: 0.4,
+            engine_speed_rad_s: 150.0,
+        };
+        let c = command(&d);
+        assert_eq!(drive_command(&c), Some(d), "the stamp to the nanosecond");
         let mut bad = c.clone();
         bad.position[0] = f64::NAN;
-        assert_eq!(parse_command(&bad), None);
+        assert_eq!(drive_command(&bad), None);
         let mut short = c;
         short.velocity.clear();
-        assert_eq!(parse_command(&short), None);
+        assert_eq!(drive_command(&short), None);
     }
 
     #[test]

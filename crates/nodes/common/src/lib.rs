@@ -4,7 +4,9 @@
 //! table in `wl_msgs::topics` ([`Ros`]), logging to stderr and `/rosout`
 //! ([`logging`]), the loaded parameters and scenario ([`Setup`]), and the
 //! conversions between standard messages and the cores' types
-//! ([`convert`]). No physics and no gains live here.
+//! ([`convert`]), and what every shell does with a core's output
+//! ([`shell`]). No physics, no gains and no node logic live here: that is
+//! `wl_node_core`.
 
 #![deny(missing_docs)]
 
@@ -16,19 +18,18 @@ pub mod guard;
 pub mod logging;
 pub mod params;
 mod ros;
+pub mod shell;
 
 pub use args::{AppArgs, ArgsError, NodeArgs, RosArgs};
 pub use ros::{domain_id, parse_domain_id, publish, DomainIdError, Ros, StampedWriter};
+pub use wl_node_core as core;
 
 use anyhow::{Context as _, Result};
 use std::collections::BTreeMap;
 use std::future::Future;
 use std::path::Path;
 use std::process::ExitCode;
-use wl_params::{
-    Entry, LockstepOperator, MachineConfig, NodeParams, NodeRosConfig, Origin, ParamFile,
-    NODE_NAMES,
-};
+use wl_params::{Entry, MachineConfig, NodeParams, NodeRosConfig, Origin, ParamFile, NODE_NAMES};
 use wl_sim::{Mode, Scenario};
 
 /// Parameters and world, loaded and checked.
@@ -177,178 +178,17 @@ impl Setup {
         params::ParamStore::new(self.index(), &self.params, &self.config, &self.files)
     }
 
-    /// The state time of a stamp (seconds), rebuilt exactly as the plant's
-    /// world counts it (`steps × step`), so a controller evaluates the
-    /// scenario's setpoint at the very time the batch simulator does.
-    pub fn state_time_s(&self, stamp_s: f64) -> f64 {
-        let dt = self.config.plant.step_s;
-        (stamp_s / dt).round() * dt
-    }
-
-    /// The operator's setpoint for the state stamped `stamp_s` in lockstep
-    /// with a scenario: the scenario's profile, as the batch simulator
-    /// reads it; otherwise `None` (the latest `/cmd_vel` counts).
-    pub fn scripted_setpoint(&self, stamp_s: f64) -> Option<f64> {
-        self.scenario_operates()
-            .then(|| self.scenario.setpoint_mps.at(self.state_time_s(stamp_s)))
-    }
-
-    /// In lockstep with the scenario as the operator (`lockstep_operator:
-    /// scenario`): `/cmd_vel` is then ignored by the controllers, as the
-    /// batch runner has no other operator (a stray message would otherwise
-    /// count as a fresh setpoint during an injected `setpoint_loss`).
-    pub fn scenario_operates(&self) -> bool {
+    /// What the node cores know of the run (`wl_node_core::RunConfig`).
+    pub fn run_config(&self) -> wl_node_core::RunConfig {
         let r = self.node_ros();
-        r.lockstep && self.scripted && r.lockstep_operator == LockstepOperator::Scenario
-    }
-
-    /// In lockstep the operator is the scenario, read at the state's time as
-    /// the batch simulator reads it, or the replay's message for the state
-    /// (`paired`, from [`Self::paired_operator`]).
-    pub fn lockstep_setpoint(
-        &self,
-        paired: Option<&mut PairedOperator>,
-        stamp_s: f64,
-    ) -> LockstepSetpoint {
-        match (paired, self.scripted_setpoint(stamp_s)) {
-            (Some(p), _) => p.for_state(stamp_s).map_or(LockstepSetpoint::Wait, |tw| {
-                LockstepSetpoint::Value(tw.linear.x)
-            }),
-            (None, Some(v)) => LockstepSetpoint::Value(v),
-            (None, None) => LockstepSetpoint::Free,
+        wl_node_core::RunConfig {
+            config: self.config.clone(),
+            scenario: self.scenario.clone(),
+            scripted: self.scripted,
+            mode: self.mode,
+            lockstep: r.lockstep,
+            lockstep_operator: r.lockstep_operator,
         }
-    }
-
-    /// In lockstep with `lockstep_operator: cmd_vel`, the `/cmd_vel`
-    /// messages are paired with the states by their order; otherwise
-    /// `None` (each message counts when it arrives).
-    pub fn paired_operator(&self) -> Option<PairedOperator> {
-        let r = self.node_ros();
-        (r.lockstep && r.lockstep_operator == LockstepOperator::CmdVel)
-            .then(|| PairedOperator::new(self.period_s()))
-    }
-}
-
-/// The stack input a controller node takes for the state `u` (its time
-/// already the plant's): in lockstep the operator's setpoint through the
-/// scenario's faults ([`lockstep_input`]; a refused setpoint warned through
-/// `warn`), otherwise the setpoint guard's standing setpoint.
-pub fn operator_input(
-    u: wl_sim::StackInput,
-    operator: LockstepSetpoint,
-    faults: &mut wl_sim::FaultInjector,
-    setpoint: &mut wl_control::SetpointGuard,
-    g: &wl_control::GuardParams,
-    warn: &mut guard::Throttle,
-) -> wl_sim::StackInput {
-    match operator {
-        LockstepSetpoint::Value(sp) => {
-            let (u, refused) = lockstep_input(&u, sp, faults, setpoint, g);
-            if let Some(e) = refused {
-                warn.warn(&format!("lockstep setpoint refused: {e}"));
-            }
-            u
-        }
-        _ => wl_sim::StackInput {
-            setpoint_mps: setpoint.tick(g, u.t_s),
-            ..u
-        },
-    }
-}
-
-/// What a controller node reads in lockstep of the state `u` (its time
-/// already the plant's) with the operator's setpoint `setpoint_mps`: the
-/// observation passed through the scenario's fault windows by `faults`
-/// (built from `Setup::scenario`'s `faults:`), as the batch runner passes
-/// its observations, then read through the setpoint guard with
-/// `wl_sim::guarded_input`; and why the setpoint was refused, if it was. A
-/// lost state is the last one again, marked stale: the node still answers
-/// the fresh state's stamp, so the plant's handshake goes on.
-pub fn lockstep_input(
-    u: &wl_sim::StackInput,
-    setpoint_mps: f64,
-    faults: &mut wl_sim::FaultInjector,
-    setpoint: &mut wl_control::SetpointGuard,
-    g: &wl_control::GuardParams,
-) -> (
-    wl_sim::StackInput,
-    Option<wl_control::guard::SetpointRejected>,
-) {
-    let obs = faults.apply(wl_sim::Observation {
-        t_s: u.t_s,
-        setpoint_mps,
-        motor_speed_rad_s: u.motor_speed_rad_s,
-        engine_speed_rad_s: u.engine_speed_rad_s,
-        dp_pa: u.dp_pa,
-        pitch_rad: u.pitch_rad,
-        distance_m: u.distance_m,
-        stroke: u.stroke,
-        imu_age_s: u.imu_age_s,
-        setpoint_received: true,
-        state_fresh: u.state_fresh,
-    });
-    wl_sim::guarded_input(setpoint, g, &obs)
-}
-
-/// The operator's setpoint for a state, as [`Setup::lockstep_setpoint`] finds it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum LockstepSetpoint {
-    /// Not in lockstep: each `/cmd_vel` counts when it arrives.
-    Free,
-    /// This one, received at the state's time.
-    Value(f64),
-    /// The replay's message for the state has not come yet.
-    Wait,
-}
-
-/// The operator's messages of a lockstep replay, each for the state its DDS
-/// source timestamp names (the player sets it to the state's simulated
-/// time: a Twist has no stamp). A message sent again (the player repeats
-/// while the plant waits, to make up for a lost one) replaces its twin.
-#[derive(Debug, Clone)]
-pub struct PairedOperator {
-    period_s: f64,
-    by_tick: BTreeMap<u64, wl_msgs::geometry_msgs::Twist>,
-    untagged: u64,
-}
-
-impl PairedOperator {
-    /// Empty, for states every `period_s`.
-    pub fn new(period_s: f64) -> Self {
-        Self {
-            period_s,
-            by_tick: BTreeMap::new(),
-            untagged: 0,
-        }
-    }
-
-    fn tick(&self, t_s: f64) -> u64 {
-        (t_s / self.period_s).round().max(0.0) as u64
-    }
-
-    /// A message and its source timestamp (ns); one without cannot be
-    /// placed and is counted and dropped.
-    pub fn push(&mut self, m: wl_msgs::geometry_msgs::Twist, source_ns: Option<i64>) {
-        match source_ns {
-            Some(ns) => {
-                let k = self.tick(ns as f64 * 1e-9);
-                self.by_tick.insert(k, m);
-            }
-            None => self.untagged += 1,
-        }
-    }
-
-    /// Messages dropped for want of a source timestamp.
-    pub fn untagged(&self) -> u64 {
-        self.untagged
-    }
-
-    /// The message for the state stamped `stamp_s`, once it has arrived;
-    /// older ones are dropped (states come in order).
-    pub fn for_state(&mut self, stamp_s: f64) -> Option<wl_msgs::geometry_msgs::Twist> {
-        let k = self.tick(stamp_s);
-        self.by_tick = self.by_tick.split_off(&k);
-        self.by_tick.get(&k).copied()
     }
 }
 
@@ -467,37 +307,5 @@ where
             log::error!("{e:#}");
             ExitCode::from(1)
         }
-    }
-}
-
-#[cfg(test)]
-mod paired_tests {
-    use super::PairedOperator;
-    use wl_msgs::geometry_msgs::{Twist, Vector3};
-
-    fn tw(v: f64) -> Twist {
-        Twist {
-            linear: Vector3::new(v, 0.0, 0.0),
-            angular: Vector3::default(),
-        }
-    }
-
-    #[test]
-    fn messages_pair_with_the_state_their_source_timestamp_names() {
-        let mut p = PairedOperator::new(0.01);
-        // Out of order, one sent twice, one a nanosecond short (as RTPS
-        // fractions convert), one without a timestamp.
-        p.push(tw(2.0), Some(20_000_000));
-        p.push(tw(1.0), Some(9_999_999));
-        p.push(tw(1.0), Some(10_000_000));
-        p.push(tw(9.0), None);
-        assert_eq!(p.untagged(), 1);
-        assert_eq!(p.for_state(0.0), None, "nothing for tick 0 yet");
-        assert_eq!(p.for_state(0.01).map(|t| t.linear.x), Some(1.0));
-        assert_eq!(p.for_state(0.02).map(|t| t.linear.x), Some(2.0));
-        // Older ones are gone once a later state asked.
-        p.push(tw(5.0), Some(30_000_000));
-        assert_eq!(p.for_state(0.03).map(|t| t.linear.x), Some(5.0));
-        assert_eq!(p.for_state(0.01), None);
     }
 }
