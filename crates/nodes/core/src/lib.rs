@@ -20,6 +20,7 @@
 
 #![deny(missing_docs)]
 
+pub mod composed;
 pub mod controller;
 pub mod lockstep;
 pub mod optimizer;

@@ -20,7 +20,7 @@
 
 use crate::report::kv;
 use crate::{DiagLevel, Diagnostic, DriveCommand, Outbox, PairedOperator, Recent, RunConfig, Rx};
-use crate::{Stamp, Twist};
+use crate::{Stamp, StateSample, Twist};
 use std::time::Duration;
 use wl_sim::world::Recorded;
 use wl_sim::{Command, ControlTerms, World};
@@ -67,9 +67,65 @@ pub enum PlantMsg {
     State {
         /// Its stamp.
         stamp: Stamp,
+        /// What the controllers read of it (in memory, as `/joint_states`
+        /// carries it).
+        sample: StateSample,
+        /// What `/odom` carries of it.
+        odom: OdomSample,
         /// The recorded samples to publish.
         recorded: Vec<Recorded>,
     },
+}
+
+/// What `/odom` carries that the other nodes read.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OdomSample {
+    /// The state's stamp.
+    pub stamp: Stamp,
+    /// Speed along the path.
+    pub speed_mps: f64,
+    /// The true grade under the machine.
+    pub grade_rad: f64,
+    /// Heading.
+    pub yaw_rad: f64,
+}
+
+/// The world's state as the controllers read it from `/joint_states`
+/// (wheel-motor, engine speed, Δp and stroke; the rest filled in by them).
+pub fn state_sample(w: &World) -> StateSample {
+    let x = w.state();
+    let stamp = Stamp::from_secs(w.time_s());
+    StateSample {
+        stamp,
+        input: Some(wl_sim::StackInput {
+            t_s: stamp.secs(),
+            setpoint_mps: f64::NAN,
+            motor_speed_rad_s: x.wheel_speed_rad_s,
+            engine_speed_rad_s: x.engine_speed_rad_s,
+            dp_pa: w.output().dp_pa,
+            pitch_rad: 0.0,
+            distance_m: f64::NAN,
+            stroke: x.stroke,
+            imu_age_s: 0.0,
+            state_fresh: true,
+        })
+        .filter(|u| {
+            u.motor_speed_rad_s.iter().all(|v| v.is_finite())
+                && [u.engine_speed_rad_s, u.dp_pa, u.stroke]
+                    .iter()
+                    .all(|v| v.is_finite())
+        }),
+    }
+}
+
+/// The world's state as `/odom` carries it.
+pub fn odom_sample(w: &World) -> OdomSample {
+    OdomSample {
+        stamp: Stamp::from_secs(w.time_s()),
+        speed_mps: w.state().speed_mps,
+        grade_rad: w.pitch_rad(),
+        yaw_rad: w.state().yaw_rad,
+    }
 }
 
 /// Whether the controller's commands keep coming (wall clock).
@@ -363,7 +419,12 @@ impl PlantCore {
     fn publish_state(&mut self, now: Duration) {
         let stamp = Stamp::from_secs(self.world.time_s());
         let recorded = self.world.take_recorded();
-        self.out.publish(PlantMsg::State { stamp, recorded });
+        self.out.publish(PlantMsg::State {
+            stamp,
+            sample: state_sample(&self.world),
+            odom: odom_sample(&self.world),
+            recorded,
+        });
         self.sent.push((stamp, now));
     }
 

@@ -1,0 +1,194 @@
+//! The four cores in one place, their messages passed in memory: what
+//! `launch --composed` runs (as an rclcpp component container with
+//! intra-process communication), and what the virtual-time tests drive.
+//!
+//! Every message a core says is also handed out ([`NodeSet::drain`]) for
+//! the shell to publish on DDS (tools see the same graph) and for the tests
+//! to inspect. The plant's state reaches the controllers as the values
+//! themselves (the pitch too, not an `/odom` quaternion), so lockstep in
+//! memory is the batch simulator's run bit for bit.
+
+use crate::controller::{ControllerCore, ControllerMsg};
+use crate::optimizer::OptimizerCore;
+use crate::pitch::{PitchCore, PitchMsg};
+use crate::plant::{PlantCore, PlantMsg};
+use crate::report::Out;
+use crate::{DriveCommand, RunConfig, Rx, Stamp, Twist};
+use std::time::Duration;
+
+/// The nodes of the set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Node {
+    /// `plant_sim`.
+    Plant,
+    /// `power_optimizer`.
+    Optimizer,
+    /// `cruise_controller`.
+    Controller,
+    /// `terrain_pitch`.
+    Pitch,
+}
+
+/// One thing a node of the set said.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Said {
+    /// By the plant.
+    Plant(Out<PlantMsg>),
+    /// By the optimiser.
+    Optimizer(Out<DriveCommand>),
+    /// By the controller.
+    Controller(Out<ControllerMsg>),
+    /// By terrain_pitch.
+    Pitch(Out<PitchMsg>),
+}
+
+/// The four cores, wired.
+#[derive(Debug)]
+pub struct NodeSet {
+    /// `plant_sim`.
+    pub plant: PlantCore,
+    /// `power_optimizer`.
+    pub optimizer: OptimizerCore,
+    /// `cruise_controller`.
+    pub controller: ControllerCore,
+    /// `terrain_pitch`.
+    pub pitch: PitchCore,
+    /// Nodes that hear and say nothing (a test's hung or dead process).
+    pub paused: Vec<Node>,
+    said: Vec<Said>,
+}
+
+impl NodeSet {
+    /// The set for the run `run` (each core gets its own copy).
+    pub fn new(run: RunConfig) -> Self {
+        Self {
+            plant: PlantCore::new(run.clone()),
+            optimizer: OptimizerCore::new(run.clone()),
+            controller: ControllerCore::new(run.clone()),
+            pitch: PitchCore::new(run),
+            paused: Vec::new(),
+            said: Vec::new(),
+        }
+    }
+
+    fn up(&self, n: Node) -> bool {
+        !self.paused.contains(&n)
+    }
+
+    /// The clock starts at `now`.
+    pub fn start(&mut self, now: Duration) {
+        self.plant.on_start(now);
+    }
+
+    /// The control period's timers (the plant's tick, the controller's watchdog).
+    pub fn tick(&mut self, now: Duration) {
+        if self.up(Node::Plant) {
+            self.plant.on_tick(now);
+        }
+        if self.up(Node::Controller) {
+            self.controller.on_tick(now);
+        }
+        self.route(now);
+    }
+
+    /// The diagnostics period of every node.
+    pub fn report(&mut self, now: Duration) {
+        if self.up(Node::Plant) {
+            self.plant.on_report(now);
+        }
+        if self.up(Node::Optimizer) {
+            self.optimizer.on_report(now);
+        }
+        if self.up(Node::Controller) {
+            self.controller.on_report(now);
+        }
+        if self.up(Node::Pitch) {
+            self.pitch.on_report();
+        }
+        self.route(now);
+    }
+
+    /// A `/cmd_vel` from outside the set, to every node.
+    pub fn cmd_vel(&mut self, now: Duration, tw: Twist, source_stamp: Option<Stamp>) {
+        let rx = Rx::at(now);
+        if self.up(Node::Plant) {
+            self.plant.on_cmd_vel(rx, tw, source_stamp);
+        }
+        if self.up(Node::Optimizer) {
+            self.optimizer.on_cmd_vel(rx, tw, source_stamp);
+        }
+        if self.up(Node::Controller) {
+            self.controller.on_cmd_vel(rx, tw, source_stamp);
+        }
+        self.route(now);
+    }
+
+    /// Everything said since the last drain, oldest first.
+    pub fn drain(&mut self) -> std::vec::Drain<'_, Said> {
+        self.said.drain(..)
+    }
+
+    /// Passes what the cores said to the cores that read it, until all are
+    /// quiet (in lockstep one event runs the whole loop of a period).
+    pub fn route(&mut self, now: Duration) {
+        let rx = Rx::at(now);
+        loop {
+            let mut quiet = true;
+            let said: Vec<_> = self.plant.outbox().drain().collect();
+            for o in said {
+                quiet = false;
+                if let Out::Publish(PlantMsg::State { sample, odom, .. }) = &o {
+                    if self.up(Node::Optimizer) {
+                        self.optimizer.on_state(rx, *sample);
+                    }
+                    if self.up(Node::Pitch) {
+                        self.pitch
+                            .on_odom(rx, odom.stamp, odom.speed_mps, odom.yaw_rad);
+                    }
+                    if self.up(Node::Controller) {
+                        if self.controller.reads_odom() {
+                            let (s, v, g) = (odom.stamp, odom.speed_mps, odom.grade_rad);
+                            self.controller.on_odom(rx, s, v, g);
+                        }
+                        self.controller.on_state(rx, *sample);
+                    }
+                }
+                self.said.push(Said::Plant(o));
+            }
+            let said: Vec<_> = self.pitch.outbox().drain().collect();
+            for o in said {
+                quiet = false;
+                if let (
+                    Out::Publish(PitchMsg::Imu {
+                        stamp, grade_rad, ..
+                    }),
+                    true,
+                ) = (&o, self.up(Node::Controller))
+                {
+                    self.controller.on_imu(rx, *stamp, Ok(*grade_rad));
+                }
+                self.said.push(Said::Pitch(o));
+            }
+            let said: Vec<_> = self.optimizer.outbox().drain().collect();
+            for o in said {
+                quiet = false;
+                if let (Out::Publish(c), true) = (&o, self.up(Node::Controller)) {
+                    self.controller.on_optimizer_command(rx, Some(*c));
+                }
+                self.said.push(Said::Optimizer(o));
+            }
+            let said: Vec<_> = self.controller.outbox().drain().collect();
+            for o in said {
+                quiet = false;
+                if let (Out::Publish(ControllerMsg::Command(c)), true) = (&o, self.up(Node::Plant))
+                {
+                    self.plant.on_command(rx, Some(*c));
+                }
+                self.said.push(Said::Controller(o));
+            }
+            if quiet {
+                break;
+            }
+        }
+    }
+}

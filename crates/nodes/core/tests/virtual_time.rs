@@ -1,0 +1,731 @@
+//! The node set's safety behaviour on virtual time: the four cores wired in
+//! memory ([`NodeSet`]), the clock a counter, so each case runs in
+//! milliseconds and the same every time, whatever the host's load. The
+//! wall-clock DDS tests (tests/dds, `scripts/test.sh`'s own step) only
+//! check that the shells carry these cores onto DDS.
+
+use std::path::PathBuf;
+use std::time::Duration;
+use wl_control::GuardParams;
+use wl_node_core::composed::{Node, NodeSet, Said};
+use wl_node_core::controller::{ControllerCore, ControllerMsg};
+use wl_node_core::plant::PlantMsg;
+use wl_node_core::report::Out;
+use wl_node_core::{Diagnostic, DriveCommand, LogLevel, RunConfig, Rx, Stamp, Twist};
+use wl_params::{LockstepOperator, MachineConfig};
+use wl_sim::{Mode, Scenario};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../..")
+}
+
+fn config() -> MachineConfig {
+    MachineConfig::load(&root().join("config/iha_machine.yaml")).expect("shipped config loads")
+}
+
+fn scenario(name: &str) -> Scenario {
+    let path = root().join(format!("config/scenarios/{name}.yaml"));
+    let text = std::fs::read_to_string(&path).expect("scenario readable");
+    Scenario::parse(&text, &path.display().to_string()).expect("shipped scenario parses")
+}
+
+/// Level ground driven by `/cmd_vel`, on the wall clock (virtual here).
+fn cmd_vel_run(c: MachineConfig) -> RunConfig {
+    RunConfig {
+        config: c,
+        scenario: Scenario::flat("cmd_vel", f64::INFINITY),
+        scripted: false,
+        mode: Mode::FeedbackFf,
+        lockstep: false,
+        lockstep_operator: LockstepOperator::Scenario,
+    }
+}
+
+fn ms(n: u64) -> Duration {
+    Duration::from_millis(n)
+}
+
+fn tw(v: f64) -> Twist {
+    Twist {
+        speed_mps: v,
+        yaw_rate_rad_s: 0.0,
+    }
+}
+
+/// A logged line.
+#[derive(Debug, Clone)]
+struct Line {
+    #[allow(dead_code)] // shown in failure messages
+    at: Duration,
+    node: Node,
+    level: LogLevel,
+    text: String,
+}
+
+/// The node set on a virtual clock, and what it said.
+struct Bench {
+    set: NodeSet,
+    now: Duration,
+    period: Duration,
+    /// Controller commands: (node time, command).
+    cmds: Vec<(Duration, DriveCommand)>,
+    /// Plant states: (node time, stamp, speed).
+    states: Vec<(Duration, Stamp, f64)>,
+    lines: Vec<Line>,
+    diags: Vec<(Duration, Node, Diagnostic)>,
+    /// The operator's setpoint, sent every 50 ms; `None`: silent.
+    operator: Option<f64>,
+}
+
+impl Bench {
+    fn new(run: RunConfig) -> Self {
+        let period = Duration::from_secs_f64(run.period_s());
+        let mut set = NodeSet::new(run);
+        set.start(Duration::ZERO);
+        Self {
+            set,
+            now: Duration::ZERO,
+            period,
+            cmds: Vec::new(),
+            states: Vec::new(),
+            lines: Vec::new(),
+            diags: Vec::new(),
+            operator: None,
+        }
+    }
+
+    /// Runs the wall clock on for `d`: the operator's `/cmd_vel` every
+    /// 50 ms, the control period's timers, the diagnostics every second.
+    fn run_for(&mut self, d: Duration) {
+        let end = self.now + d;
+        while self.now < end {
+            let n = self.now.as_millis() as u64;
+            if let (Some(v), 0) = (self.operator, n % 50) {
+                self.set.cmd_vel(self.now, tw(v), None);
+            }
+            if self.now.as_nanos().is_multiple_of(self.period.as_nanos()) {
+                self.set.tick(self.now);
+            }
+            if n.is_multiple_of(1000) {
+                self.set.report(self.now);
+            }
+            self.collect();
+            self.now += ms(1);
+        }
+    }
+
+    fn collect(&mut self) {
+        let now = self.now;
+        let v = self.set.plant.world().state().speed_mps;
+        let said: Vec<Said> = self.set.drain().collect();
+        for s in said {
+            let (node, out) = match s {
+                Said::Plant(o) => {
+                    if let Out::Publish(PlantMsg::State { stamp, .. }) = &o {
+                        self.states.push((now, *stamp, v));
+                    }
+                    (Node::Plant, strip(o))
+                }
+                Said::Optimizer(o) => (Node::Optimizer, strip(o)),
+                Said::Controller(o) => {
+                    if let Out::Publish(ControllerMsg::Command(c)) = &o {
+                        self.cmds.push((now, *c));
+                    }
+                    (Node::Controller, strip(o))
+                }
+                Said::Pitch(o) => (Node::Pitch, strip(o)),
+            };
+            match out {
+                Some(Out::Log(level, text)) => self.lines.push(Line {
+                    at: now,
+                    node,
+                    level,
+                    text,
+                }),
+                Some(Out::Diagnostic(d)) => self.diags.push((now, node, d)),
+                _ => {}
+            }
+        }
+    }
+
+    fn speed(&self) -> f64 {
+        self.set.plant.world().state().speed_mps
+    }
+
+    fn logged(&self, node: Node, level: LogLevel, text: &str) -> Vec<&Line> {
+        self.lines
+            .iter()
+            .filter(|l| l.node == node && l.level == level && l.text.contains(text))
+            .collect()
+    }
+
+    fn worst(&self, level: LogLevel) -> Vec<&Line> {
+        self.lines.iter().filter(|l| l.level <= level).collect()
+    }
+
+    fn commands_since(&self, t: Duration) -> Vec<(Duration, DriveCommand)> {
+        self.cmds.iter().filter(|c| c.0 >= t).copied().collect()
+    }
+}
+
+/// The log records and diagnostics of `o` (its messages are dropped).
+fn strip<M>(o: Out<M>) -> Option<Out<()>> {
+    match o {
+        Out::Publish(_) => None,
+        Out::Log(l, t) => Some(Out::Log(l, t)),
+        Out::Diagnostic(d) => Some(Out::Diagnostic(d)),
+    }
+}
+
+/// The machine at `v` m/s after 15 s of driving.
+fn cruising(c: MachineConfig, v: f64) -> Bench {
+    let mut b = Bench::new(cmd_vel_run(c));
+    b.operator = Some(v);
+    b.run_for(Duration::from_secs(15));
+    assert!((b.speed() - v).abs() < 0.1, "not at {v}: {}", b.speed());
+    b
+}
+
+#[test]
+fn lockstep_in_memory_is_the_batch_simulator_bit_for_bit() {
+    let c = config();
+    for name in ["ramp_10deg", "flat_steps"] {
+        let scn = scenario(name);
+        let run = RunConfig {
+            config: c.clone(),
+            scenario: scn.clone(),
+            scripted: true,
+            mode: scn.mode,
+            lockstep: true,
+            lockstep_operator: LockstepOperator::Scenario,
+        };
+        let started = std::time::Instant::now();
+        let mut set = NodeSet::new(run);
+        set.start(Duration::ZERO);
+        // One tick: the first state; every answer moves the world on.
+        set.tick(Duration::ZERO);
+        assert!(
+            set.plant.finished(),
+            "{name}: lockstep did not run to the end"
+        );
+        let mut rec = wl_sim::record::Recorder::new();
+        for s in set.drain() {
+            match s {
+                Said::Plant(Out::Publish(PlantMsg::State { recorded, .. })) => {
+                    for r in recorded {
+                        rec.add_sample(r.sample, r.command_stamp_s);
+                    }
+                }
+                Said::Controller(Out::Publish(ControllerMsg::Terms(v))) => {
+                    let (stamp, t) = wl_sim::record::decode_terms(&v).expect("terms decode");
+                    rec.add_terms(stamp, t);
+                }
+                _ => {}
+            }
+        }
+        let (trace, missing) = rec.into_trace(c.plant.step_s, c.cruise.period_s);
+        eprintln!(
+            "{name}: {} samples in memory in {:.2} s",
+            trace.samples.len(),
+            started.elapsed().as_secs_f64()
+        );
+        assert_eq!(missing, 0, "{name}: samples without terms");
+        let stack = wl_sim::Stack {
+            plant: &c.plant.plant,
+            optimizer: &c.optimizer.params,
+            cruise: &c.cruise.params,
+            timing: wl_sim::Timing {
+                step_s: c.plant.step_s,
+                control_period_s: c.cruise.period_s,
+            },
+        };
+        let batch = wl_sim::simulate(&scn, &stack, scn.mode, &mut |_| {}).expect("batch runs");
+        assert_eq!(trace.samples.len(), batch.samples.len(), "{name}: rows");
+        for (a, b) in trace.samples.iter().zip(&batch.samples) {
+            assert_eq!(a, b, "{name}: lockstep in memory differs from the batch");
+        }
+    }
+}
+
+#[test]
+fn a_hung_plant_holds_then_ramps_to_the_safe_stroke_and_resumes_bumpless() {
+    let c = config();
+    let g = c.cruise.params.guard.clone();
+    let period_s = c.cruise.period_s;
+    let mut b = cruising(c, 2.5);
+    let last_fresh = *b.cmds.last().expect("commands while cruising");
+    // SIGSTOP of the plant: neither ticks nor reads nor says anything.
+    let t_stop = b.now;
+    b.set.paused.push(Node::Plant);
+    b.run_for(Duration::from_millis(2500));
+    let blind = b.commands_since(t_stop);
+    // Held for the state timeout, then one command a period on the
+    // plant's time as last seen plus the wall time since.
+    let held_until = last_fresh.0 + Duration::from_secs_f64(g.state_timeout_s);
+    assert!(
+        blind.iter().all(|c| c.0 > held_until),
+        "a command before the state counted as lost: {:?} (stopped at {t_stop:?})",
+        &blind[..blind.len().min(3)]
+    );
+    let expected = (2.5 - g.state_timeout_s) / period_s;
+    assert!(
+        (blind.len() as f64 - expected).abs() <= 2.0,
+        "{} watchdog commands, expected about {expected}",
+        blind.len()
+    );
+    for p in blind.windows(2) {
+        let (ds, dt) = (
+            p[1].1.stroke - p[0].1.stroke,
+            p[1].1.stamp.secs() - p[0].1.stamp.secs(),
+        );
+        assert!((dt - period_s).abs() < 1e-6, "watchdog stamps {dt} s apart");
+        assert!(
+            ds <= 1e-12 && -ds <= g.safe_stroke_rate_per_s * dt + 1e-9,
+            "stroke step {ds}"
+        );
+        assert_eq!(
+            p[1].1.engine_speed_rad_s, last_fresh.1.engine_speed_rad_s,
+            "the engine command stands"
+        );
+    }
+    let end = blind.last().expect("watchdog commands").1;
+    let ramp_s = end.stamp.secs() - last_fresh.1.stamp.secs() - g.state_timeout_s;
+    let expect = (last_fresh.1.stroke - g.safe_stroke_rate_per_s * ramp_s).max(g.safe_stroke);
+    assert!(
+        (end.stroke - expect).abs() <= g.safe_stroke_rate_per_s * 2.0 * period_s,
+        "stroke {} after {ramp_s:.2} s of the ramp, expected {expect}",
+        end.stroke
+    );
+    let lost = b.logged(Node::Controller, LogLevel::Error, "state_lost");
+    assert_eq!(lost.len(), 1, "one ERROR state_lost: {:?}", b.lines);
+    assert!(b.diags.iter().any(|d| d.1 == Node::Controller
+        && d.2.level == wl_node_core::DiagLevel::Error
+        && d.2.message.contains("state_lost")));
+
+    // The plant goes on (SIGCONT): the first answer starts from the stroke
+    // in force within a safe-stroke step, and the next second's steps stay
+    // within the swash rate limit the guards allow.
+    let t_back = b.now;
+    b.set.paused.clear();
+    b.run_for(Duration::from_secs(3));
+    let after = b.commands_since(t_back);
+    let first = after.first().expect("answers after the plant came back").1;
+    let bridge = g.safe_stroke_rate_per_s * period_s;
+    assert!(
+        (first.stroke - end.stroke).abs() <= bridge + 1e-9,
+        "the first stroke after the hang jumps by {}",
+        (first.stroke - end.stroke).abs()
+    );
+    let mut prev = end.stroke;
+    let mut max_ds = 0.0f64;
+    for (_, c) in after
+        .iter()
+        .take_while(|c| c.0 < t_back + Duration::from_secs(1))
+    {
+        max_ds = max_ds.max((c.stroke - prev).abs());
+        prev = c.stroke;
+    }
+    let swash_step = c_swash_rate(&b) * period_s;
+    assert!(
+        max_ds <= swash_step + 1e-9,
+        "a step of {max_ds} after the hang (bound {swash_step})"
+    );
+    assert_eq!(
+        b.logged(Node::Controller, LogLevel::Warn, "state back after")
+            .len(),
+        1
+    );
+    assert!(
+        (b.speed() - 2.5).abs() < 0.3,
+        "back toward 2.5 m/s: {}",
+        b.speed()
+    );
+}
+
+fn c_swash_rate(b: &Bench) -> f64 {
+    b.set
+        .controller
+        .run_config()
+        .config
+        .plant
+        .plant
+        .pump
+        .swash_rate_limit_per_s
+}
+
+#[test]
+fn a_restarted_plant_takes_the_new_timeline_and_the_controller_starts_from_its_state() {
+    let c = config();
+    let mut b = cruising(c.clone(), 2.0);
+    // The plant dies; a new one (t = 0, standstill) comes 1 s later.
+    b.set.paused.push(Node::Plant);
+    b.run_for(Duration::from_secs(1));
+    b.set.plant = wl_node_core::plant::PlantCore::new(cmd_vel_run(c));
+    b.set.plant.on_start(b.now);
+    b.set.paused.clear();
+    let t_new = b.now;
+    b.run_for(Duration::from_secs(5));
+    // Both controllers refused the old-looking stamps for a while, then
+    // took the new timeline (logged, rate-limited), and answer it.
+    let refused = b.logged(Node::Controller, LogLevel::Warn, "/joint_states refused");
+    assert!(!refused.is_empty(), "the new timeline was not noticed");
+    assert!(
+        refused.len() <= 2,
+        "refusals not rate-limited: {}",
+        refused.len()
+    );
+    let answered: Vec<_> = b
+        .commands_since(t_new)
+        .into_iter()
+        .filter(|c| c.1.stamp.secs() < 5.0)
+        .collect();
+    assert!(
+        answered.len() > 300,
+        "the new plant's states are answered: {}",
+        answered.len()
+    );
+    // On the new timeline the stamps only go forward.
+    assert!(answered.windows(2).all(|p| p[1].1.stamp > p[0].1.stamp));
+    assert!(
+        (b.speed() - 2.0).abs() < 0.5,
+        "the new plant is driven to 2 m/s: {}",
+        b.speed()
+    );
+}
+
+#[test]
+fn a_stale_imu_fades_the_feed_forward_out_and_a_fresh_one_back_in() {
+    let c = config();
+    let g = c.cruise.params.guard.clone();
+    let mut b = cruising(c, 2.0);
+    b.set.paused.push(Node::Pitch);
+    b.run_for(Duration::from_secs_f64(
+        g.imu_timeout_s + g.ff_fade_time_s + 0.5,
+    ));
+    let faults: Vec<String> = b
+        .diags
+        .iter()
+        .filter(|d| d.1 == Node::Controller)
+        .filter_map(|d| d.2.value("faults").map(str::to_string))
+        .collect();
+    assert!(
+        faults.iter().any(|f| f.contains("imu_stale")),
+        "no imu_stale reported: {faults:?}"
+    );
+    b.set.paused.clear();
+    b.run_for(Duration::from_secs(3));
+    let last = b
+        .diags
+        .iter()
+        .rev()
+        .find(|d| d.1 == Node::Controller)
+        .expect("a controller report");
+    assert!(
+        !last.2.value("faults").unwrap_or("").contains("imu_stale"),
+        "still stale after the IMU came back"
+    );
+}
+
+#[test]
+fn the_deadman_stops_the_machine_when_the_operator_falls_silent() {
+    let mut b = cruising(config(), 2.0);
+    b.operator = None;
+    let t_silent = b.now;
+    b.run_for(Duration::from_secs(8));
+    let trips = b.logged(Node::Controller, LogLevel::Warn, "deadman");
+    let reported = b.diags.iter().any(|d| {
+        d.0 > t_silent
+            && d.1 == Node::Controller
+            && d.2.value("faults").is_some_and(|f| f.contains("deadman"))
+    });
+    assert!(
+        reported || !trips.is_empty(),
+        "deadman not reported: {:?}",
+        b.lines
+    );
+    assert!(
+        b.speed().abs() < 0.05,
+        "the machine did not stop: {} m/s",
+        b.speed()
+    );
+    // Only a fresh setpoint moves it again.
+    b.operator = Some(1.0);
+    b.run_for(Duration::from_secs(10));
+    assert!(
+        (b.speed() - 1.0).abs() < 0.1,
+        "a fresh setpoint recovers: {}",
+        b.speed()
+    );
+}
+
+#[test]
+fn a_flood_of_bad_setpoints_is_refused_rate_limited_and_changes_nothing() {
+    let c = config();
+    let g = c.cruise.params.guard.clone();
+    let mut b = cruising(c, 2.0);
+    let ticks = b.set.controller.ticks();
+    let t0 = b.now;
+    // 2 s of 10 kHz nonsense besides the operator's 2 m/s.
+    for i in 0..20_000u64 {
+        let now = t0 + Duration::from_micros(100 * i);
+        let bad = [
+            f64::NAN,
+            1e308,
+            g.setpoint_max_mps + 1.0,
+            g.setpoint_min_mps - 1.0,
+        ][(i % 4) as usize];
+        b.set.cmd_vel(now, tw(bad), None);
+        if i.is_multiple_of(100) {
+            b.now = now;
+            b.set.tick(now);
+            if i.is_multiple_of(500) {
+                b.set.cmd_vel(now, tw(2.0), None);
+            }
+        }
+        b.collect();
+    }
+    b.now = t0 + Duration::from_secs(2);
+    assert!(
+        (b.speed() - 2.0).abs() < 0.05,
+        "the flood moved the machine: {}",
+        b.speed()
+    );
+    assert_eq!(
+        b.set.controller.ticks() - ticks,
+        200,
+        "one answer a period through the flood"
+    );
+    let refused = b.logged(Node::Controller, LogLevel::Warn, "/cmd_vel refused");
+    assert!(
+        (1..=3).contains(&refused.len()),
+        "{} refusal lines for 20 000 bad setpoints (one a second)",
+        refused.len()
+    );
+    assert!(refused
+        .last()
+        .is_some_and(|l| l.text.contains("more since the last warning")));
+}
+
+#[test]
+fn a_run_time_guard_set_holds_at_once_in_both_controllers() {
+    let c = config();
+    let mut b = cruising(c.clone(), 2.0);
+    // A guard set caps the setpoint at 2.4 m/s; then the operator asks for
+    // 2.6: both halves refuse it from the first message, so nothing
+    // refreshes the deadman and the machine stops.
+    let mut tighter = c.clone();
+    tighter.cruise.params.guard.setpoint_max_mps = 2.4;
+    b.set.controller.on_parameters(b.now, &tighter);
+    b.set.optimizer.on_guard(
+        Rx::at(b.now),
+        "/cruise_controller",
+        Ok(tighter.cruise.params.guard.clone()),
+    );
+    b.operator = Some(2.6);
+    b.run_for(Duration::from_secs(10));
+    assert!(
+        b.speed().abs() < 0.05,
+        "2.6 m/s is refused by both: {}",
+        b.speed()
+    );
+    assert!(!b
+        .logged(Node::Controller, LogLevel::Warn, "refused")
+        .is_empty());
+    assert!(!b
+        .logged(Node::Optimizer, LogLevel::Warn, "refused")
+        .is_empty());
+    // Widened again, the same setpoint holds.
+    b.set.controller.on_parameters(b.now, &c);
+    b.set.optimizer.on_guard(
+        Rx::at(b.now),
+        "/cruise_controller",
+        Ok(c.cruise.params.guard.clone()),
+    );
+    b.run_for(Duration::from_secs(15));
+    assert!(
+        (b.speed() - 2.6).abs() < 0.1,
+        "2.6 m/s once allowed: {}",
+        b.speed()
+    );
+    // A refused follow is reported, and the guard in force stays.
+    let bad: Result<GuardParams, String> = Err("setpoint_max_mps below setpoint_min_mps".into());
+    b.set
+        .optimizer
+        .on_guard(Rx::at(b.now), "/cruise_controller", bad);
+    b.set.route(b.now);
+    b.collect();
+    assert_eq!(b.set.optimizer.guard(), &c.cruise.params.guard);
+    assert_eq!(
+        b.logged(Node::Optimizer, LogLevel::Warn, "not followed")
+            .len(),
+        1
+    );
+}
+
+#[test]
+fn the_end_of_a_scenario_is_an_orderly_stop_and_a_real_loss_is_an_error() {
+    let c = config();
+    let mut scn = scenario("flat_steps");
+    scn.duration_s = 3.0;
+    let run = RunConfig {
+        config: c.clone(),
+        scenario: scn.clone(),
+        scripted: true,
+        mode: scn.mode,
+        lockstep: false,
+        lockstep_operator: LockstepOperator::Scenario,
+    };
+    let mut b = Bench::new(run);
+    b.operator = Some(scn.setpoint_mps.at(0.0));
+    b.run_for(Duration::from_secs(5));
+    assert!(b.set.plant.finished());
+    assert!(
+        b.worst(LogLevel::Warn).is_empty(),
+        "WARN/ERROR at the end: {:?}",
+        b.worst(LogLevel::Warn)
+    );
+    assert_eq!(
+        b.logged(Node::Controller, LogLevel::Info, "ended at").len(),
+        1
+    );
+    assert!(b.logged(Node::Plant, LogLevel::Info, "finished at").len() == 1);
+    let last = b
+        .diags
+        .iter()
+        .rev()
+        .find(|d| d.1 == Node::Plant)
+        .expect("plant reports");
+    assert_eq!(last.2.value("finished"), Some("true"));
+
+    // The same run with the plant hung at 2 s: state_lost is an ERROR.
+    let run = RunConfig {
+        config: c,
+        scenario: scn.clone(),
+        scripted: true,
+        mode: scn.mode,
+        lockstep: false,
+        lockstep_operator: LockstepOperator::Scenario,
+    };
+    let mut b = Bench::new(run);
+    b.operator = Some(scn.setpoint_mps.at(0.0));
+    b.run_for(Duration::from_secs(2));
+    b.set.paused.push(Node::Plant);
+    b.run_for(Duration::from_secs(2));
+    assert_eq!(
+        b.logged(Node::Controller, LogLevel::Error, "state_lost")
+            .len(),
+        1
+    );
+}
+
+#[test]
+fn lockstep_pairs_by_stamp_and_waits_for_the_answer_to_the_state_out_now() {
+    let c = config();
+    let scn = scenario("flat_steps");
+    let run = RunConfig {
+        config: c,
+        scenario: scn.clone(),
+        scripted: true,
+        mode: scn.mode,
+        lockstep: true,
+        lockstep_operator: LockstepOperator::Scenario,
+    };
+    // A controller alone: commands for states it has not seen wait, an
+    // answer goes out only once the state and its pitch are both there.
+    let mut ctl = ControllerCore::new(run.clone());
+    let mut plant = wl_node_core::plant::PlantCore::new(run);
+    plant.on_tick(Duration::ZERO);
+    let said: Vec<_> = plant.outbox().drain().collect();
+    let Some(Out::Publish(PlantMsg::State { sample, odom, .. })) = said.into_iter().next() else {
+        panic!("no first state");
+    };
+    let cmd = DriveCommand {
+        stamp: sample.stamp,
+        stroke: 0.3,
+        engine_speed_rad_s: 150.0,
+    };
+    let rx = Rx::at(Duration::ZERO);
+    ctl.on_optimizer_command(rx, Some(cmd));
+    ctl.on_state(rx, sample);
+    let commands = |ctl: &mut ControllerCore| {
+        ctl.outbox()
+            .drain()
+            .filter(|o| matches!(o, Out::Publish(ControllerMsg::Command(_))))
+            .count()
+    };
+    assert_eq!(commands(&mut ctl), 0, "answered without the state's pitch");
+    // A pitch one nanosecond off is not this state's.
+    ctl.on_odom(rx, Stamp(odom.stamp.0 + 1), odom.speed_mps, odom.grade_rad);
+    assert_eq!(commands(&mut ctl), 0, "paired with a stamp 1 ns off");
+    ctl.on_odom(rx, odom.stamp, odom.speed_mps, odom.grade_rad);
+    assert_eq!(commands(&mut ctl), 1);
+    // The plant moves only on the answer to the state out now.
+    let stale = DriveCommand {
+        stamp: Stamp(sample.stamp.0 - 10_000_000),
+        ..cmd
+    };
+    plant.on_command(rx, Some(stale));
+    assert!(
+        plant.outbox().drain().next().is_none(),
+        "stepped on a stale answer"
+    );
+    plant.on_command(rx, Some(cmd));
+    let next: Vec<_> = plant.outbox().drain().collect();
+    assert!(
+        matches!(next.first(), Some(Out::Publish(PlantMsg::State { stamp, .. })) if stamp.secs() > 0.009),
+        "no next state: {next:?}"
+    );
+}
+
+/// The DDS test's case whose bound it only prints: the plant hangs 2.5 s,
+/// then a new one (t = 0, standstill, engine at idle) takes its place. The
+/// controller's first answer starts from the stroke in force within one
+/// safe-stroke step; in its first second the droop guard backs the stroke
+/// off while the new engine comes up from idle (0.02 a period, plus the
+/// PID's own change: the largest step is 0.032), and no step comes near
+/// the 0.12-0.41 the loaded DDS runs showed: every one is within 0.05.
+#[test]
+fn a_hung_plant_replaced_by_a_new_one_is_resumed_without_a_jump() {
+    let c = config();
+    let g = c.cruise.params.guard.clone();
+    let period_s = c.cruise.period_s;
+    let mut b = cruising(c.clone(), 2.5);
+    b.set.paused.push(Node::Plant);
+    b.run_for(Duration::from_millis(2500));
+    b.set.plant = wl_node_core::plant::PlantCore::new(cmd_vel_run(c));
+    b.set.plant.on_start(b.now);
+    b.set.paused.clear();
+    let t_back = b.now;
+    b.run_for(Duration::from_secs(4));
+    // The watchdog ran on while the new timeline was refused (0.5 s):
+    // the stroke in force is its last command.
+    let k = b
+        .cmds
+        .iter()
+        .position(|c| c.0 >= t_back && c.1.stamp.secs() < 10.0)
+        .expect("answers to the new plant");
+    let end = b.cmds[k - 1].1;
+    let after = &b.cmds[k..];
+    let first = after[0].1;
+    let bridge = g.safe_stroke_rate_per_s * period_s;
+    let d0 = (first.stroke - end.stroke).abs();
+    let mut prev = end.stroke;
+    let mut steps = Vec::new();
+    for (_, c) in after
+        .iter()
+        .take_while(|c| c.1.stamp.secs() < first.stamp.secs() + 1.0)
+    {
+        steps.push(c.stroke - prev);
+        prev = c.stroke;
+    }
+    let max_ds = steps.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+    eprintln!("after the hang: first step {d0:.4}, steps in 1 s {steps:.4?}");
+    assert!(
+        d0 <= bridge + 1e-9,
+        "the first stroke after the hang jumps by {d0}"
+    );
+    assert!(
+        max_ds <= 0.05,
+        "a step of {max_ds} in the first second: {steps:?}"
+    );
+}
