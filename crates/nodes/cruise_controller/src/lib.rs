@@ -1,5 +1,5 @@
 //! `cruise_controller`: the gain-scheduled PID with pitch feed-forward as a
-//! node, a DDS shell over [`wl_node_core::controller::ControllerCore`]. For
+//! node, a DDS shell over [`wl_node::core::controller::ControllerCore`]. For
 //! every optimiser command the core runs [`wl_sim::CruiseHalf`] on the
 //! `/joint_states` sample that command answers (equal stamps), the latest
 //! `/imu` grade and `/cmd_vel` setpoint, and the shell publishes the stroke

@@ -1,5 +1,5 @@
 //! `plant_sim`: the world, a DDS shell over
-//! [`wl_node_core::plant::PlantCore`], which steps [`wl_sim::World`] (the
+//! [`wl_node::core::plant::PlantCore`], which steps [`wl_sim::World`] (the
 //! plant on the scenario's terrain) and says when a state goes out.
 //!
 //! - Every control period (100 Hz, wall clock) it steps the world to the

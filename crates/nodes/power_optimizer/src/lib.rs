@@ -1,5 +1,5 @@
 //! `power_optimizer`: the power-management optimiser as a node, a DDS shell
-//! over [`wl_node_core::optimizer::OptimizerCore`]. For every
+//! over [`wl_node::core::optimizer::OptimizerCore`]. For every
 //! `/joint_states` sample the core runs [`wl_sim::OptimizerHalf`] (the
 //! thesis's lowest-engine-speed, capped-stroke inverse model with the
 //! Appendix C filters) on the latest `/cmd_vel` setpoint, and the shell

@@ -1,5 +1,5 @@
 //! `terrain_pitch`: the IMU, a DDS shell over
-//! [`wl_node_core::pitch::PitchCore`]. For every `/odom` sample the core
+//! [`wl_node::core::pitch::PitchCore`]. For every `/odom` sample the core
 //! advances [`wl_sim::imu::ImuSim`] (path position from the odometry's
 //! speed, the terrain's pitch under the axles, noise, bias and delay from
 //! the `terrain_pitch` parameters, noise seeded by `seed`) and the shell
