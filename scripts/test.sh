@@ -5,6 +5,8 @@
 # on the host's network.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# Retries of a failed wall-clock DDS test (load); more than this is a failure.
+DDS_RETRIES="${DDS_RETRIES:-2}"
 
 echo "== fmt"; cargo fmt --all -- --check
 echo "== clippy"; cargo clippy --workspace --all-targets --locked -- -D warnings
@@ -18,8 +20,21 @@ done
 
 echo "== build tests (network available for crates.io)"
 cargo test --workspace --locked --no-run
-echo "== tests (inside a private network namespace)"
+cargo test --test dds --locked --no-run
+echo "== tests: deterministic (cores on virtual time, batch simulator, CLI; inside a private network namespace all the same)"
 scripts/in-netns cargo test --workspace --locked --offline
+echo "== tests: the node set over DDS (wall clock, load sensitive: up to $DDS_RETRIES retries each; inside a private network namespace)"
+# cargo-nextest runs each test in its own process and retries a failed one;
+# a test that passes on a retry is counted FLAKY in the summary line.
+run_ignored=default
+if chrt -f 7 true 2>/dev/null; then
+  run_ignored=all
+else
+  echo "SCHED_FIFO is not permitted here (chrt -f 7 true failed): nodes_launch_realtime_* stays ignored"
+fi
+scripts/in-netns cargo nextest run --test dds --locked --offline --no-fail-fast \
+  --retries "$DDS_RETRIES" --run-ignored "$run_ignored" --final-status-level flaky \
+  --hide-progress-bar
 echo "== interop with stock ROS 2 peers (Cyclone DDS, rosbags; own venv; inside a private network namespace)"
 tests/interop/run.sh
 

@@ -733,19 +733,21 @@ fn nodes_a_flood_of_setpoints_leaves_the_control_period_and_the_speed_alone() {
 
 /// `launch --realtime P` runs every node under SCHED_FIFO at priority P
 /// (read back from /proc: policy 1, rt_priority P). Needs the right to use
-/// real-time scheduling (root, as in CI, or CAP_SYS_NICE); without it the
-/// test says so and checks nothing, since the launch then rightly fails.
+/// real-time scheduling (root, as in CI, or CAP_SYS_NICE), so it is
+/// ignored unless asked for: scripts/test.sh runs it where `chrt -f 7 true`
+/// works and says so where it does not. Run without the right, it fails.
 #[test]
+#[ignore = "needs SCHED_FIFO (root or CAP_SYS_NICE); scripts/test.sh runs it where chrt -f 7 works"]
 fn nodes_launch_realtime_runs_every_node_under_sched_fifo() {
     let allowed = Command::new("chrt")
         .args(["-f", "7", "true"])
         .status()
         .map(|s| s.success())
         .unwrap_or(false);
-    if !allowed {
-        eprintln!("SKIPPED: this user may not use SCHED_FIFO (chrt -f 7 true failed)");
-        return;
-    }
+    assert!(
+        allowed,
+        "this user may not use SCHED_FIFO (chrt -f 7 true failed): the test cannot run here"
+    );
     let mut child = launch(fresh_domain(), &["--realtime", "7"]);
     let (_rx, log, pids) = until_up(&mut child);
     for (_, pid) in &pids {

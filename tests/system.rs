@@ -1,15 +1,18 @@
 //! System tests: one binary (as ripgrep does), a module per area.
 //! `scenario_*`: the model held to the thesis's facts; `cli_*`: the command;
-//! `nodes_*`: the ROS 2 node set over DDS; `world_*`: the world it steps.
+//! `world_*`: the world the nodes step; `safety_*`: the guards in the batch
+//! simulator. Deterministic: nothing here opens DDS or reads the wall clock
+//! for a verdict. The node set over DDS is the `dds` target (tests/dds.rs);
+//! the node cores on virtual time are crates/nodes/core/tests.
 
 mod analysis;
 mod cli;
-mod conventions;
-mod nodes;
 mod params;
 mod safety;
 mod scenario_control;
 mod scenario_facts;
 mod scenario_predictive;
+// Shared with the `dds` target; each uses a part.
+#[allow(dead_code)]
 mod util;
 mod world;

@@ -58,3 +58,4 @@ pub fn require_private_network() {
 }
 
 pub mod lockstep;
+pub mod soak;
