@@ -12,17 +12,17 @@
 //! scenario's last state the plant has nothing more to say, and the core
 //! says so at INFO instead.
 
-use crate::lockstep::{operator_input, warn_refused};
+use crate::lockstep::Operator;
 use crate::report::{fault_names, kv};
 use crate::{
-    fault_report, Diagnostic, DriveCommand, LockstepSetpoint, Outbox, PairedOperator, Recent,
-    RunConfig, Rx, Stamp, StampCheck, StampMargins, StateSample, Throttle, Twist,
+    fault_report, Diagnostic, DriveCommand, LockstepSetpoint, Outbox, Recent, RunConfig, Rx, Stamp,
+    StampCheck, StampMargins, StateSample, Throttle, Twist,
 };
 use std::time::Duration;
-use wl_control::{ElevationProfile, Fault, Faults, GuardParams, SetpointGuard};
+use wl_control::{ElevationProfile, Fault, Faults};
 use wl_sim::imu::Odometer;
 use wl_sim::record::encode_terms;
-use wl_sim::{Command, CruiseHalf, FaultInjector, Mode};
+use wl_sim::{Command, CruiseHalf, Mode};
 
 /// How many recent states (and pending commands) are kept to find the one
 /// a command answers.
@@ -47,10 +47,7 @@ pub enum ControllerMsg {
 pub struct ControllerCore {
     run: RunConfig,
     half: CruiseHalf,
-    guard: GuardParams,
-    setpoint: SetpointGuard,
-    paired: Option<PairedOperator>,
-    injector: FaultInjector,
+    operator: Operator,
     odometer: Odometer,
     states: Recent<StateSample>,
     /// Lockstep: the plant's own pitch of each state (its `/odom`).
@@ -73,7 +70,6 @@ pub struct ControllerCore {
     blind_ticks: u64,
     ended: bool,
     report_due: bool,
-    warn_setpoint: Throttle,
     warn_input: Throttle,
     out: Outbox<ControllerMsg>,
 }
@@ -91,10 +87,7 @@ impl ControllerCore {
         );
         Self {
             half,
-            guard: c.cruise.params.guard.clone(),
-            setpoint: SetpointGuard::default(),
-            paired: run.paired_operator(),
-            injector: FaultInjector::new(&run.scenario.faults),
+            operator: Operator::new(&run),
             odometer: Odometer::default(),
             states: Recent::new(KEEP),
             grades: Recent::new(KEEP),
@@ -114,7 +107,6 @@ impl ControllerCore {
             blind_ticks: 0,
             ended: false,
             report_due: false,
-            warn_setpoint: Throttle::per_second(),
             warn_input: Throttle::per_second(),
             out: Outbox::default(),
             run,
@@ -154,20 +146,10 @@ impl ControllerCore {
     /// A `/cmd_vel` message; `source_stamp` is its DDS source timestamp
     /// (a lockstep replay pairs by it).
     pub fn on_cmd_vel(&mut self, rx: Rx, tw: Twist, source_stamp: Option<Stamp>) {
-        match self.paired.as_mut() {
-            Some(p) => p.push(tw, source_stamp),
-            // In lockstep the scenario is the only operator.
-            None if self.run.scenario_operates() => {}
-            None => {
-                if let Err(e) = self
-                    .setpoint
-                    .receive(&self.guard, tw.speed_mps, self.plant_now_s)
-                {
-                    let msg = format!("/cmd_vel refused: {e}; the last valid setpoint stands");
-                    self.out.warn_limited(&mut self.warn_setpoint, rx.now, &msg);
-                }
-            }
-        }
+        let t = self.plant_now_s;
+        let (run, out) = (&self.run, &mut self.out);
+        self.operator
+            .on_cmd_vel(run, out, rx.now, tw, source_stamp, t);
         self.settle(rx.now);
     }
 
@@ -267,8 +249,7 @@ impl ControllerCore {
     /// A parameter set took effect: at once and bumplessly, `guard.*` too.
     pub fn on_parameters(&mut self, now: Duration, c: &wl_params::MachineConfig) {
         self.half.set_params(&c.cruise.params);
-        self.guard = c.cruise.params.guard.clone();
-        self.setpoint.retune(&self.guard);
+        self.operator.retune(&c.cruise.params.guard);
         self.run.config = c.clone();
         self.settle(now);
     }
@@ -302,7 +283,7 @@ impl ControllerCore {
             return;
         };
         let waited = now.saturating_sub(at).as_secs_f64();
-        if waited <= self.guard.state_timeout_s {
+        if waited <= self.operator.guard.state_timeout_s {
             return;
         }
         if self.near_the_end(t_tick) {
@@ -408,7 +389,7 @@ impl ControllerCore {
                 }
                 (Some(j), None) => (*j, self.grade_rad),
             };
-            let operator = self.run.lockstep_setpoint(self.paired.as_mut(), js.stamp);
+            let operator = self.operator.for_state(&self.run, js.stamp);
             if operator == LockstepSetpoint::Wait {
                 break;
             }
@@ -435,21 +416,14 @@ impl ControllerCore {
             // faults, read at the state's time as the batch runner reads
             // them (a lost state is the last one again, marked stale; the
             // answer still carries the fresh stamp, so the plant steps on).
-            let (u, refused) = operator_input(
-                u,
-                operator,
-                &mut self.injector,
-                &mut self.setpoint,
-                &self.guard,
-            );
-            warn_refused(&mut self.out, &mut self.warn_setpoint, now, refused);
+            let u = self.operator.input(u, operator, &mut self.out, now);
             let opt = wl_control::OptimizerOutput {
                 stroke: oc.stroke,
                 engine_speed_rad_s: oc.engine_speed_rad_s,
                 ..Default::default()
             };
             let mut cmd = self.half.step(&u, &opt);
-            cmd.terms.faults = cmd.terms.faults.union(self.setpoint.take_faults());
+            cmd.terms.faults = cmd.terms.faults.union(self.operator.setpoint.take_faults());
             self.seen = self.seen.union(cmd.terms.faults);
             self.ticks += 1;
             if let Some((at, t_tick)) = self.last_answer.filter(|_| self.blind) {
@@ -481,11 +455,8 @@ impl ControllerCore {
             kv("ticks", self.ticks),
             kv("unmatched_commands", self.unmatched),
             kv("bad_samples", self.bad),
-            kv(
-                "setpoint_mps",
-                self.setpoint.tick(&self.guard, self.plant_now_s),
-            ),
-            kv("setpoints_rejected", self.setpoint.rejected()),
+            kv("setpoint_mps", self.operator.setpoint_mps(self.plant_now_s)),
+            kv("setpoints_rejected", self.operator.setpoint.rejected()),
             kv("faults", faults),
             kv("grade_rad", self.grade_rad),
             kv("distance_m", self.odometer.distance_m()),

@@ -220,15 +220,93 @@ pub fn lockstep_input(
     wl_sim::guarded_input(setpoint, g, &obs)
 }
 
-/// A refused setpoint warned through `out` (rate-limited by `throttle`).
-pub(crate) fn warn_refused<M>(
-    out: &mut crate::Outbox<M>,
-    throttle: &mut Throttle,
-    now: std::time::Duration,
-    refused: Option<String>,
-) {
-    if let Some(e) = refused {
-        out.warn_limited(throttle, now, &e);
+/// The operator's side of a controller core (both halves have one): the
+/// setpoint guard on the guard settings in force, the lockstep replay's
+/// paired `/cmd_vel`, the scenario's fault windows, and the rate limit of
+/// refusal warnings.
+#[derive(Debug, Clone)]
+pub struct Operator {
+    /// The guard settings in force.
+    pub guard: wl_control::GuardParams,
+    /// The setpoint guard.
+    pub setpoint: wl_control::SetpointGuard,
+    paired: Option<PairedOperator>,
+    injector: wl_sim::FaultInjector,
+    warn: Throttle,
+}
+
+impl Operator {
+    /// For the run `run`, on the controller's guard settings.
+    pub fn new(run: &RunConfig) -> Self {
+        Self {
+            guard: run.config.cruise.params.guard.clone(),
+            setpoint: wl_control::SetpointGuard::default(),
+            paired: run.paired_operator(),
+            injector: wl_sim::FaultInjector::new(&run.scenario.faults),
+            warn: Throttle::per_second(),
+        }
+    }
+
+    /// A `/cmd_vel` at the plant's time `t_s` (a replay's is kept for its
+    /// state; with the scenario as the operator it is ignored).
+    pub fn on_cmd_vel<M>(
+        &mut self,
+        run: &RunConfig,
+        out: &mut crate::Outbox<M>,
+        now: std::time::Duration,
+        tw: Twist,
+        source_stamp: Option<Stamp>,
+        t_s: f64,
+    ) {
+        match self.paired.as_mut() {
+            Some(p) => p.push(tw, source_stamp),
+            // In lockstep the scenario is the only operator.
+            None if run.scenario_operates() => {}
+            None => {
+                if let Err(e) = self.setpoint.receive(&self.guard, tw.speed_mps, t_s) {
+                    let msg = format!("/cmd_vel refused: {e}; the last valid setpoint stands");
+                    out.warn_limited(&mut self.warn, now, &msg);
+                }
+            }
+        }
+    }
+
+    /// New guard settings, at once and bumplessly.
+    pub fn retune(&mut self, g: &wl_control::GuardParams) {
+        self.guard = g.clone();
+        self.setpoint.retune(g);
+    }
+
+    /// The operator's setpoint for the state stamped `stamp` ([`RunConfig::lockstep_setpoint`]).
+    pub fn for_state(&mut self, run: &RunConfig, stamp: Stamp) -> LockstepSetpoint {
+        run.lockstep_setpoint(self.paired.as_mut(), stamp)
+    }
+
+    /// The stack input for the state `u` ([`operator_input`]), a refusal
+    /// warned through `out`.
+    pub fn input<M>(
+        &mut self,
+        u: wl_sim::StackInput,
+        operator: LockstepSetpoint,
+        out: &mut crate::Outbox<M>,
+        now: std::time::Duration,
+    ) -> wl_sim::StackInput {
+        let (u, refused) = operator_input(
+            u,
+            operator,
+            &mut self.injector,
+            &mut self.setpoint,
+            &self.guard,
+        );
+        if let Some(e) = refused {
+            out.warn_limited(&mut self.warn, now, &e);
+        }
+        u
+    }
+
+    /// The standing setpoint at the plant's time `t_s`.
+    pub fn setpoint_mps(&mut self, t_s: f64) -> f64 {
+        self.setpoint.tick(&self.guard, t_s)
     }
 }
 

@@ -5,25 +5,22 @@
 //! and follows their run-time changes ([`OptimizerCore::on_guard`]), so
 //! both halves refuse the same setpoints from the moment of the set.
 
-use crate::lockstep::{operator_input, warn_refused};
+use crate::lockstep::Operator;
 use crate::report::{fault_names, kv};
 use crate::{fault_report, DiagLevel, Diagnostic, DriveCommand, LockstepSetpoint, Outbox};
-use crate::{PairedOperator, RunConfig, Rx, Stamp, StampCheck, StampMargins, StateSample};
+use crate::{RunConfig, Rx, Stamp, StampCheck, StampMargins, StateSample};
 use crate::{Throttle, Twist};
 use std::collections::VecDeque;
 use std::time::Duration;
-use wl_control::{Faults, GuardParams, OptimizerOutput, SetpointGuard};
-use wl_sim::{FaultInjector, OptimizerHalf};
+use wl_control::{Faults, GuardParams, OptimizerOutput};
+use wl_sim::OptimizerHalf;
 
 /// The optimiser's state between events.
 #[derive(Debug)]
 pub struct OptimizerCore {
     run: RunConfig,
     half: OptimizerHalf,
-    guard: GuardParams,
-    setpoint: SetpointGuard,
-    paired: Option<PairedOperator>,
-    injector: FaultInjector,
+    operator: Operator,
     state_stamps: StampCheck,
     waiting: VecDeque<StateSample>,
     seen: Faults,
@@ -31,7 +28,6 @@ pub struct OptimizerCore {
     bad: u64,
     last: OptimizerOutput,
     last_stamp_s: f64,
-    warn_setpoint: Throttle,
     warn_input: Throttle,
     out: Outbox<DriveCommand>,
 }
@@ -48,10 +44,7 @@ impl OptimizerCore {
         );
         Self {
             half,
-            guard: c.cruise.params.guard.clone(),
-            setpoint: SetpointGuard::default(),
-            paired: run.paired_operator(),
-            injector: FaultInjector::new(&run.scenario.faults),
+            operator: Operator::new(&run),
             state_stamps: StampCheck::new(StampMargins::default()),
             waiting: VecDeque::new(),
             seen: Faults::default(),
@@ -59,7 +52,6 @@ impl OptimizerCore {
             bad: 0,
             last: OptimizerOutput::default(),
             last_stamp_s: 0.0,
-            warn_setpoint: Throttle::per_second(),
             warn_input: Throttle::per_second(),
             out: Outbox::default(),
             run,
@@ -78,25 +70,15 @@ impl OptimizerCore {
 
     /// The guard in force (the controller's, as followed).
     pub fn guard(&self) -> &GuardParams {
-        &self.guard
+        &self.operator.guard
     }
 
     /// A `/cmd_vel` message; `source_stamp` is its DDS source timestamp.
     pub fn on_cmd_vel(&mut self, rx: Rx, tw: Twist, source_stamp: Option<Stamp>) {
-        match self.paired.as_mut() {
-            Some(p) => p.push(tw, source_stamp),
-            // In lockstep the scenario is the only operator.
-            None if self.run.scenario_operates() => {}
-            None => {
-                if let Err(e) = self
-                    .setpoint
-                    .receive(&self.guard, tw.speed_mps, self.last_stamp_s)
-                {
-                    let msg = format!("/cmd_vel refused: {e}; the last valid setpoint stands");
-                    self.out.warn_limited(&mut self.warn_setpoint, rx.now, &msg);
-                }
-            }
-        }
+        let t = self.last_stamp_s;
+        let (run, out) = (&self.run, &mut self.out);
+        self.operator
+            .on_cmd_vel(run, out, rx.now, tw, source_stamp, t);
         self.settle(rx.now);
     }
 
@@ -125,13 +107,12 @@ impl OptimizerCore {
     pub fn on_guard(&mut self, rx: Rx, node: &str, change: Result<GuardParams, String>) {
         match change {
             Ok(g) => {
-                if g != self.guard {
+                if g != self.operator.guard {
                     self.out
                         .info(format!("{node}'s guard.* changed: following it"));
                 }
-                self.guard = g;
-                self.half.set_guard(&self.guard);
-                self.setpoint.retune(&self.guard);
+                self.half.set_guard(&g);
+                self.operator.retune(&g);
             }
             Err(why) => self
                 .out
@@ -167,12 +148,12 @@ impl OptimizerCore {
             message,
             values: vec![
                 kv("faults", faults),
-                kv("setpoints_rejected", self.setpoint.rejected()),
+                kv("setpoints_rejected", self.operator.setpoint.rejected()),
                 kv("ticks", self.ticks),
                 kv("bad_joint_states", self.bad),
                 kv(
                     "setpoint_mps",
-                    self.setpoint.tick(&self.guard, self.last_stamp_s),
+                    self.operator.setpoint_mps(self.last_stamp_s),
                 ),
                 kv("open_loop_stroke", l.stroke),
                 kv("engine_speed_rad_s", l.engine_speed_rad_s),
@@ -196,7 +177,7 @@ impl OptimizerCore {
     /// /cmd_vel has come).
     fn settle(&mut self, now: Duration) {
         while let Some(js) = self.waiting.front().copied() {
-            let operator = self.run.lockstep_setpoint(self.paired.as_mut(), js.stamp);
+            let operator = self.operator.for_state(&self.run, js.stamp);
             if operator == LockstepSetpoint::Wait {
                 break;
             }
@@ -212,16 +193,9 @@ impl OptimizerCore {
             u.pitch_rad = 0.0;
             // In lockstep: the operator's setpoint through the scenario's
             // faults, read at the state's time as the batch runner reads them.
-            let (u, refused) = operator_input(
-                u,
-                operator,
-                &mut self.injector,
-                &mut self.setpoint,
-                &self.guard,
-            );
-            warn_refused(&mut self.out, &mut self.warn_setpoint, now, refused);
+            let u = self.operator.input(u, operator, &mut self.out, now);
             self.last = self.half.step(&u);
-            self.seen = self.seen.union(self.setpoint.take_faults());
+            self.seen = self.seen.union(self.operator.setpoint.take_faults());
             self.last_stamp_s = js.stamp.secs();
             self.ticks += 1;
             self.out.publish(DriveCommand {

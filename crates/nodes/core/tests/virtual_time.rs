@@ -41,6 +41,18 @@ fn cmd_vel_run(c: MachineConfig) -> RunConfig {
     }
 }
 
+/// The scenario `scn`, in lockstep or on the wall clock (virtual here).
+fn scripted_run(c: &MachineConfig, scn: &Scenario, lockstep: bool) -> RunConfig {
+    RunConfig {
+        config: c.clone(),
+        scenario: scn.clone(),
+        scripted: true,
+        mode: scn.mode,
+        lockstep,
+        lockstep_operator: LockstepOperator::Scenario,
+    }
+}
+
 fn ms(n: u64) -> Duration {
     Duration::from_millis(n)
 }
@@ -191,14 +203,7 @@ fn lockstep_in_memory_is_the_batch_simulator_bit_for_bit() {
     let c = config();
     for name in ["ramp_10deg", "flat_steps"] {
         let scn = scenario(name);
-        let run = RunConfig {
-            config: c.clone(),
-            scenario: scn.clone(),
-            scripted: true,
-            mode: scn.mode,
-            lockstep: true,
-            lockstep_operator: LockstepOperator::Scenario,
-        };
+        let run = scripted_run(&c, &scn, true);
         let started = std::time::Instant::now();
         let mut set = NodeSet::new(run);
         set.start(Duration::ZERO);
@@ -567,14 +572,7 @@ fn the_end_of_a_scenario_is_an_orderly_stop_and_a_real_loss_is_an_error() {
     let c = config();
     let mut scn = scenario("flat_steps");
     scn.duration_s = 3.0;
-    let run = RunConfig {
-        config: c.clone(),
-        scenario: scn.clone(),
-        scripted: true,
-        mode: scn.mode,
-        lockstep: false,
-        lockstep_operator: LockstepOperator::Scenario,
-    };
+    let run = scripted_run(&c, &scn, false);
     let mut b = Bench::new(run);
     b.operator = Some(scn.setpoint_mps.at(0.0));
     b.run_for(Duration::from_secs(5));
@@ -598,14 +596,7 @@ fn the_end_of_a_scenario_is_an_orderly_stop_and_a_real_loss_is_an_error() {
     assert_eq!(last.2.value("finished"), Some("true"));
 
     // The same run with the plant hung at 2 s: state_lost is an ERROR.
-    let run = RunConfig {
-        config: c,
-        scenario: scn.clone(),
-        scripted: true,
-        mode: scn.mode,
-        lockstep: false,
-        lockstep_operator: LockstepOperator::Scenario,
-    };
+    let run = scripted_run(&c, &scn, false);
     let mut b = Bench::new(run);
     b.operator = Some(scn.setpoint_mps.at(0.0));
     b.run_for(Duration::from_secs(2));
@@ -622,14 +613,7 @@ fn the_end_of_a_scenario_is_an_orderly_stop_and_a_real_loss_is_an_error() {
 fn lockstep_pairs_by_stamp_and_waits_for_the_answer_to_the_state_out_now() {
     let c = config();
     let scn = scenario("flat_steps");
-    let run = RunConfig {
-        config: c,
-        scenario: scn.clone(),
-        scripted: true,
-        mode: scn.mode,
-        lockstep: true,
-        lockstep_operator: LockstepOperator::Scenario,
-    };
+    let run = scripted_run(&c, &scn, true);
     // A controller alone: commands for states it has not seen wait, an
     // answer goes out only once the state and its pitch are both there.
     let mut ctl = ControllerCore::new(run.clone());
