@@ -10,6 +10,8 @@ DDS_RETRIES="${DDS_RETRIES:-2}"
 
 echo "== fmt"; cargo fmt --all -- --check
 echo "== clippy"; cargo clippy --workspace --all-targets --locked -- -D warnings
+# --all-targets leaves out test targets with `test = false` (the dds target).
+cargo clippy --test dds --locked -- -D warnings
 echo "== doc"; RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --locked
 
 echo "== core crates depend on no DDS, async runtime, clock or I/O crate"
