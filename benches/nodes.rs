@@ -107,10 +107,8 @@ fn main() -> anyhow::Result<()> {
         let mut ros = wl_node::Ros::on_domain("bench", domain)?;
         let vel = ros.publisher::<Twist>(&topics::CMD_VEL)?;
         ros.spin()?;
-        ros.wait_until(Duration::from_secs(60), |n| {
-            vel.get_subscription_count(n) >= 3
-        })
-        .await?;
+        ros.wait_until(Duration::from_secs(60), |n| n.subscription_count(&vel) >= 3)
+            .await?;
         let twist = Twist {
             linear: Vector3::new(2.5, 0.0, 0.0),
             angular: Vector3::default(),

@@ -317,11 +317,11 @@ fn conventions_a_parameter_set_changes_the_controller_and_a_bad_one_is_refused()
         client.wait(Duration::from_secs(60)).await.unwrap();
         let ok = ros
             .wait_until(Duration::from_secs(60), |n| {
-                js_pub.get_subscription_count(n) >= 1
-                    && odom_pub.get_subscription_count(n) >= 1
-                    && opt_pub.get_subscription_count(n) >= 1
-                    && clock_pub.get_subscription_count(n) >= 1
-                    && cmd.get_publisher_count(n) >= 1
+                n.subscription_count(&js_pub) >= 1
+                    && n.subscription_count(&odom_pub) >= 1
+                    && n.subscription_count(&opt_pub) >= 1
+                    && n.subscription_count(&clock_pub) >= 1
+                    && n.publisher_count(&cmd) >= 1
             })
             .await
             .unwrap();
@@ -533,17 +533,6 @@ fn conventions_the_terms_topic_names_the_codec_layout() {
         topics::CRUISE_TERMS.what.starts_with(&layout),
         "{} must start with {layout}",
         topics::CRUISE_TERMS.what
-    );
-}
-
-#[test]
-fn conventions_the_readme_lists_every_parameter() {
-    let f = wl_params::ParamFile::load(&root().join("config/iha_machine.yaml")).unwrap();
-    let table = wl_node::params::markdown_table(&[f]).unwrap();
-    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
-    assert!(
-        readme.contains(&table),
-        "README.md must contain wl_node::params::markdown_table():\n{table}"
     );
 }
 

@@ -9,6 +9,7 @@
 //! deterministically on the cores (crates/nodes/core/tests/virtual_time.rs).
 
 mod conventions;
+mod first_run;
 mod nodes;
 mod soak_nodes;
 // Shared with the `system` target; each uses a part.

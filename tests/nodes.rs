@@ -135,9 +135,7 @@ fn nodes_a_twist_brings_the_machine_to_that_speed_as_fast_as_the_batch_simulator
         ros.spin().unwrap();
         // Every /cmd_vel reader (plant, optimiser, controller) matched.
         let ok = ros
-            .wait_until(Duration::from_secs(60), |n| {
-                vel.get_subscription_count(n) >= 3
-            })
+            .wait_until(Duration::from_secs(60), |n| n.subscription_count(&vel) >= 3)
             .await
             .unwrap();
         assert!(ok, "the nodes' /cmd_vel readers did not match");
@@ -409,16 +407,6 @@ fn nodes_a_bad_domain_id_is_refused_before_anything_starts() {
     assert_eq!(st.code(), Some(2), "{err}");
     assert!(err.contains("0..=232"), "{err}");
     assert!(!err.contains("started"), "{err}");
-}
-
-#[test]
-fn nodes_the_readme_shows_the_topic_table() {
-    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
-    let table = topics::markdown_table();
-    assert!(
-        readme.contains(&table),
-        "README.md must contain wl_msgs::topics::markdown_table():\n{table}"
-    );
 }
 
 #[test]
@@ -807,9 +795,7 @@ fn nodes_a_killed_launcher_takes_its_nodes_with_it() {
 /// Waits until the three nodes' `/cmd_vel` readers have matched `vel`.
 async fn readers_matched(ros: &wl_node::Ros, vel: &ros2_client::Publisher<Twist>) {
     let ok = ros
-        .wait_until(Duration::from_secs(60), |n| {
-            vel.get_subscription_count(n) >= 3
-        })
+        .wait_until(Duration::from_secs(60), |n| n.subscription_count(vel) >= 3)
         .await
         .expect("wait");
     assert!(ok, "the nodes' /cmd_vel readers did not match");

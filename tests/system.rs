@@ -3,10 +3,12 @@
 //! `world_*`: the world the nodes step; `safety_*`: the guards in the batch
 //! simulator. Deterministic: nothing here opens DDS or reads the wall clock
 //! for a verdict. The node set over DDS is the `dds` target (tests/dds.rs);
-//! the node cores on virtual time are crates/nodes/core/tests.
+//! the node cores on virtual time are crates/nodes/core/tests. `docs_*`: the
+//! documentation against the code.
 
 mod analysis;
 mod cli;
+mod docs;
 mod params;
 mod safety;
 mod scenario_control;

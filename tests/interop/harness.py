@@ -299,9 +299,9 @@ def write_bags(s: Session, out: Path) -> dict[str, Path]:
 
 
 def topic_table() -> dict[str, str]:
-    """The node set's topics and types, as the README's graph table lists them."""
+    """The node set's topics and types, as the generated topic table lists them."""
     rows = {}
-    text = (ROOT / "README.md").read_text()
+    text = (ROOT / "docs" / "reference" / "topics.md").read_text()
     start = text.index("| topic | type | publisher |")
     for line in text[start:].splitlines()[2:]:
         if not line.startswith("|"):

@@ -91,6 +91,10 @@ pub struct Args {
     /// Restarts allowed per node; its next death stops the node set.
     #[arg(long, default_value_t = 5, requires = "respawn")]
     pub respawn_max: u32,
+    /// Serve the graph live to Foxglove or Lichtblick on ADDR:PORT (default
+    /// 127.0.0.1:8765), as `wheel-loader bridge` does (docs/interop.md).
+    #[arg(long, num_args = 0..=1, default_missing_value = crate::bridge::DEFAULT_LISTEN, value_name = "ADDR:PORT")]
+    pub foxglove: Option<std::net::SocketAddr>,
 }
 
 /// A delay in seconds: finite and not negative.
@@ -114,7 +118,7 @@ const INSIDE_ENV: &str = "WL_LAUNCH_ISOLATED";
 /// `wheel-loader launch`.
 pub fn run(a: &Args) -> Result<()> {
     if a.isolated && std::env::var_os(INSIDE_ENV).is_none() {
-        return run_isolated();
+        return run_isolated(a.foxglove);
     }
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
@@ -134,7 +138,7 @@ fn in_netns() -> Result<PathBuf> {
         .context("scripts/in-netns not found (run from the repository, or without --isolated inside your own namespace)")
 }
 
-fn run_isolated() -> Result<()> {
+fn run_isolated(foxglove: Option<std::net::SocketAddr>) -> Result<()> {
     let exe = std::env::current_exe().context("cannot find the wheel-loader executable")?;
     let args: Vec<String> = std::env::args()
         .skip(1)
@@ -145,18 +149,24 @@ fn run_isolated() -> Result<()> {
         "launch: inside a private network namespace ({})",
         script.display()
     );
-    let mut child = Command::new(&script)
-        .arg(&exe)
-        .args(&args)
-        .env(INSIDE_ENV, "1")
-        .spawn()
-        .with_context(|| format!("cannot run {}", script.display()))?;
-    // Ctrl-C reaches the whole process group; the launch inside stops the
-    // nodes and exits, and this one waits for it instead of dying first.
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
         .context("cannot start the runtime")?;
+    let mut cmd = Command::new(&script);
+    cmd.arg(&exe).args(&args).env(INSIDE_ENV, "1");
+    // The bridge inside is reached through a Unix socket (bridge::forward).
+    let socket = crate::bridge::forward::socket_path(std::process::id());
+    if let Some(addr) = foxglove {
+        let host = rt.block_on(crate::bridge::forward::host_side(addr, socket.clone()))?;
+        rt.spawn(host);
+        cmd.env(crate::bridge::forward::SOCKET_ENV, &socket);
+    }
+    let mut child = cmd
+        .spawn()
+        .with_context(|| format!("cannot run {}", script.display()))?;
+    // Ctrl-C reaches the whole process group; the launch inside stops the
+    // nodes and exits, and this one waits for it instead of dying first.
     let status = rt.block_on(async {
         let _hold_sigint =
             tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt());
@@ -164,6 +174,9 @@ fn run_isolated() -> Result<()> {
             tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate());
         tokio::task::spawn_blocking(move || child.wait()).await
     })??;
+    if foxglove.is_some() {
+        let _ = std::fs::remove_file(&socket);
+    }
     match status.code() {
         Some(0) => Ok(()),
         _ => bail!("the isolated launch ended with {}", describe(status)),
@@ -426,6 +439,13 @@ async fn launch(a: &Args) -> Result<()> {
         }
     );
 
+    let _bridge = match a.foxglove {
+        Some(addr) => Some(crate::bridge::start_background(
+            addr,
+            std::env::var_os(crate::bridge::forward::SOCKET_ENV).map(PathBuf::from),
+        )?),
+        None => None,
+    };
     // The recorder joins first, so the plant's wait for the graph sees it.
     let recorder = match &setup {
         Some(_) => Some(RecorderNode::new(replay.is_some())?),

@@ -7,6 +7,7 @@ use std::process::ExitCode;
 mod analyze;
 mod bag;
 mod bag_plot;
+mod bridge;
 mod compare;
 mod launch;
 mod plots;
@@ -14,6 +15,7 @@ mod record;
 mod replay;
 mod simulate;
 mod soak;
+mod tap;
 
 /// Simulation and cruise control of a hydrostatic wheel-loader drive.
 #[derive(Parser)]
@@ -35,6 +37,8 @@ enum Cmd {
     Launch(launch::Args),
     /// Record the node set's topics to a rosbag2 bag (MCAP storage), like `ros2 bag record`, without a ROS install.
     Record(record::Args),
+    /// Serve every topic of the graph to Foxglove or Lichtblick (Foxglove WebSocket protocol, as foxglove_bridge).
+    Bridge(bridge::Args),
     /// Draw simulate's plots from a rosbag2 bag of the node set (MCAP or sqlite3 storage).
     BagPlot(bag_plot::Args),
     /// Write the soak's seeded random scenario (setpoints, terrain, fault windows) for simulate or launch --lockstep.
@@ -49,6 +53,7 @@ fn main() -> ExitCode {
         Cmd::Compare(a) => compare::run(&a),
         Cmd::Launch(a) => launch::run(&a),
         Cmd::Record(a) => record::run(&a),
+        Cmd::Bridge(a) => bridge::run(&a),
         Cmd::BagPlot(a) => bag_plot::run(&a),
         Cmd::SoakScenario(a) => soak::run(&a),
     };

@@ -2,16 +2,13 @@
 //! graph as node `/wheel_loader_record`, subscribes to the node set's topics
 //! (from the topic table, each with its reader QoS) and writes a rosbag2
 //! bag in MCAP storage ([`crate::bag`]) until Ctrl-C/SIGTERM or `--duration`.
-//!
-//! ros2-client hands out decoded messages, so each is serialized again with
-//! the same CDR codec RustDDS uses; for these plain (final, XCDR1) types that
-//! gives the bytes that were on the wire.
+//! The samples come as CDR bytes from [`crate::tap`], as the Foxglove
+//! bridge's do.
 
-use crate::bag::{self, BagWriter};
+use crate::bag::BagWriter;
+use crate::tap;
 use anyhow::{bail, Context as _, Result};
-use futures::stream::{LocalBoxStream, StreamExt};
-use ros2_client::Subscription;
-use serde::{de::DeserializeOwned, Serialize};
+use futures::stream::StreamExt;
 use std::path::PathBuf;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 use wl_msgs::topics::{self, Topic};
@@ -49,53 +46,6 @@ pub fn select(names: &[String]) -> Result<Vec<Topic>> {
         .collect())
 }
 
-type Encoded = (usize, Result<Vec<u8>>);
-
-fn typed<M: Serialize + DeserializeOwned + 'static>(
-    s: &Subscription<M>,
-    index: usize,
-) -> LocalBoxStream<'_, Encoded> {
-    s.async_stream()
-        .map(move |r| {
-            let bytes = r
-                .map_err(|e| anyhow::anyhow!("{e}"))
-                .and_then(|(m, _)| bag::encode(&m));
-            (index, bytes)
-        })
-        .boxed_local()
-}
-
-/// A subscription of any of the node set's message types.
-macro_rules! any_subscription {
-    ($($variant:ident => $ty:ty),* $(,)?) => {
-        enum AnySub { $($variant(Subscription<$ty>)),* }
-
-        fn subscribe(ros: &mut Ros, t: &Topic) -> Result<AnySub> {
-            $(if t.carries::<$ty>() {
-                return Ok(AnySub::$variant(ros.subscription::<$ty>(t)?));
-            })*
-            bail!("{}: no message type for {}", t.name, t.ros_type())
-        }
-
-        fn stream(s: &AnySub, index: usize) -> LocalBoxStream<'_, Encoded> {
-            match s { $(AnySub::$variant(s) => typed(s, index)),* }
-        }
-    };
-}
-
-any_subscription! {
-    Twist => wl_msgs::geometry_msgs::Twist,
-    JointState => wl_msgs::sensor_msgs::JointState,
-    Odometry => wl_msgs::nav_msgs::Odometry,
-    Imu => wl_msgs::sensor_msgs::Imu,
-    Path => wl_msgs::nav_msgs::Path,
-    Float64MultiArray => wl_msgs::std_msgs::Float64MultiArray,
-    DiagnosticArray => wl_msgs::diagnostic_msgs::DiagnosticArray,
-    Log => wl_msgs::rcl_interfaces::Log,
-    Clock => wl_msgs::rosgraph_msgs::Clock,
-    ParameterEvent => wl_msgs::rcl_interfaces::ParameterEvent,
-}
-
 fn now_ns() -> u64 {
     SystemTime::now()
         .duration_since(UNIX_EPOCH)
@@ -122,7 +72,7 @@ async fn record(a: &Args, selected: &[Topic]) -> Result<()> {
     let mut ros = Ros::new("wheel_loader_record")?;
     let subs = selected
         .iter()
-        .map(|t| subscribe(&mut ros, t))
+        .map(|t| tap::subscribe(&mut ros, t))
         .collect::<Result<Vec<_>>>()?;
     ros.spin()?;
     eprintln!(
@@ -138,7 +88,7 @@ async fn record(a: &Args, selected: &[Topic]) -> Result<()> {
     let mut bad = 0u64;
     let outcome: Result<()> = async {
         let mut all =
-            futures::stream::select_all(subs.iter().enumerate().map(|(i, s)| stream(s, i)));
+            futures::stream::select_all(subs.iter().enumerate().map(|(i, s)| s.stream(i)));
         let stop = wl_node::shutdown_signal();
         tokio::pin!(stop);
         let until = async {

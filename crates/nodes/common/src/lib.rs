@@ -14,6 +14,7 @@ pub mod args;
 pub mod clock;
 pub mod convert;
 pub mod dds_watch;
+pub mod graph;
 pub mod guard;
 pub mod logging;
 pub mod params;
@@ -21,6 +22,7 @@ mod ros;
 pub mod shell;
 
 pub use args::{AppArgs, ArgsError, NodeArgs, RosArgs};
+pub use graph::Graph;
 pub use ros::{domain_id, parse_domain_id, publish, DomainIdError, Ros, StampedWriter};
 pub use wl_node_core as core;
 

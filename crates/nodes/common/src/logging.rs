@@ -55,6 +55,15 @@ pub fn logger_name(fq_name: &str) -> String {
     fq_name.trim_start_matches('/').replace('/', ".")
 }
 
+/// ros2-client's `/rosout` writes also emit a `tracing` span (at ERROR) and
+/// event (a copy of the line); the Foxglove server in the same build turns
+/// on `tracing`'s `log` output, so both would arrive here as records of
+/// their own (docs/dev/ros2-client-notes.md, "Surprises and pitfalls").
+fn tracing_echo(r: &Record) -> bool {
+    r.target().starts_with("tracing::span")
+        || (r.target() == "ros2_client::rosout" && r.args().to_string().starts_with("[rosout]"))
+}
+
 static LOGGER: std::sync::OnceLock<NodeLogger> = std::sync::OnceLock::new();
 
 fn own_target(target: &str) -> bool {
@@ -90,7 +99,7 @@ impl Log for NodeLogger {
     }
 
     fn log(&self, r: &Record) {
-        if !self.enabled(r.metadata()) {
+        if !self.enabled(r.metadata()) || tracing_echo(r) {
             return;
         }
         let own = own_target(r.target());
@@ -215,5 +224,37 @@ mod tests {
             threshold("rustdds::dds", LevelFilter::Debug),
             LevelFilter::Warn
         );
+    }
+
+    #[test]
+    fn tracing_copies_of_rosout_writes_are_dropped_and_nothing_else() {
+        let rec =
+            |target: &'static str, msg: std::fmt::Arguments<'_>, f: &dyn Fn(&Record) -> bool| {
+                f(&Record::builder()
+                    .target(target)
+                    .level(Level::Error)
+                    .args(msg)
+                    .build())
+            };
+        assert!(rec(
+            "tracing::span",
+            format_args!("rosout_raw;"),
+            &tracing_echo
+        ));
+        assert!(rec(
+            "ros2_client::rosout",
+            format_args!("[rosout] (plant_sim) x"),
+            &tracing_echo
+        ));
+        assert!(!rec(
+            "ros2_client::rosout",
+            format_args!("Failed to publish"),
+            &tracing_echo
+        ));
+        assert!(!rec(
+            "wl_plant_sim",
+            format_args!("[rosout] x"),
+            &tracing_echo
+        ));
     }
 }

@@ -12,6 +12,7 @@ use wl_msgs::topics::Topic;
 use wl_msgs::RosType;
 
 use crate::dds_watch::DdsWatch;
+use crate::graph::Graph;
 use crate::RosArgs;
 
 /// A `ROS_DOMAIN_ID` that is not a domain id.
@@ -69,13 +70,14 @@ fn timestamp_ticks(t_s: f64) -> u64 {
     ((secs as u64) << 32) + ((t - secs) * 4_294_967_296.0).round() as u64
 }
 
-/// A node on its own context, with its spinner.
+/// A node on its own context, with its graph watcher.
 pub struct Ros {
     /// First, so that it is dropped (the watch ended) before the participant.
     watch: DdsWatch,
     ctx: Context,
     node: Option<Node>,
-    spinner: Option<JoinHandle<()>>,
+    graph: Graph,
+    watcher: Option<JoinHandle<()>>,
     /// The domain id in use.
     pub domain: u16,
     namespace: String,
@@ -141,7 +143,8 @@ impl Ros {
             watch,
             ctx,
             node: Some(node),
-            spinner: None,
+            graph: Graph::default(),
+            watcher: None,
             domain,
             namespace: ns.to_string(),
             fq_name,
@@ -225,6 +228,24 @@ impl Ros {
         self.subscribe(t, qos)
     }
 
+    /// A subscription to the topic `name` (absolute, not remapped) with
+    /// `qos`: for a tool that joins a graph it did not define and takes its
+    /// topics as it finds them (the Foxglove bridge).
+    pub fn subscription_to<M: RosType + DeserializeOwned + 'static>(
+        &mut self,
+        name: &str,
+        qos: ros2_client::QosProfile,
+    ) -> Result<Subscription<M>> {
+        let n = Name::parse(name).map_err(|e| anyhow!("bad topic name {name}: {e:?}"))?;
+        let topic = self
+            .node()?
+            .create_topic(&n, M::message_type_name(), &qos)
+            .map_err(|e| anyhow!("cannot create topic {name}: {e}"))?;
+        self.node_mut()?
+            .create_subscription(&topic, Some(qos))
+            .map_err(|e| anyhow!("cannot subscribe to {name}: {e}"))
+    }
+
     fn subscribe<M: RosType + DeserializeOwned + 'static>(
         &mut self,
         t: &Topic,
@@ -255,51 +276,62 @@ impl Ros {
         Ok(StampedWriter { w, topic: *t })
     }
 
-    /// Starts the spinner (match events, parameter services). Call after
-    /// every entity is created.
+    /// Starts keeping the matches of this node's endpoints ([`Graph`]; in
+    /// place of ros2-client's spinner, whose `/clock` reader has the wrong
+    /// type). Call after every entity is created.
     pub fn spin(&mut self) -> Result<()> {
-        let spinner = self
-            .node_mut()?
-            .spinner()
-            .map_err(|e| anyhow!("cannot start the spinner: {e}"))?;
-        self.spinner = Some(tokio::spawn(async move {
-            if let Err(e) = spinner.spin().await {
-                log::warn!("spinner stopped: {e}");
-            }
-        }));
+        if self.watcher.is_none() {
+            let dp = self.ctx.domain_participant();
+            self.watcher = Some(tokio::spawn(self.graph.clone().watch(dp)));
+        }
         Ok(())
+    }
+
+    /// The matches of this node's endpoints (kept once [`Self::spin`] ran).
+    pub fn graph(&self) -> &Graph {
+        &self.graph
+    }
+
+    /// The writers discovered on the domain (remote and our own), for a tool
+    /// that joins a graph it did not define.
+    pub fn discovered_writers(
+        &self,
+    ) -> Vec<ros2_client::dds::rustdds::discovery::DiscoveredWriterData> {
+        self.ctx.domain_participant().discovered_writers()
+    }
+
+    /// The GUID of this node's DDS participant (its endpoints share its prefix).
+    pub fn participant_guid(&self) -> ros2_client::dds::rustdds::GUID {
+        use ros2_client::dds::rustdds::RTPSEntity;
+        self.ctx.domain_participant().guid()
     }
 
     /// Waits until `ready` holds (polled every 20 ms) or `timeout` passes.
     pub async fn wait_until(
         &self,
         timeout: Duration,
-        mut ready: impl FnMut(&Node) -> bool,
+        mut ready: impl FnMut(&Graph) -> bool,
     ) -> Result<bool> {
-        let node = self.node()?;
         let deadline = tokio::time::Instant::now() + timeout;
         while tokio::time::Instant::now() < deadline {
-            if ready(node) {
+            if ready(&self.graph) {
                 return Ok(true);
             }
             tokio::time::sleep(Duration::from_millis(20)).await;
         }
-        Ok(ready(node))
+        Ok(ready(&self.graph))
     }
 
-    /// The clean shutdown order (ros2-client notes §1): the caller has
-    /// dropped its publishers and subscriptions; drop the node (which stops
-    /// the spinner), wait for the spinner, then drop the participant.
+    /// The clean shutdown order (ros2-client notes, "Clean shutdown"): the
+    /// caller has dropped its publishers and subscriptions; drop the node,
+    /// stop the graph watcher, then drop the participant.
     pub async fn shutdown(mut self) {
         crate::logging::detach_rosout();
         drop(self.node.take());
-        if let Some(s) = self.spinner.take() {
-            if tokio::time::timeout(Duration::from_secs(2), s)
-                .await
-                .is_err()
-            {
-                log::warn!("spinner did not stop within 2 s");
-            }
+        if let Some(w) = self.watcher.take() {
+            w.abort();
+            // An aborted task ends at its next await; its result is the abort.
+            let _ = w.await;
         }
         drop(self.watch);
         drop(self.ctx);

@@ -201,25 +201,25 @@ async fn wait_for_graph(
     cmd_sub: &ros2_client::Subscription<JointState>,
     vel_sub: &ros2_client::Subscription<Twist>,
 ) -> Result<()> {
-    let node = ros.node()?;
+    let node = ros.graph();
     let (js_pub, odom_pub, sample_pub) = (&pubs.js, &pubs.odom, &pubs.sample);
     let ready = ros
         .wait_until(Duration::from_secs(60), |n| {
-            js_pub.get_subscription_count(n) >= 2
-                && odom_pub.get_subscription_count(n) >= 1
-                && sample_pub.get_subscription_count(n) >= 1
-                && cmd_sub.get_publisher_count(n) >= 1
-                && vel_sub.get_publisher_count(n) >= 1
+            n.subscription_count(js_pub) >= 2
+                && n.subscription_count(odom_pub) >= 1
+                && n.subscription_count(sample_pub) >= 1
+                && n.publisher_count(cmd_sub) >= 1
+                && n.publisher_count(vel_sub) >= 1
         })
         .await?;
     if !ready {
         anyhow::bail!(
             "the node set did not come up within 60 s (joint_states readers {}, odom readers {}, sample readers {}, command writers {}, cmd_vel writers {})",
-            js_pub.get_subscription_count(node),
-            odom_pub.get_subscription_count(node),
-            sample_pub.get_subscription_count(node),
-            cmd_sub.get_publisher_count(node),
-            vel_sub.get_publisher_count(node)
+            node.subscription_count(js_pub),
+            node.subscription_count(odom_pub),
+            node.subscription_count(sample_pub),
+            node.publisher_count(cmd_sub),
+            node.publisher_count(vel_sub)
         );
     }
     // Let the other nodes finish matching each other.

@@ -1,0 +1,132 @@
+//! Which remote endpoints each of our writers and readers has matched, kept
+//! from the participant's discovery events.
+//!
+//! ros2-client's spinner keeps the same books (for
+//! `Publisher::get_subscription_count` and friends), but it also creates a
+//! `/clock` reader of type `builtin_interfaces/msg/Time` that no option turns
+//! off: every node would advertise a wrongly typed `/clock` reader, which a
+//! real ROS 2 `/clock` publisher never matches and which makes RustDDS log
+//! `Inconsistent topic update` wherever the right type meets it
+//! (docs/dev/ros2-client-notes.md, "Simulated time"). So the nodes run this
+//! watcher instead of the spinner; nothing else of the spinner is used
+//! (parameter services are served by [`crate::params`], `/clock` by
+//! [`crate::clock`]).
+
+use futures::StreamExt;
+use ros2_client::dds::rustdds::{
+    DomainParticipant, DomainParticipantStatusEvent, StatusEvented, GUID,
+};
+use ros2_client::{Publisher, Subscription};
+use std::collections::{BTreeMap, BTreeSet};
+use std::sync::{Arc, Mutex, MutexGuard};
+
+#[derive(Default)]
+struct Books {
+    /// Our writer → the remote readers it matched.
+    writers: BTreeMap<GUID, BTreeSet<GUID>>,
+    /// Our reader → the remote writers it matched.
+    readers: BTreeMap<GUID, BTreeSet<GUID>>,
+}
+
+/// The matches of one participant's endpoints (cheap to clone, shared with
+/// the watcher task).
+#[derive(Clone, Default)]
+pub struct Graph(Arc<Mutex<Books>>);
+
+impl Graph {
+    fn books(&self) -> MutexGuard<'_, Books> {
+        // The books stay consistent even if a holder panicked mid-update.
+        self.0.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// How many (QoS-compatible) readers `p` has matched.
+    pub fn subscription_count<M: serde::Serialize>(&self, p: &Publisher<M>) -> usize {
+        self.books().writers.get(&p.guid()).map_or(0, BTreeSet::len)
+    }
+
+    /// How many (QoS-compatible) writers `s` has matched.
+    pub fn publisher_count<M: 'static>(&self, s: &Subscription<M>) -> usize {
+        self.books().readers.get(&s.guid()).map_or(0, BTreeSet::len)
+    }
+
+    fn apply(&self, event: &DomainParticipantStatusEvent) {
+        use DomainParticipantStatusEvent as E;
+        let mut b = self.books();
+        match event {
+            E::RemoteReaderMatched {
+                local_writer,
+                remote_reader,
+            } => {
+                b.writers
+                    .entry(*local_writer)
+                    .or_default()
+                    .insert(*remote_reader);
+            }
+            E::RemoteWriterMatched {
+                local_reader,
+                remote_writer,
+            } => {
+                b.readers
+                    .entry(*local_reader)
+                    .or_default()
+                    .insert(*remote_writer);
+            }
+            E::ReaderLost { guid, .. } => b.writers.values_mut().for_each(|s| {
+                s.remove(guid);
+            }),
+            E::WriterLost { guid, .. } => b.readers.values_mut().for_each(|s| {
+                s.remove(guid);
+            }),
+            _ => {}
+        }
+    }
+
+    /// Keeps the books from `dp`'s status events until the participant's
+    /// event stream ends or the task is aborted. The participant buffers its
+    /// events (2048), so matches made before this starts are not missed.
+    pub(crate) async fn watch(self, dp: DomainParticipant) {
+        let listener = dp.status_listener();
+        let mut events = listener.as_async_status_stream();
+        while let Some(e) = events.next().await {
+            self.apply(&e);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ros2_client::dds::rustdds::LostReason;
+
+    fn guid(n: u8) -> GUID {
+        GUID::from_bytes([n; 16])
+    }
+
+    #[test]
+    fn matches_are_counted_per_endpoint_and_dropped_when_the_peer_goes() {
+        let g = Graph::default();
+        let (w, r, peer_r1, peer_r2, peer_w) = (guid(1), guid(2), guid(3), guid(4), guid(5));
+        for remote_reader in [peer_r1, peer_r2, peer_r1] {
+            g.apply(&DomainParticipantStatusEvent::RemoteReaderMatched {
+                local_writer: w,
+                remote_reader,
+            });
+        }
+        g.apply(&DomainParticipantStatusEvent::RemoteWriterMatched {
+            local_reader: r,
+            remote_writer: peer_w,
+        });
+        assert_eq!(g.books().writers[&w].len(), 2);
+        assert_eq!(g.books().readers[&r].len(), 1);
+        g.apply(&DomainParticipantStatusEvent::ReaderLost {
+            guid: peer_r1,
+            reason: LostReason::Disposed,
+        });
+        g.apply(&DomainParticipantStatusEvent::WriterLost {
+            guid: peer_w,
+            reason: LostReason::Disposed,
+        });
+        assert_eq!(g.books().writers[&w].len(), 1);
+        assert!(g.books().readers[&r].is_empty());
+    }
+}
