@@ -6,7 +6,6 @@
 //! (this test with `WL_REGENERATE_DOCS=1`), never by hand.
 
 use crate::util::{config, root};
-use std::path::{Path, PathBuf};
 use wl_msgs::topics::{self, joints};
 
 /// Marks the start of a generated block in a docs/reference page.
