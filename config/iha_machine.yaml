@@ -169,11 +169,11 @@ cruise_controller:
     guard:                             # input validation and fault reactions (docs/safety.md)
       setpoint_min_kmh: 0.0            # assumed: forward drive only (stroke_min 0); lower /cmd_vel values are rejected
       setpoint_max_kmh: 25.0           # derived: top speed at full stroke and 2200 rpm (machine.pump.displacement_cc, docs/model.md)
-      deadman_timeout_s: 0.5           # assumed: no valid /cmd_vel for 0.5 s ramps to standstill (issue 7 default)
+      deadman_timeout_s: 0.5           # assumed: no valid /cmd_vel for 0.5 s ramps to standstill (docs/safety.md)
       imu_timeout_s: 0.25              # assumed: 25 missed /imu readings at 100 Hz; shorter trips on scheduling delays of a loaded host
       ff_fade_time_s: 1.0              # assumed: feed-forward fades out (and back in) over 1 s, slower than the loop's settling of a pitch step
       state_timeout_s: 0.5             # assumed: 50 missed /joint_states at 100 Hz; shorter trips on scheduling stalls of a loaded host (the plant then publishes one late state)
-      safe_stroke: 0.0                 # assumed: pump to zero while blind (issue 7 default)
+      safe_stroke: 0.0                 # assumed: pump to zero while blind (docs/safety.md)
       safe_stroke_rate_per_s: 0.25     # assumed: full stroke to zero in 4 s, so the hydrostatic braking does not overspeed the engine
       droop_fraction: 0.1              # assumed: 2.5x the governor droop at rated torque (machine.engine.droop 4 %); at 1000 rpm it trips at 900, above the torque curve's fall toward the stall
       droop_backoff_per_s: 2.0         # assumed: the stroke backs off at the swash rate limit (machine.pump.swash_rate_limit_per_s) while drooping, and is released as fast

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates every figure and table in docs/figures/ (used by docs/control.md):
 # flat_steps and the ramps in all three modes, Appendix C, the look-ahead and
-# fuel comparisons (`compare`, issue 8), and `analyze`. Batch
+# fuel comparisons (`compare`, docs/control.md "Beyond the thesis"), and `analyze`. Batch
 # simulator only: no DDS. Run from anywhere: scripts/figures.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."

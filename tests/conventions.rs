@@ -1,4 +1,4 @@
-//! ROS 2 conventions of the nodes (issue 5), over DDS inside the suite's
+//! ROS 2 conventions of the nodes (docs/nodes.md), over DDS inside the suite's
 //! private network namespace: the rcl argument forms, the parameter
 //! services (Cyclone mapping, as rmw_cyclonedds_cpp clients use), /rosout
 //! names, simulated time, and lockstep against the batch simulator.

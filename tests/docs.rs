@@ -6,6 +6,7 @@
 //! (this test with `WL_REGENERATE_DOCS=1`), never by hand.
 
 use crate::util::{config, root};
+use std::path::{Path, PathBuf};
 use wl_msgs::topics::{self, joints};
 
 /// Marks the start of a generated block in a docs/reference page.
@@ -48,6 +49,89 @@ fn docs_reference_parameters_lists_every_parameter() {
         .expect("shipped file loads");
     let table = wl_node::params::markdown_table(&[f]).expect("table");
     generated_block("docs/reference/parameters.md", &table);
+}
+
+#[test]
+fn docs_the_readme_stays_under_10_kb() {
+    let n = std::fs::metadata(root().join("README.md"))
+        .expect("README.md")
+        .len();
+    assert!(
+        n < 10 * 1024,
+        "README.md is {n} bytes: move detail into docs/"
+    );
+}
+
+/// README.md and every page under docs/.
+fn pages() -> Vec<PathBuf> {
+    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+        for e in std::fs::read_dir(dir).expect("docs/").flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|x| x == "md") {
+                out.push(p);
+            }
+        }
+    }
+    let mut out = vec![root().join("README.md")];
+    walk(&root().join("docs"), &mut out);
+    out.sort();
+    out
+}
+
+/// The targets of the Markdown links `[text](target)` in `text`.
+fn links(text: &str) -> Vec<&str> {
+    let mut out = Vec::new();
+    let mut rest = text;
+    while let Some(i) = rest.find("](") {
+        rest = &rest[i + 2..];
+        if let Some(j) = rest.find(')') {
+            out.push(&rest[..j]);
+            rest = &rest[j..];
+        }
+    }
+    out
+}
+
+#[test]
+fn docs_every_link_of_the_book_leads_to_a_file_and_no_page_cites_an_issue() {
+    let mut broken = Vec::new();
+    let mut cites = Vec::new();
+    for page in pages() {
+        let text = std::fs::read_to_string(&page).expect("page");
+        let dir = page.parent().expect("dir");
+        for l in links(&text) {
+            let target = l.split('#').next().unwrap_or("");
+            if target.is_empty() || target.contains("://") || target.starts_with("mailto:") {
+                continue;
+            }
+            if !dir.join(target).exists() {
+                broken.push(format!("{}: {l}", page.display()));
+            }
+        }
+        // Documents are cited by name: an issue number or a section number
+        // means nothing to a reader of a clone.
+        for (n, line) in text.lines().enumerate() {
+            let lower = line.to_lowercase();
+            let issue = lower
+                .match_indices("issue ")
+                .any(|(i, _)| lower[i + 6..].starts_with(|c: char| c.is_ascii_digit()));
+            if issue || line.contains('§') {
+                cites.push(format!("{}:{}: {line}", page.display(), n + 1));
+            }
+        }
+    }
+    assert!(
+        broken.is_empty(),
+        "links to nothing:\n{}",
+        broken.join("\n")
+    );
+    assert!(
+        cites.is_empty(),
+        "cite the document, not an issue or a section number:\n{}",
+        cites.join("\n")
+    );
 }
 
 /// The joint names of `/joint_states` in the order the plant sends them.

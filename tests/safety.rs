@@ -1,4 +1,4 @@
-//! Safety under bad input and faults (issue 7, docs/safety.md): each fault
+//! Safety under bad input and faults (docs/safety.md): each fault
 //! is injected in the batch simulator through a scenario's `faults:`
 //! section (or a machine that differs from its model), and the guard's
 //! detection, reaction and recovery are checked; then a seeded soak of

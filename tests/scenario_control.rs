@@ -1,4 +1,4 @@
-//! The control stack held to what the thesis shows (issue 3's must-shows),
+//! The control stack held to what the thesis shows (docs/control.md),
 //! all on the elaborated model with the shipped parameters.
 
 use crate::util::{config, run_with, scenario};

@@ -1,4 +1,4 @@
-//! The plant held to the five facts of docs/model.md §3 and to the
+//! The plant held to the five facts of docs/model.md and to the
 //! physics the thesis describes (flow balance, traction loss, turning).
 
 use crate::util::{config, run, scenario, MODELS};

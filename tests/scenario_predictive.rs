@@ -1,4 +1,4 @@
-//! Issue 8's must-shows for the look-ahead mode, on the elaborated model
+//! What docs/control.md shows of the look-ahead mode, on the elaborated model
 //! with the shipped parameters (the figures are in docs/control.md).
 
 use crate::util::{config, run_with, scenario};

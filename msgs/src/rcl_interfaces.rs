@@ -5,7 +5,7 @@
 //! `~/describe_parameters`), laid out as Jazzy's `.msg`/`.srv` files.
 //!
 //! ros2-client has its own copies, but serves them only with the Enhanced
-//! service mapping (notes §4); the nodes serve these with the one
+//! service mapping (docs/dev/ros2-client-notes.md, "Parameters"); the nodes serve these with the one
 //! rmw_cyclonedds_cpp uses, so they are defined once here.
 
 use serde::{Deserialize, Serialize};

@@ -1,6 +1,6 @@
 //! The node set's topic table: one entry per topic with its name, message
 //! type, QoS, publisher and subscribers. Nodes, the launcher, the tests and
-//! the README's graph all come from here, so a topic cannot be renamed or
+//! the generated docs/reference/topics.md all come from here, so a topic cannot be renamed or
 //! re-typed in one place only.
 //!
 //! QoS follows what stock ROS 2 tools match:
@@ -119,7 +119,7 @@ pub struct Topic {
     pub publisher: &'static str,
     /// Nodes that subscribe to it.
     pub subscribers: &'static [&'static str],
-    /// Publication rate, as text for the README (`100 Hz`, `on change`).
+    /// Publication rate, as text for the topic table (`100 Hz`, `on change`).
     pub rate: &'static str,
     /// What it carries.
     pub what: &'static str,
@@ -330,7 +330,7 @@ pub const PARAMETER_EVENTS: Topic = Topic {
     what: "new (at start) and changed parameters of a node (power_optimizer follows cruise_controller's guard.*)",
 };
 
-/// The whole table, in README order.
+/// The whole table, in the order of docs/reference/topics.md.
 pub const TOPICS: [Topic; 13] = [
     CMD_VEL,
     JOINT_STATES,
@@ -359,7 +359,7 @@ pub const ROSOUT: Topic = Topic {
     what: "log lines (also on stderr)",
 };
 
-/// The README's graph table (Markdown).
+/// The topic table of docs/reference/topics.md (Markdown).
 pub fn markdown_table() -> String {
     let mut s = String::from(
         "| topic | type | publisher | subscribers | rate | QoS | carries |\n| --- | --- | --- | --- | --- | --- | --- |\n",

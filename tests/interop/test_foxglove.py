@@ -17,6 +17,8 @@ import signal
 import socket
 import subprocess
 
+from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsSubscription
+
 import foxglove_client
 import harness
 import peer
@@ -48,8 +50,19 @@ def test_foxglove_client_lists_every_topic_and_sees_the_traces_speed():
              "--foxglove", f"127.0.0.1:{port}"],
             cwd=harness.ROOT, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=f)
     want = ["/odom", "/joint_states"]
+    # `ros2 topic info -v /clock`: every reader on the domain, from DCPSSubscription.
+    p = peer.Peer(BRIDGE_DOMAIN)
+    subs = BuiltinDataReader(p.dp, BuiltinTopicDcpsSubscription)
+    clock_readers: list[str] = []
+
+    def done() -> bool:
+        for ep in subs.take(N=256):
+            if getattr(ep, "topic_name", None) == "rt/clock":
+                clock_readers.append(ep.type_name)
+        return proc.poll() is not None
+
     try:
-        s = asyncio.run(foxglove_client.run(f"ws://127.0.0.1:{port}", want, until=lambda: proc.poll() is not None))
+        s = asyncio.run(foxglove_client.run(f"ws://127.0.0.1:{port}", want, until=done))
         rc = proc.wait(timeout=120)
     finally:
         if proc.poll() is None:
@@ -59,6 +72,12 @@ def test_foxglove_client_lists_every_topic_and_sees_the_traces_speed():
     assert rc == 0, f"launch failed:\n{launch_log[-4000:]}"
     for line in s.log:
         print("client:", line)
+
+    # No node advertises ros2-client's wrongly typed /clock reader
+    # (builtin_interfaces/Time): the only /clock readers are of the standard
+    # type (here the bridge's; the nodes read /clock only with use_sim_time).
+    print(f"/clock readers on the domain: {sorted(set(clock_readers))}")
+    assert clock_readers and set(clock_readers) == {"rosgraph_msgs::msg::dds_::Clock_"}, clock_readers
 
     # Every topic of the node set that has a writer is a channel, typed as
     # the graph table says, with its ros2msg schema: the standard definition.

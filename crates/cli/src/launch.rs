@@ -78,7 +78,7 @@ pub struct Args {
     pub cmd_vel_bag: Option<PathBuf>,
     /// Start every node under SCHED_FIFO at this priority (`chrt -f`, 1-99;
     /// needs root or CAP_SYS_NICE): on a busy machine the control loop's
-    /// tail latency is then its own, not the scheduler's (README "Benchmark").
+    /// tail latency is then its own, not the scheduler's (docs/measurements.md).
     #[arg(long, value_parser = clap::value_parser!(u8).range(1..=99))]
     pub realtime: Option<u8>,
     /// Restart a node that dies, with the same arguments (ros2 launch's

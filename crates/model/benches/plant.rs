@@ -1,6 +1,6 @@
 //! One simulated second of each vehicle model at its default step, with the
 //! shipped parameters and a climb that exercises the tire, valve and map
-//! paths. Real-time factor = 1 s / measured time (printed in the README).
+//! paths. Real-time factor = 1 s / measured time (stated in docs/measurements.md).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;

@@ -112,7 +112,7 @@ fn ros_err(arg: &str, why: impl Into<String>) -> ArgsError {
 }
 
 /// Is `s` a ROS name token (`[A-Za-z_][A-Za-z0-9_]*`, no `__`)? ros2-client
-/// panics later on `__` and on a leading digit (notes §1), so both are refused here.
+/// panics later on `__` and on a leading digit (docs/dev/ros2-client-notes.md, first section), so both are refused here.
 pub fn valid_token(s: &str) -> bool {
     let mut chars = s.chars();
     matches!(chars.next(), Some(c) if c.is_ascii_alphabetic() || c == '_')

@@ -1,7 +1,7 @@
 //! Timers that follow the node's clock: the system clock, or with
 //! `use_sim_time` the plant's `/clock` (rosgraph_msgs/Clock). ros2-client's
 //! own `/clock` reader uses another type and never matches a standard
-//! publisher (notes §7), so the node subscribes itself.
+//! publisher (docs/dev/ros2-client-notes.md, "Simulated time"), so the node subscribes itself.
 
 use anyhow::Result;
 use ros2_client::Subscription;

@@ -3,7 +3,7 @@
 //! `wl_*`) also to `/rosout` once the node exists.
 //!
 //! Levels: the project's lines from `info`, other crates' from `warn`, and
-//! the known noise of RustDDS / ros2-client (ros2-client notes §10) only
+//! the known noise of RustDDS / ros2-client (docs/dev/ros2-client-notes.md, "Surprises and pitfalls") only
 //! from `error`. `--ros-args --log-level debug` (or `WL_LOG=debug`) sets the
 //! project's level; `--log-level NAME:=LEVEL` sets the node's logger (NAME =
 //! its logger name, e.g. `plant_sim` or `fleet.plant_sim`) or another
@@ -20,7 +20,7 @@ use std::io::Write;
 use std::sync::atomic::{AtomicBool, AtomicI64, Ordering};
 use std::sync::Mutex;
 
-/// Targets whose warnings are known noise (ros2-client notes §10).
+/// Targets whose warnings are known noise (docs/dev/ros2-client-notes.md, "Surprises and pitfalls").
 const NOISY: [&str; 4] = [
     "rustdds::network::udp_sender",
     "ros2_client::service::wrappers",
@@ -29,7 +29,7 @@ const NOISY: [&str; 4] = [
 ];
 
 /// ros2-client's node logs an ERROR for every match count asked before the
-/// first match (notes §2), which waiting for the graph does 50 times a second.
+/// first match (docs/dev/ros2-client-notes.md, "Match waiting"), which waiting for the graph does 50 times a second.
 const SILENT: &str = "ros2_client::node";
 
 struct NodeLogger {

@@ -1,7 +1,7 @@
 //! A node's parameters at run time, served as `ros2 param` expects.
 //!
 //! ros2-client serves parameter services only with the Enhanced service
-//! mapping and without descriptors or whole-set validation (notes §4), so
+//! mapping and without descriptors or whole-set validation (docs/dev/ros2-client-notes.md, "Parameters"), so
 //! the nodes turn its services off and serve the six `rcl_interfaces`
 //! services here, by default with the mapping rmw_cyclonedds_cpp uses
 //! (`parameter_service_mapping`).
@@ -744,7 +744,7 @@ impl GuardFollower {
     }
 }
 
-/// The README's table of every node's parameters (from the parameter
+/// The table of every node's parameters (docs/reference/parameters.md) (from the parameter
 /// files and the loader's checks, the one source): type, range or choices,
 /// whether it can be set while running, and the file's comment. The
 /// machine's keys (`machine.*`, plant_sim only) are one row.

@@ -106,7 +106,7 @@ impl Ros {
 
     /// The node `ns/name` on `domain`, its topics remapped by `args`.
     /// ros2-client's own parameter services are off: they use the Enhanced
-    /// service mapping only (notes §4); [`crate::params`] serves them.
+    /// service mapping only (docs/dev/ros2-client-notes.md, "Parameters"); [`crate::params`] serves them.
     pub fn open(name: &str, ns: &str, domain: u16, args: &RosArgs) -> Result<Self> {
         let domain = parse_domain_id(Some(&domain.to_string()))?;
         if !crate::args::valid_token(name) || !crate::args::valid_namespace(ns) {
