@@ -156,7 +156,12 @@ fn docs_the_foxglove_layout_plots_speed_setpoint_pressure_stroke_and_engine() {
         }
     }
     let js = joint_state_names();
-    let cmd = wl_node::convert::command(0.0, 0.5, 100.0).name;
+    let cmd = wl_node::convert::command(&wl_node::core::DriveCommand {
+        stamp: wl_node::core::Stamp::from_secs(0.0),
+        stroke: 0.5,
+        engine_speed_rad_s: 100.0,
+    })
+    .name;
     // What each plotted path must be, by the names the code gives it.
     let meaning = |path: &str| -> Option<String> {
         let (topic, field) = path.split_once('.')?;
