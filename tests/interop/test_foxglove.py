@@ -17,6 +17,7 @@ import signal
 import socket
 import subprocess
 
+import pytest
 from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsSubscription
 
 import foxglove_client
@@ -34,8 +35,11 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def test_foxglove_client_lists_every_topic_and_sees_the_traces_speed():
-    out = harness.ROOT / "target" / "interop" / "foxglove"
+@pytest.mark.parametrize("isolated", [False, True], ids=["same_namespace", "isolated"])
+def test_foxglove_client_lists_every_topic_and_sees_the_traces_speed(isolated):
+    """With `--isolated` the nodes and the bridge run in a namespace of their
+    own, and the client reaches them through the launcher's forwarding."""
+    out = harness.ROOT / "target" / "interop" / ("foxglove_isolated" if isolated else "foxglove")
     out.mkdir(parents=True, exist_ok=True)
     scn = out / "foxglove.yaml"
     text = harness.SCENARIO.read_text().replace("duration_s: 120", f"duration_s: {DURATION_S}")
@@ -47,11 +51,11 @@ def test_foxglove_client_lists_every_topic_and_sees_the_traces_speed():
     with log.open("w") as f:
         proc = subprocess.Popen(
             [str(harness.BIN / "wheel-loader"), "launch", "--scenario", str(scn), "--out", str(out / "run"),
-             "--foxglove", f"127.0.0.1:{port}"],
+             "--foxglove", f"127.0.0.1:{port}"] + (["--isolated"] if isolated else []),
             cwd=harness.ROOT, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=f)
     want = ["/odom", "/joint_states"]
     # `ros2 topic info -v /clock`: every reader on the domain, from DCPSSubscription.
-    p = peer.Peer(BRIDGE_DOMAIN)
+    p = peer.Peer(BRIDGE_DOMAIN)  # sees nothing of an isolated launch
     subs = BuiltinDataReader(p.dp, BuiltinTopicDcpsSubscription)
     clock_readers: list[str] = []
 
@@ -77,7 +81,8 @@ def test_foxglove_client_lists_every_topic_and_sees_the_traces_speed():
     # (builtin_interfaces/Time): the only /clock readers are of the standard
     # type (here the bridge's; the nodes read /clock only with use_sim_time).
     print(f"/clock readers on the domain: {sorted(set(clock_readers))}")
-    assert clock_readers and set(clock_readers) == {"rosgraph_msgs::msg::dds_::Clock_"}, clock_readers
+    if not isolated:
+        assert clock_readers and set(clock_readers) == {"rosgraph_msgs::msg::dds_::Clock_"}, clock_readers
 
     # Every topic of the node set that has a writer is a channel, typed as
     # the graph table says, with its ros2msg schema: the standard definition.

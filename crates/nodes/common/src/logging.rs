@@ -64,6 +64,18 @@ fn tracing_echo(r: &Record) -> bool {
         || (r.target() == "ros2_client::rosout" && r.args().to_string().starts_with("[rosout]"))
 }
 
+/// RustDDS hands each endpoint's removal to its event loop over a channel of
+/// 4 with a 20 ms timeout and logs an ERROR `Cannot remove Reader/Writer …`
+/// when that loop is late (`dds/pubsub.rs`); a node removes its endpoints
+/// only when it exits, all at once, as the participant goes, so under load
+/// the exit of every node logged a dozen. Shown from `debug` on only
+/// (docs/dev/ros2-client-notes.md, "Surprises and pitfalls").
+fn removal_at_exit(r: &Record) -> bool {
+    r.target() == "rustdds::dds::pubsub"
+        && r.level() == Level::Error
+        && r.args().to_string().starts_with("Cannot remove ")
+}
+
 static LOGGER: std::sync::OnceLock<NodeLogger> = std::sync::OnceLock::new();
 
 fn own_target(target: &str) -> bool {
@@ -100,6 +112,9 @@ impl Log for NodeLogger {
 
     fn log(&self, r: &Record) {
         if !self.enabled(r.metadata()) || tracing_echo(r) {
+            return;
+        }
+        if removal_at_exit(r) && self.level_for(r.target()) < LevelFilter::Debug {
             return;
         }
         let own = own_target(r.target());
@@ -255,6 +270,39 @@ mod tests {
             "wl_plant_sim",
             format_args!("[rosout] x"),
             &tracing_echo
+        ));
+    }
+
+    #[test]
+    fn only_rustdds_endpoint_removals_count_as_exit_noise() {
+        let rec = |target: &'static str, level: Level, msg: std::fmt::Arguments<'_>| {
+            removal_at_exit(
+                &Record::builder()
+                    .target(target)
+                    .level(level)
+                    .args(msg)
+                    .build(),
+            )
+        };
+        assert!(rec(
+            "rustdds::dds::pubsub",
+            Level::Error,
+            format_args!("Cannot remove Writer GUID {{…}} : TrySendError::Full(..)")
+        ));
+        assert!(!rec(
+            "rustdds::dds::pubsub",
+            Level::Error,
+            format_args!("Cannot create reader")
+        ));
+        assert!(!rec(
+            "rustdds::dds::pubsub",
+            Level::Warn,
+            format_args!("Cannot remove Writer")
+        ));
+        assert!(!rec(
+            "wl_plant_sim",
+            Level::Error,
+            format_args!("Cannot remove Writer")
         ));
     }
 }
