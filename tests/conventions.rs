@@ -6,7 +6,9 @@
 // Helpers below panic on failure, as the tests they serve.
 #![allow(clippy::unwrap_used)]
 
-use crate::util::lockstep::{differences, fresh_domain, launch_lockstep, wheel_loader_bin, Table};
+use crate::util::lockstep::{
+    differences, fresh_domain, launch_lockstep, launch_lockstep_with, wheel_loader_bin, Table,
+};
 use crate::util::{config, root, run_with, scenario};
 use futures::StreamExt;
 use std::io::Read;
@@ -526,6 +528,32 @@ fn conventions_lockstep_through_the_four_nodes_reproduces_the_batch_simulator() 
 }
 
 /// The topic table names the terms' layout as the codec defines it.
+/// `launch --composed --lockstep`: the four cores in one process, their
+/// messages in memory (the pitch too, not an `/odom` quaternion), recorded
+/// from DDS by the launcher as with four processes: the batch simulator's
+/// trace in every column, bit for bit.
+#[test]
+fn conventions_lockstep_composed_in_one_process_is_the_batch_simulator_bit_for_bit() {
+    let base = std::env::temp_dir().join(format!("wl-conv-composed-{}", std::process::id()));
+    for name in ["ramp_10deg", "flat_steps"] {
+        let scn = root().join(format!("config/scenarios/{name}.yaml"));
+        let started = Instant::now();
+        let text =
+            launch_lockstep_with(&wheel_loader_bin(), &scn, &base.join(name), &["--composed"]);
+        eprintln!(
+            "{name}: composed lockstep run {:.1} s",
+            started.elapsed().as_secs_f64()
+        );
+        let diff = differences(&Table::parse(&text), &batch_trace(name));
+        assert_eq!(
+            diff,
+            vec![],
+            "{name}: composed lockstep differs from the batch"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&base);
+}
+
 #[test]
 fn conventions_the_terms_topic_names_the_codec_layout() {
     let layout = format!("[{}]", wl_sim::record::TERMS_FIELDS.join(", "));

@@ -142,7 +142,7 @@ fn joint_state_names() -> Vec<String> {
         c.plant.plant.clone(),
         1e-3,
     );
-    wl_node::convert::joint_states(&w).name
+    wl_node::convert::joint_states(&wl_node::core::plant::snapshot(&w)).name
 }
 
 #[test]

@@ -3,7 +3,11 @@
 //! this test and only `--out` moved to a scratch directory), must finish,
 //! write its files, and log no ERROR and no WARN line: a clean run says
 //! nothing alarming. The whole scenario runs (ramp_10deg, 60 s on the wall
-//! clock, about 70 s with start-up), as the newcomer would see it.
+//! clock, about 70 s with start-up), as the newcomer would see it. Wall
+//! clock and the debug build: on a machine loaded far beyond its cores the
+//! plant rightly reports late commands (ERROR `no command on
+//! /cruise_controller/command for 0.5 s`), so this lives in the `dds` target
+//! with its retries.
 
 use crate::util::root;
 use std::process::{Command, Stdio};
@@ -50,7 +54,6 @@ fn first_run_alarming_lines_are_found_where_the_launcher_relays_them() {
 }
 
 #[test]
-#[ignore = "waits for the orderly scenario end (the controller logs state_lost when the plant stops at the scenario's end)"]
 fn first_run_the_readme_main_job_logs_no_error_or_warn() {
     crate::util::require_private_network();
     let mut args = readme_main_job();

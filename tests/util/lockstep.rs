@@ -28,10 +28,17 @@ pub fn wheel_loader_bin() -> PathBuf {
 /// its end; the `trace.csv` it wrote. `bin` is a `wheel-loader` whose
 /// directory holds the node executables.
 pub fn launch_lockstep(bin: &Path, scenario: &Path, out: &Path) -> String {
+    launch_lockstep_with(bin, scenario, out, &[])
+}
+
+/// [`launch_lockstep`] with more `launch` options (`--composed`).
+pub fn launch_lockstep_with(bin: &Path, scenario: &Path, out: &Path, extra: &[&str]) -> String {
     let _ = std::fs::remove_dir_all(out);
     let mut child = Command::new(bin)
         .current_dir(root())
-        .args(["launch", "--lockstep", "--scenario"])
+        .args(["launch", "--lockstep"])
+        .args(extra)
+        .arg("--scenario")
         .arg(scenario)
         .arg("--out")
         .arg(out)

@@ -81,6 +81,12 @@ pub struct Args {
     /// tail latency is then its own, not the scheduler's (docs/measurements.md).
     #[arg(long, value_parser = clap::value_parser!(u8).range(1..=99))]
     pub realtime: Option<u8>,
+    /// Run the four nodes in one process, `node_container` (as an rclcpp
+    /// component container with intra-process communication): messages
+    /// between them pass in memory, and every topic is still published on
+    /// DDS by its node, with the same node names and parameter services.
+    #[arg(long)]
+    pub composed: bool,
     /// Restart a node that dies, with the same arguments (ros2 launch's
     /// `respawn=True`); without it one node dying stops them all.
     #[arg(long)]
@@ -111,6 +117,9 @@ struct Respawn {
     delay: Duration,
     max: u32,
 }
+
+/// The executable of `--composed`: the four nodes in one process.
+const CONTAINER: &str = "node_container";
 
 /// Set in the environment of a launch re-run inside the namespace.
 const INSIDE_ENV: &str = "WL_LAUNCH_ISOLATED";
@@ -456,16 +465,22 @@ async fn launch(a: &Args) -> Result<()> {
         max: a.respawn_max,
     });
     let mut procs = Vec::new();
-    for name in nodes::ALL {
+    let names: &[&'static str] = if a.composed {
+        &[CONTAINER]
+    } else {
+        &nodes::ALL
+    };
+    for &name in names {
         let mut args = app.clone();
-        if name == nodes::PLANT_SIM && setup.is_some() {
+        let holds_world = name == nodes::PLANT_SIM || name == CONTAINER;
+        if holds_world && setup.is_some() {
             args.push("--wait-for-graph".into());
         }
         args.extend(ros_args.iter().cloned());
         match spawn(name, &bin_dir, &args, a.realtime) {
             Ok(mut p) => {
                 // The scenario's world lives in plant_sim: a new one would start it over.
-                if !(name == nodes::PLANT_SIM && setup.is_some()) {
+                if !(holds_world && setup.is_some()) {
                     p.respawn = respawn;
                 }
                 procs.push(p)

@@ -16,8 +16,9 @@ use wl_msgs::nav_msgs::{Odometry, Path};
 use wl_msgs::sensor_msgs::{Imu, JointState};
 use wl_msgs::std_msgs::{Float64MultiArray, Header};
 use wl_msgs::topics::joints;
+use wl_node_core::plant::PlantSnapshot;
 use wl_node_core::{Diagnostic, DriveCommand, Stamp, StateSample};
-use wl_sim::{StackInput, Terrain, World};
+use wl_sim::{StackInput, Terrain};
 
 /// A stamp from simulated seconds.
 pub fn stamp(t_s: f64) -> Time {
@@ -71,13 +72,11 @@ pub fn grade(q: &Quaternion) -> f64 {
     -q.pitch()
 }
 
-/// `/joint_states` of the world now, stamped with its time.
-pub fn joint_states(w: &World) -> JointState {
-    let x = w.state();
-    let o = w.output();
-    let angles = w.wheel_angle_rad();
+/// `/joint_states` of a state of the world, stamped with its time.
+pub fn joint_states(w: &PlantSnapshot) -> JointState {
+    let (x, o) = (&w.state, &w.output);
     let mut js = JointState {
-        header: Header::new(stamp(w.time_s()), "base_link"),
+        header: Header::new(stamp(w.t_s), "base_link"),
         ..JointState::default()
     };
     let mut push = |name: &str, p: f64, v: f64, e: f64| {
@@ -89,15 +88,15 @@ pub fn joint_states(w: &World) -> JointState {
     for i in 0..4 {
         push(
             joints::WHEELS[i],
-            angles[i],
+            w.wheel_angle_rad[i],
             x.wheel_speed_rad_s[i],
             o.motor_torque_nm[i],
         );
     }
     push(
         joints::ARTICULATION,
-        w.input().articulation_rad,
-        w.articulation_rate_rad_s(),
+        w.articulation_rad,
+        w.articulation_rate_rad_s,
         f64::NAN,
     );
     push(
@@ -109,7 +108,7 @@ pub fn joint_states(w: &World) -> JointState {
     push(
         joints::PUMP_SWASH,
         x.stroke,
-        w.swash_rate_per_s(),
+        w.swash_rate_per_s,
         o.pump_torque_nm,
     );
     push(joints::HYDROSTAT, f64::NAN, o.q_pump_a_m3_s, o.dp_pa);
@@ -180,24 +179,22 @@ pub fn drive_command(js: &JointState) -> Option<DriveCommand> {
 
 /// `/odom`: pose in `odom` (z = terrain elevation, orientation with the
 /// grade), speed along the path and yaw rate in `base_link`.
-pub fn odometry(w: &World) -> Odometry {
-    let x = w.state();
-    let elevation = w.scenario().terrain.elevation_m(x.distance_m);
-    let (_, yaw_per_m) = wl_model::wheel_speed_ratios(w.plant(), w.input().articulation_rad);
+pub fn odometry(w: &PlantSnapshot) -> Odometry {
+    let x = &w.state;
     Odometry {
-        header: Header::new(stamp(w.time_s()), "odom"),
+        header: Header::new(stamp(w.t_s), "odom"),
         child_frame_id: "base_link".into(),
         pose: PoseWithCovariance {
             pose: Pose {
-                position: Point::new(x.x_m, x.y_m, elevation),
-                orientation: orientation(w.pitch_rad(), x.yaw_rad),
+                position: Point::new(x.x_m, x.y_m, w.elevation_m),
+                orientation: orientation(w.pitch_rad, x.yaw_rad),
             },
             covariance: [0.0; 36],
         },
         twist: TwistWithCovariance {
             twist: Twist {
                 linear: Vector3::new(x.speed_mps, 0.0, 0.0),
-                angular: Vector3::new(0.0, 0.0, yaw_per_m * x.speed_mps),
+                angular: Vector3::new(0.0, 0.0, w.yaw_rate_rad_s),
             },
             covariance: [0.0; 36],
         },

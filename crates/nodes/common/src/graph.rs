@@ -44,6 +44,12 @@ impl Graph {
         self.books().writers.get(&p.guid()).map_or(0, BTreeSet::len)
     }
 
+    /// How many readers the participant's writer `guid` has matched (a
+    /// writer made without ros2-client's node, e.g. a `StampedWriter`).
+    pub fn writer_matches(&self, guid: ros2_client::dds::rustdds::GUID) -> usize {
+        self.books().writers.get(&guid).map_or(0, BTreeSet::len)
+    }
+
     /// How many (QoS-compatible) writers `s` has matched.
     pub fn publisher_count<M: 'static>(&self, s: &Subscription<M>) -> usize {
         self.books().readers.get(&s.guid()).map_or(0, BTreeSet::len)

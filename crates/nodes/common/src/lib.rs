@@ -23,7 +23,7 @@ pub mod shell;
 
 pub use args::{AppArgs, ArgsError, NodeArgs, RosArgs};
 pub use graph::Graph;
-pub use ros::{domain_id, parse_domain_id, publish, DomainIdError, Ros, StampedWriter};
+pub use ros::{domain_id, parse_domain_id, publish, DomainIdError, Recording, Ros, StampedWriter};
 pub use wl_node_core as core;
 
 use anyhow::{Context as _, Result};

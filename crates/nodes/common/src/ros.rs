@@ -63,6 +63,58 @@ impl<M: Serialize> StampedWriter<M> {
     }
 }
 
+/// A writer of a recording topic (`/plant_sim/sample`,
+/// `/cruise_controller/terms`): the node's own publisher, or (in a composed
+/// lockstep run, which outpaces its recorder) a reliable keep-all DDS
+/// writer (writer-side history is not matched against readers, so the
+/// topic's readers are the same), which never drops a sample the recorder
+/// has not acknowledged, and whose acknowledgements can be awaited. Such a writer is not
+/// listed under the node in the ROS graph (ros2-client creates it only
+/// through the participant): the topic, its type and its data are the same.
+pub enum Recording<M: Serialize> {
+    /// The node's publisher.
+    Node(Publisher<M>),
+    /// A DDS writer with acknowledgements.
+    Acked(StampedWriter<M>),
+}
+
+impl<M: Serialize> Recording<M> {
+    /// Publishes `m` on `t`.
+    pub async fn publish(&self, m: M, t: &Topic) {
+        match self {
+            Self::Node(p) => publish(p, m, t).await,
+            Self::Acked(w) => {
+                let now = ros2_client::dds::rustdds::Timestamp::now();
+                if let Err(e) = w.w.async_write(m, Some(now)).await {
+                    log::warn!("cannot publish {}: {e}", t.name);
+                }
+            }
+        }
+    }
+
+    /// Waits, at most `max`, until every matched reader has acknowledged
+    /// all that was written; true when it has (always, for `Node`).
+    pub async fn acknowledged(&self, max: Duration) -> bool {
+        match self {
+            Self::Node(_) => true,
+            Self::Acked(w) => tokio::time::timeout(max, w.w.async_wait_for_acknowledgments())
+                .await
+                .is_ok_and(|r| r.unwrap_or(false)),
+        }
+    }
+
+    /// Readers matched, as the participant's `graph` counts them.
+    pub fn subscription_count(&self, graph: &crate::Graph) -> usize {
+        match self {
+            Self::Node(p) => graph.subscription_count(p),
+            Self::Acked(w) => {
+                use ros2_client::dds::rustdds::RTPSEntity;
+                graph.writer_matches(w.w.guid())
+            }
+        }
+    }
+}
+
 /// RTPS time (seconds << 32 | 2^-32 fractions) of `t_s` ≥ 0 seconds.
 fn timestamp_ticks(t_s: f64) -> u64 {
     let t = t_s.max(0.0);
@@ -264,9 +316,19 @@ impl Ros {
         &mut self,
         t: &Topic,
     ) -> Result<StampedWriter<M>> {
+        self.stamped_writer_with(t, None)
+    }
+
+    /// [`Self::stamped_writer`] with the topic's QoS modified by `over`.
+    fn stamped_writer_with<M: RosType + Serialize>(
+        &mut self,
+        t: &Topic,
+        over: Option<&ros2_client::dds::rustdds::QosPolicies>,
+    ) -> Result<StampedWriter<M>> {
         let qos = t.qos.writer_profile();
         let topic = self.topic::<M>(t, &qos)?;
         let dds_qos = ros2_client::dds::rustdds::QosPolicies::from(&qos);
+        let dds_qos = over.map_or(dds_qos.clone(), |o| dds_qos.modify_by(o));
         let w = self
             .ctx
             .domain_participant()
@@ -274,6 +336,22 @@ impl Ros {
             .and_then(|p| p.create_datawriter_no_key_cdr::<M>(&topic, Some(dds_qos.clone())))
             .map_err(|e| anyhow!("cannot publish {}: {e}", t.name))?;
         Ok(StampedWriter { w, topic: *t })
+    }
+
+    /// A writer of the recording topic `t` ([`Recording`]; `acked`: one
+    /// whose acknowledgements can be awaited).
+    pub fn recording_writer<M: RosType + Serialize>(
+        &mut self,
+        t: &Topic,
+        acked: bool,
+    ) -> Result<Recording<M>> {
+        Ok(if acked {
+            use ros2_client::dds::rustdds::{policy::History, QosPolicyBuilder};
+            let keep_all = QosPolicyBuilder::new().history(History::KeepAll).build();
+            Recording::Acked(self.stamped_writer_with(t, Some(&keep_all))?)
+        } else {
+            Recording::Node(self.publisher(t)?)
+        })
     }
 
     /// Starts keeping the matches of this node's endpoints ([`Graph`]; in

@@ -55,20 +55,57 @@ pub struct NodeSet {
     pub pitch: PitchCore,
     /// Nodes that hear and say nothing (a test's hung or dead process).
     pub paused: Vec<Node>,
+    /// Rounds of message passing per [`Self::route`] (`None`: until all
+    /// are quiet). In lockstep a round is one control period, so a shell
+    /// that publishes between rounds keeps its other inputs (and Ctrl-C)
+    /// served while the run goes on.
+    pub rounds: Option<usize>,
     said: Vec<Said>,
 }
 
 impl NodeSet {
     /// The set for the run `run` (each core gets its own copy).
     pub fn new(run: RunConfig) -> Self {
+        Self::of([run.clone(), run.clone(), run.clone(), run])
+    }
+
+    /// The set from each node's own run (plant, optimiser, controller,
+    /// terrain_pitch: as each loaded its parameters).
+    pub fn of(runs: [RunConfig; 4]) -> Self {
+        let [plant, optimizer, controller, pitch] = runs;
         Self {
-            plant: PlantCore::new(run.clone()),
-            optimizer: OptimizerCore::new(run.clone()),
-            controller: ControllerCore::new(run.clone()),
-            pitch: PitchCore::new(run),
+            plant: PlantCore::new(plant),
+            optimizer: OptimizerCore::new(optimizer),
+            controller: ControllerCore::new(controller),
+            pitch: PitchCore::new(pitch),
             paused: Vec::new(),
+            rounds: None,
             said: Vec::new(),
         }
+    }
+
+    /// Messages wait to be passed on (a [`Self::route`] stopped at its rounds).
+    pub fn busy(&mut self) -> bool {
+        !(self.plant.outbox().is_empty()
+            && self.optimizer.outbox().is_empty()
+            && self.controller.outbox().is_empty()
+            && self.pitch.outbox().is_empty())
+    }
+
+    /// The plant's control-period timer alone.
+    pub fn tick_plant(&mut self, now: Duration) {
+        if self.up(Node::Plant) {
+            self.plant.on_tick(now);
+        }
+        self.route(now);
+    }
+
+    /// The controller's watchdog timer alone.
+    pub fn tick_controller(&mut self, now: Duration) {
+        if self.up(Node::Controller) {
+            self.controller.on_tick(now);
+        }
+        self.route(now);
     }
 
     fn up(&self, n: Node) -> bool {
@@ -132,7 +169,9 @@ impl NodeSet {
     /// quiet (in lockstep one event runs the whole loop of a period).
     pub fn route(&mut self, now: Duration) {
         let rx = Rx::at(now);
-        loop {
+        let mut left = self.rounds.unwrap_or(usize::MAX);
+        while left > 0 {
+            left -= 1;
             let mut quiet = true;
             let said: Vec<_> = self.plant.outbox().drain().collect();
             for o in said {

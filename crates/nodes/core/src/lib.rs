@@ -22,6 +22,7 @@
 
 pub mod composed;
 pub mod controller;
+pub mod link;
 pub mod lockstep;
 pub mod optimizer;
 pub mod pitch;
@@ -76,7 +77,7 @@ impl Stamp {
 }
 
 /// Who sent a message: the DDS writer's GUID (16 bytes) when the transport
-/// names it. Issue 16's checks of foreign publishers key on it; today the
+/// names it. The checks of foreign publishers key on it; today the
 /// cores carry it through and count distinct sources per input.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default)]
 pub struct SourceId(pub Option<[u8; 16]>);
@@ -134,7 +135,7 @@ pub struct StateSample {
     pub input: Option<wl_sim::StackInput>,
 }
 
-/// Refusal margins of a stream's stamps (issue 16 makes them parameters).
+/// Refusal margins of a stream's stamps (a value, so they can become parameters).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StampMargins {
     /// A stamp further back than this from the newest is refused.

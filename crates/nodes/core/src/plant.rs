@@ -18,6 +18,7 @@
 //! With a scenario the run ends at its duration: the last state goes out,
 //! the log says so and `/diagnostics` reports `finished` from then on.
 
+pub use crate::link::{CommandLink, Latencies};
 use crate::report::kv;
 use crate::{DiagLevel, Diagnostic, DriveCommand, Outbox, PairedOperator, Recent, RunConfig, Rx};
 use crate::{Stamp, StateSample, Twist};
@@ -25,48 +26,17 @@ use std::time::Duration;
 use wl_sim::world::Recorded;
 use wl_sim::{Command, ControlTerms, World};
 
-/// Latencies (state published → command received), in microseconds.
-#[derive(Debug, Default, Clone)]
-pub struct Latencies {
-    us: Vec<u64>,
-}
-
-impl Latencies {
-    /// One more.
-    pub fn add(&mut self, d: Duration) {
-        self.us.push(d.as_micros().min(u128::from(u64::MAX)) as u64);
-    }
-    /// How many.
-    pub fn len(&self) -> usize {
-        self.us.len()
-    }
-    /// None yet.
-    pub fn is_empty(&self) -> bool {
-        self.us.is_empty()
-    }
-    /// The `q` quantile (0..=1), nearest rank, in µs.
-    pub fn quantile(&self, q: f64) -> Option<u64> {
-        let mut v = self.us.clone();
-        v.sort_unstable();
-        let n = v.len();
-        (n > 0).then(|| v[((q * n as f64).ceil() as usize).clamp(1, n) - 1])
-    }
-    /// All of them, in arrival order.
-    pub fn values(&self) -> &[u64] {
-        &self.us
-    }
-}
-
 /// What the plant publishes.
 #[derive(Debug, Clone, PartialEq)]
 pub enum PlantMsg {
-    /// The world's state now: `/clock`, `/odom`, `/joint_states` (the shell
-    /// encodes them from [`PlantCore::world`], which is at this state until
-    /// the next event), and the samples recorded since the last state
+    /// The world's state now: `/clock`, `/odom`, `/joint_states` (from its
+    /// snapshot), and the samples recorded since the last state
     /// (`/plant_sim/sample`).
     State {
         /// Its stamp.
         stamp: Stamp,
+        /// Everything `/joint_states` and `/odom` carry of it.
+        snapshot: Box<PlantSnapshot>,
         /// What the controllers read of it (in memory, as `/joint_states`
         /// carries it).
         sample: StateSample,
@@ -75,6 +45,50 @@ pub enum PlantMsg {
         /// The recorded samples to publish.
         recorded: Vec<Recorded>,
     },
+}
+
+/// The world's state as the state topics carry it, taken when it goes
+/// out (a composed run publishes it on DDS after the world moved on).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlantSnapshot {
+    /// Simulated time.
+    pub t_s: f64,
+    /// The plant state.
+    pub state: wl_model::PlantState,
+    /// The outputs of the last step.
+    pub output: wl_model::PlantOutput,
+    /// Wheel angles.
+    pub wheel_angle_rad: [f64; 4],
+    /// Articulation angle.
+    pub articulation_rad: f64,
+    /// Articulation rate over the last step.
+    pub articulation_rate_rad_s: f64,
+    /// Swash-plate rate over the last step, fraction of stroke per second.
+    pub swash_rate_per_s: f64,
+    /// Terrain elevation under the machine.
+    pub elevation_m: f64,
+    /// The true pitch (grade) of the machine.
+    pub pitch_rad: f64,
+    /// Yaw rate.
+    pub yaw_rate_rad_s: f64,
+}
+
+/// The world's state now, as the state topics carry it.
+pub fn snapshot(w: &World) -> PlantSnapshot {
+    let x = w.state();
+    let (_, yaw_per_m) = wl_model::wheel_speed_ratios(w.plant(), w.input().articulation_rad);
+    PlantSnapshot {
+        t_s: w.time_s(),
+        state: x.clone(),
+        output: w.output().clone(),
+        wheel_angle_rad: w.wheel_angle_rad(),
+        articulation_rad: w.input().articulation_rad,
+        articulation_rate_rad_s: w.articulation_rate_rad_s(),
+        swash_rate_per_s: w.swash_rate_per_s(),
+        elevation_m: w.scenario().terrain.elevation_m(x.distance_m),
+        pitch_rad: w.pitch_rad(),
+        yaw_rate_rad_s: yaw_per_m * x.speed_mps,
+    }
 }
 
 /// What `/odom` carries that the other nodes read.
@@ -125,74 +139,6 @@ pub fn odom_sample(w: &World) -> OdomSample {
         speed_mps: w.state().speed_mps,
         grade_rad: w.pitch_rad(),
         yaw_rad: w.state().yaw_rad,
-    }
-}
-
-/// Whether the controller's commands keep coming (wall clock).
-#[derive(Debug, Clone)]
-pub struct CommandLink {
-    timeout: Duration,
-    last: Option<Duration>,
-    /// Since when none has come (flagged).
-    lost_since: Option<Duration>,
-    /// A gap that ended since the last report: its length.
-    ended_gap_s: Option<f64>,
-}
-
-impl CommandLink {
-    /// Flags a gap longer than `timeout_s`.
-    pub fn new(timeout_s: f64) -> Self {
-        Self {
-            timeout: Duration::from_secs_f64(timeout_s.max(0.0)),
-            last: None,
-            lost_since: None,
-            ended_gap_s: None,
-        }
-    }
-
-    /// A command arrived at `now`: the length of the gap it ends, if one
-    /// was flagged.
-    pub fn arrived(&mut self, now: Duration) -> Option<f64> {
-        let gap = self.lost_since.take().map(|since| {
-            let from = self.last.unwrap_or(since);
-            now.saturating_sub(from).as_secs_f64()
-        });
-        if gap.is_some() {
-            self.ended_gap_s = gap;
-        }
-        self.last = Some(now);
-        gap
-    }
-
-    /// Flags the loss once no command came for the timeout (only once one
-    /// has: before the controller is up there is nothing to miss); the
-    /// silence's length when it just did.
-    pub fn check(&mut self, now: Duration) -> Option<f64> {
-        let l = self.last.filter(|_| self.lost_since.is_none())?;
-        let silent = now.saturating_sub(l);
-        (silent > self.timeout).then(|| {
-            self.lost_since = Some(l);
-            silent.as_secs_f64()
-        })
-    }
-
-    /// The link's part of the diagnostics: level and message, if not fine.
-    pub fn report(&mut self, now: Duration) -> Option<(DiagLevel, String)> {
-        if let (Some(l), Some(_)) = (self.last, self.lost_since) {
-            return Some((
-                DiagLevel::Error,
-                format!(
-                    "commands stopped: none for {:.1} s, the last one in force",
-                    now.saturating_sub(l).as_secs_f64()
-                ),
-            ));
-        }
-        self.ended_gap_s.take().map(|g| {
-            (
-                DiagLevel::Warn,
-                format!("commands resumed after a {g:.2} s gap"),
-            )
-        })
     }
 }
 
@@ -421,6 +367,7 @@ impl PlantCore {
         let recorded = self.world.take_recorded();
         self.out.publish(PlantMsg::State {
             stamp,
+            snapshot: Box::new(snapshot(&self.world)),
             sample: state_sample(&self.world),
             odom: odom_sample(&self.world),
             recorded,
@@ -531,23 +478,5 @@ impl PlantCore {
                 kv("bad_commands", self.bad),
             ],
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn quantiles_by_nearest_rank() {
-        let mut l = Latencies::default();
-        assert_eq!(l.quantile(0.5), None);
-        for us in 1..=100 {
-            l.add(Duration::from_micros(us));
-        }
-        assert_eq!(l.quantile(0.5), Some(50));
-        assert_eq!(l.quantile(0.99), Some(99));
-        assert_eq!(l.quantile(1.0), Some(100));
-        assert_eq!(l.quantile(0.0), Some(1));
     }
 }

@@ -26,33 +26,59 @@ use wl_msgs::std_msgs::Float64MultiArray;
 use wl_msgs::topics::{self, nodes};
 use wl_node::clock::{self, Monotonic};
 use wl_node::core::controller::{ControllerCore, ControllerMsg};
+use wl_node::core::report::Out;
 use wl_node::guard::grade_checked;
 use wl_node::params::ParamServer;
 use wl_node::shell::{input, Input, Reporter};
 use wl_node::{convert, next_or_pending, publish, NodeArgs, Ros, Setup};
 
-/// The controller's writers.
-struct Pubs {
+/// The controller's writers (also the node container's).
+pub struct Pubs {
     cmd: ros2_client::Publisher<JointState>,
-    terms: ros2_client::Publisher<Float64MultiArray>,
+    terms: wl_node::Recording<Float64MultiArray>,
     report: Reporter,
 }
 
 impl Pubs {
-    /// Everything the core said since the last call, encoded and published.
+    /// The controller's writers on `ros` (`acked`: terms on a writer whose
+    /// acknowledgements can be awaited, [`wl_node::Recording`]).
+    pub fn new(ros: &mut Ros, acked: bool) -> Result<Self> {
+        Ok(Self {
+            cmd: ros.publisher(&topics::CRUISE_COMMAND)?,
+            terms: ros.recording_writer(&topics::CRUISE_TERMS, acked)?,
+            report: Reporter::new(ros, nodes::CRUISE_CONTROLLER)?,
+        })
+    }
+
+    /// One thing the core said, encoded and published (or logged).
+    pub async fn send(&self, o: Out<ControllerMsg>) {
+        match self.report.say(o).await {
+            Some(ControllerMsg::Command(c)) => {
+                publish(&self.cmd, convert::command(&c), &topics::CRUISE_COMMAND).await
+            }
+            Some(ControllerMsg::Terms(v)) => {
+                let m = convert::array("terms", v);
+                self.terms.publish(m, &topics::CRUISE_TERMS).await
+            }
+            None => {}
+        }
+    }
+
+    /// Readers of the terms matched (the launcher's recorder).
+    pub fn terms_readers(&self, graph: &wl_node::Graph) -> usize {
+        self.terms.subscription_count(graph)
+    }
+
+    /// Waits, at most `max`, until the recorder has every terms sample.
+    pub async fn acknowledged(&self, max: std::time::Duration) -> bool {
+        self.terms.acknowledged(max).await
+    }
+
+    /// Everything the core said since the last call.
     async fn emit(&self, core: &mut ControllerCore) {
         let said: Vec<_> = core.outbox().drain().collect();
         for o in said {
-            match self.report.say(o).await {
-                Some(ControllerMsg::Command(c)) => {
-                    publish(&self.cmd, convert::command(&c), &topics::CRUISE_COMMAND).await
-                }
-                Some(ControllerMsg::Terms(v)) => {
-                    let m = convert::array("terms", v);
-                    publish(&self.terms, m, &topics::CRUISE_TERMS).await
-                }
-                None => {}
-            }
+            self.send(o).await;
         }
     }
 }
@@ -63,11 +89,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let mut core = ControllerCore::new(setup.run_config());
     let (period_s, lockstep) = (setup.period_s(), setup.node_ros().lockstep);
     let mut ros = Ros::for_setup(&setup)?;
-    let pubs = Pubs {
-        cmd: ros.publisher(&topics::CRUISE_COMMAND)?,
-        terms: ros.publisher(&topics::CRUISE_TERMS)?,
-        report: Reporter::new(&mut ros, nodes::CRUISE_CONTROLLER)?,
-    };
+    let pubs = Pubs::new(&mut ros, false)?;
     let opt_sub = ros.subscription::<JointState>(&topics::OPTIMIZER_COMMAND)?;
     let js_sub = ros.subscription::<JointState>(&topics::JOINT_STATES)?;
     let imu_sub = ros.subscription::<Imu>(&topics::IMU)?;

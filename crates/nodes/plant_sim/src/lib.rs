@@ -39,39 +39,71 @@ use wl_msgs::sensor_msgs::JointState;
 use wl_msgs::std_msgs::Float64MultiArray;
 use wl_msgs::topics::{self, nodes};
 use wl_node::clock::{self, Monotonic};
-use wl_node::core::plant::{PlantCore, PlantMsg};
+use wl_node::core::plant::{PlantCore, PlantMsg, PlantSnapshot};
+use wl_node::core::report::Out;
 use wl_node::params::ParamServer;
 use wl_node::shell::{input, Input, Reporter};
 use wl_node::{convert, publish, NodeArgs, Ros, Setup};
 use wl_sim::record::encode_sample;
-use wl_sim::World;
 
-/// The plant's writers.
-struct Pubs {
+/// The plant's writers (also the node container's).
+pub struct Pubs {
     clock: ros2_client::Publisher<Clock>,
     odom: ros2_client::Publisher<Odometry>,
     js: ros2_client::Publisher<JointState>,
-    sample: ros2_client::Publisher<Float64MultiArray>,
+    sample: wl_node::Recording<Float64MultiArray>,
     report: Reporter,
     sim_time: bool,
 }
 
 impl Pubs {
-    /// Everything the core said since the last call, encoded and published.
+    /// The plant's writers on `ros` (`sim_time`: `/clock` sets the log's
+    /// time; `acked`: samples on a writer whose acknowledgements can be
+    /// awaited, [`wl_node::Recording`]).
+    pub fn new(ros: &mut Ros, sim_time: bool, acked: bool) -> Result<Self> {
+        Ok(Self {
+            clock: ros.publisher(&topics::CLOCK)?,
+            odom: ros.publisher(&topics::ODOM)?,
+            js: ros.publisher(&topics::JOINT_STATES)?,
+            sample: ros.recording_writer(&topics::PLANT_SAMPLE, acked)?,
+            report: Reporter::new(ros, nodes::PLANT_SIM)?,
+            sim_time,
+        })
+    }
+
+    /// Readers of the recorded samples matched (the launcher's recorder).
+    pub fn sample_readers(&self, graph: &wl_node::Graph) -> usize {
+        self.sample.subscription_count(graph)
+    }
+
+    /// Waits, at most `max`, until the recorder has every sample.
+    pub async fn acknowledged(&self, max: Duration) -> bool {
+        self.sample.acknowledged(max).await
+    }
+
+    /// One thing the core said, encoded and published (or logged).
+    pub async fn send(&self, o: Out<PlantMsg>) {
+        if let Some(PlantMsg::State {
+            snapshot, recorded, ..
+        }) = self.report.say(o).await
+        {
+            self.state(&snapshot, recorded).await;
+        }
+    }
+
+    /// Everything the core said since the last call.
     async fn emit(&self, core: &mut PlantCore) {
         let said: Vec<_> = core.outbox().drain().collect();
         for o in said {
-            if let Some(PlantMsg::State { recorded, .. }) = self.report.say(o).await {
-                self.state(core.world(), recorded).await;
-            }
+            self.send(o).await;
         }
     }
 
     /// `/clock`, then `/odom` (terrain_pitch turns it into /imu while the
     /// optimiser works on /joint_states), `/joint_states`, and the samples
     /// recorded since the last state.
-    async fn state(&self, world: &World, recorded: Vec<wl_sim::world::Recorded>) {
-        let t = world.time_s();
+    async fn state(&self, world: &PlantSnapshot, recorded: Vec<wl_sim::world::Recorded>) {
+        let t = world.t_s;
         if self.sim_time {
             wl_node::logging::set_sim_time((t * 1e9).round() as i64);
         }
@@ -85,7 +117,7 @@ impl Pubs {
         for r in recorded {
             let v = encode_sample(&r.sample, r.command_stamp_s);
             let m = convert::array("sample", v);
-            publish(&self.sample, m, &topics::PLANT_SAMPLE).await;
+            self.sample.publish(m, &topics::PLANT_SAMPLE).await;
         }
     }
 }
@@ -95,14 +127,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let setup = Setup::load(nodes::PLANT_SIM, &args)?;
     let mut core = PlantCore::new(setup.run_config());
     let mut ros = Ros::for_setup(&setup)?;
-    let pubs = Pubs {
-        clock: ros.publisher(&topics::CLOCK)?,
-        odom: ros.publisher(&topics::ODOM)?,
-        js: ros.publisher(&topics::JOINT_STATES)?,
-        sample: ros.publisher(&topics::PLANT_SAMPLE)?,
-        report: Reporter::new(&mut ros, nodes::PLANT_SIM)?,
-        sim_time: setup.node_ros().use_sim_time,
-    };
+    let pubs = Pubs::new(&mut ros, setup.node_ros().use_sim_time, false)?;
     let cmd_sub = ros.subscription::<JointState>(&topics::CRUISE_COMMAND)?;
     let vel_sub = ros.subscription::<Twist>(&topics::CMD_VEL)?;
     let mut params = ParamServer::new(&mut ros, setup.param_store())?;
@@ -207,7 +232,7 @@ async fn wait_for_graph(
         .wait_until(Duration::from_secs(60), |n| {
             n.subscription_count(js_pub) >= 2
                 && n.subscription_count(odom_pub) >= 1
-                && n.subscription_count(sample_pub) >= 1
+                && sample_pub.subscription_count(n) >= 1
                 && n.publisher_count(cmd_sub) >= 1
                 && n.publisher_count(vel_sub) >= 1
         })
@@ -217,7 +242,7 @@ async fn wait_for_graph(
             "the node set did not come up within 60 s (joint_states readers {}, odom readers {}, sample readers {}, command writers {}, cmd_vel writers {})",
             node.subscription_count(js_pub),
             node.subscription_count(odom_pub),
-            node.subscription_count(sample_pub),
+            sample_pub.subscription_count(node),
             node.publisher_count(cmd_sub),
             node.publisher_count(vel_sub)
         );

@@ -18,6 +18,8 @@ use wl_msgs::sensor_msgs::JointState;
 use wl_msgs::topics::{self, nodes};
 use wl_node::clock::{self, Monotonic};
 use wl_node::core::optimizer::OptimizerCore;
+use wl_node::core::report::Out;
+use wl_node::core::DriveCommand;
 use wl_node::params::{GuardFollower, ParamServer};
 use wl_node::shell::{input, Input, Reporter};
 use wl_node::{convert, publish, NodeArgs, Ros, Setup};
@@ -27,8 +29,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let setup = Setup::load(nodes::POWER_OPTIMIZER, &args)?;
     let mut core = OptimizerCore::new(setup.run_config());
     let mut ros = Ros::for_setup(&setup)?;
-    let cmd_pub = ros.publisher::<JointState>(&topics::OPTIMIZER_COMMAND)?;
-    let report = Reporter::new(&mut ros, nodes::POWER_OPTIMIZER)?;
+    let pubs = Pubs::new(&mut ros)?;
     let js_sub = ros.subscription::<JointState>(&topics::JOINT_STATES)?;
     let vel_sub = ros.subscription::<Twist>(&topics::CMD_VEL)?;
     let events_sub = ros.subscription::<ParameterEvent>(&topics::PARAMETER_EVENTS)?;
@@ -79,28 +80,45 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             }
             _ = diag.tick() => core.on_report(clock.now()),
         }
-        emit(&mut core, &cmd_pub, &report).await;
+        pubs.emit(&mut core).await;
     }
     core.on_stop();
-    emit(&mut core, &cmd_pub, &report).await;
+    pubs.emit(&mut core).await;
     drop((js_stream, vel_stream, events_stream));
     drop((js_sub, vel_sub, events_sub));
-    drop((cmd_pub, report, diag));
+    drop((pubs, diag));
     params.close();
     ros.shutdown().await;
     Ok(())
 }
 
-/// Everything the core said since the last call, encoded and published.
-async fn emit(
-    core: &mut OptimizerCore,
-    cmd_pub: &ros2_client::Publisher<JointState>,
-    report: &Reporter,
-) {
-    let said: Vec<_> = core.outbox().drain().collect();
-    for o in said {
-        if let Some(c) = report.say(o).await {
-            publish(cmd_pub, convert::command(&c), &topics::OPTIMIZER_COMMAND).await;
+/// The optimiser's writers (also the node container's).
+pub struct Pubs {
+    cmd: ros2_client::Publisher<JointState>,
+    report: Reporter,
+}
+
+impl Pubs {
+    /// The optimiser's writers on `ros`.
+    pub fn new(ros: &mut Ros) -> Result<Self> {
+        Ok(Self {
+            cmd: ros.publisher(&topics::OPTIMIZER_COMMAND)?,
+            report: Reporter::new(ros, nodes::POWER_OPTIMIZER)?,
+        })
+    }
+
+    /// One thing the core said, encoded and published (or logged).
+    pub async fn send(&self, o: Out<DriveCommand>) {
+        if let Some(c) = self.report.say(o).await {
+            publish(&self.cmd, convert::command(&c), &topics::OPTIMIZER_COMMAND).await;
+        }
+    }
+
+    /// Everything the core said since the last call.
+    async fn emit(&self, core: &mut OptimizerCore) {
+        let said: Vec<_> = core.outbox().drain().collect();
+        for o in said {
+            self.send(o).await;
         }
     }
 }

@@ -16,6 +16,7 @@ use wl_msgs::nav_msgs::{Odometry, Path};
 use wl_msgs::sensor_msgs::Imu;
 use wl_msgs::topics::{self, nodes};
 use wl_node::core::pitch::{PitchCore, PitchMsg};
+use wl_node::core::report::Out;
 use wl_node::core::Rx;
 use wl_node::params::ParamServer;
 use wl_node::shell::{input, Input, Reporter};
@@ -26,9 +27,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let setup = Setup::load(nodes::TERRAIN_PITCH, &args)?;
     let mut core = PitchCore::new(setup.run_config());
     let mut ros = Ros::for_setup(&setup)?;
-    let imu_pub = ros.publisher::<Imu>(&topics::IMU)?;
-    let path_pub = ros.publisher::<Path>(&topics::TERRAIN_AHEAD)?;
-    let report = Reporter::new(&mut ros, nodes::TERRAIN_PITCH)?;
+    let pubs = Pubs::new(&mut ros)?;
     let odom_sub = ros.subscription::<Odometry>(&topics::ODOM)?;
     let mut slow = wl_node::clock::Timer::new(&mut ros, 1.0, setup.node_ros().use_sim_time)?;
     let mut params = ParamServer::new(&mut ros, setup.param_store())?;
@@ -68,28 +67,39 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             }
             _ = slow.tick() => core.on_report(),
         }
-        emit(&mut core, &imu_pub, &path_pub, &report).await;
+        pubs.emit(&mut core).await;
     }
     core.on_stop();
-    emit(&mut core, &imu_pub, &path_pub, &report).await;
+    pubs.emit(&mut core).await;
     drop(odom_stream);
     drop(odom_sub);
-    drop((imu_pub, path_pub, report, slow));
+    drop((pubs, slow));
     params.close();
     ros.shutdown().await;
     Ok(())
 }
 
-/// Everything the core said since the last call, encoded and published.
-async fn emit(
-    core: &mut PitchCore,
-    imu_pub: &ros2_client::Publisher<Imu>,
-    path_pub: &ros2_client::Publisher<Path>,
-    report: &Reporter,
-) {
-    let said: Vec<_> = core.outbox().drain().collect();
-    for o in said {
-        match report.say(o).await {
+/// terrain_pitch's writers (also the node container's).
+pub struct Pubs {
+    imu: ros2_client::Publisher<Imu>,
+    path: ros2_client::Publisher<Path>,
+    report: Reporter,
+}
+
+impl Pubs {
+    /// terrain_pitch's writers on `ros`.
+    pub fn new(ros: &mut Ros) -> Result<Self> {
+        Ok(Self {
+            imu: ros.publisher(&topics::IMU)?,
+            path: ros.publisher(&topics::TERRAIN_AHEAD)?,
+            report: Reporter::new(ros, nodes::TERRAIN_PITCH)?,
+        })
+    }
+
+    /// One thing the core said, encoded and published (or logged); a path
+    /// is drawn from the map `map`.
+    pub async fn send(&self, o: Out<PitchMsg>, map: &wl_sim::Terrain) {
+        match self.report.say(o).await {
             Some(PitchMsg::Imu {
                 stamp,
                 grade_rad,
@@ -97,7 +107,7 @@ async fn emit(
                 noise_std_rad,
             }) => {
                 let m = convert::imu(convert::time(stamp), grade_rad, yaw_rad, noise_std_rad);
-                publish(imu_pub, m, &topics::IMU).await;
+                publish(&self.imu, m, &topics::IMU).await;
             }
             Some(PitchMsg::TerrainAhead {
                 stamp_s,
@@ -105,11 +115,18 @@ async fn emit(
                 horizon_m,
                 spacing_m,
             }) => {
-                let terrain = core.map_terrain();
-                let m = convert::terrain_path(terrain, from_m, horizon_m, spacing_m, stamp_s);
-                publish(path_pub, m, &topics::TERRAIN_AHEAD).await;
+                let m = convert::terrain_path(map, from_m, horizon_m, spacing_m, stamp_s);
+                publish(&self.path, m, &topics::TERRAIN_AHEAD).await;
             }
             None => {}
+        }
+    }
+
+    /// Everything the core said since the last call.
+    async fn emit(&self, core: &mut PitchCore) {
+        let said: Vec<_> = core.outbox().drain().collect();
+        for o in said {
+            self.send(o, core.map_terrain()).await;
         }
     }
 }

@@ -1,0 +1,3 @@
+fn main() -> std::process::ExitCode {
+    wl_node::main("node_container", wl_node_container::run)
+}
