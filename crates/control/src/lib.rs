@@ -22,8 +22,7 @@ pub mod optimizer;
 pub mod preview;
 
 pub use cruise::{
-    AntiWindup, CruiseInput, CruiseOutput, CruiseParams, CruiseState, FeedForward, ParallelGains,
-    PidForm, PidGains, Region, SpeedErrorUnit,
+    AntiWindup, CruiseInput, CruiseOutput, CruiseParams, CruiseState, FeedForward, PidGains, Region,
 };
 pub use guard::{CruiseGuard, Fault, Faults, GuardParams, SetpointGuard};
 pub use inverse::SteadyInverse;
