@@ -11,7 +11,7 @@ fn run(name: &str, mode: Mode) -> (Summary, GradeMetrics) {
     let scn = scenario(name);
     let trace = run_with(&scn, &config(), mode);
     let s = summarize(&scn, &trace, mode.name(), "elaborated");
-    let g = grade_metrics(&s, &trace);
+    let g = grade_metrics(&scn, &trace);
     (s, g)
 }
 

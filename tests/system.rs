@@ -7,6 +7,7 @@
 //! documentation against the code.
 
 mod analysis;
+mod batch;
 mod cli;
 mod docs;
 mod params;

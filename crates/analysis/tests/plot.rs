@@ -3,7 +3,7 @@
 
 use wl_analysis::plot::{
     decimate_min_max, render_bode_svg, render_svg, write_svg, Bode, BodeCurve, Figure, LineStyle,
-    Margin, Panel, PlotError, Series, MAX_POINTS_PER_SERIES,
+    Margin, Panel, PlotError, Series,
 };
 
 /// Contents of all `<text>` elements, trimmed.
@@ -201,8 +201,8 @@ fn decimation_keeps_min_and_max() {
         .collect();
     y[123_457] = 3.25;
     y[456_789] = -4.5;
-    let (dx, dy) = decimate_min_max(&t, &y, MAX_POINTS_PER_SERIES);
-    assert!(dx.len() <= MAX_POINTS_PER_SERIES);
+    let (dx, dy) = decimate_min_max(&t, &y, 4000);
+    assert!(dx.len() <= 4000);
     let max = dy.iter().cloned().fold(f64::MIN, f64::max);
     let min = dy.iter().cloned().fold(f64::MAX, f64::min);
     assert_eq!(max, 3.25);
@@ -234,17 +234,16 @@ fn a_600_s_run_at_1_khz_gives_a_small_svg() {
     }
     let svg = render_svg(&fig).expect("renders");
     assert!(svg.len() < 2_000_000, "SVG is {} bytes", svg.len());
-    // Each panel's 600 001-sample noisy series is drawn decimated (the
+    // Each panel's 600 001-sample noisy series is drawn decimated to the
+    // figure's pixel columns, a minimum and a maximum in each (the
     // two-point polylines are the legend samples).
+    let columns = fig.width_px as usize;
     let mut lines = polylines(&svg, "#FF7F0E");
     lines.retain(|l| l.len() > 2);
     let points: usize = lines.iter().map(Vec::len).sum();
     assert_eq!(lines.len(), 3);
-    assert!(points <= 3 * MAX_POINTS_PER_SERIES, "{points} points drawn");
-    assert!(
-        points > 3 * MAX_POINTS_PER_SERIES / 2,
-        "{points} points drawn"
-    );
+    assert!(points <= 3 * (2 * columns + 2), "{points} points drawn");
+    assert!(points > 3 * columns, "{points} points drawn");
     eprintln!("600 s at 1 kHz, 3 panels x 2 series: {} bytes", svg.len());
 }
 

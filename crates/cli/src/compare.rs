@@ -69,7 +69,7 @@ pub struct Row {
     pub engine_stalled: bool,
 }
 
-fn row(mode: &str, s: &Summary, trace: &Trace) -> Row {
+fn row(mode: &str, scn: &wl_sim::Scenario, s: &Summary, trace: &Trace) -> Row {
     let grades: Vec<_> = s
         .segments
         .iter()
@@ -81,7 +81,7 @@ fn row(mode: &str, s: &Summary, trace: &Trace) -> Row {
             .filter_map(|g| f(g))
             .reduce(if max { f64::max } else { f64::min })
     };
-    let on_grades = wl_sim::metrics::grade_metrics(s, trace);
+    let on_grades = wl_sim::metrics::grade_metrics(scn, trace);
     let all: Vec<f64> = trace
         .samples
         .iter()
@@ -155,7 +155,7 @@ pub fn run(a: &Args) -> Result<()> {
         )?;
         let trace = execute(&s, &mut |_| {})?;
         let sum = summary(&s, &trace);
-        rows.push(row(mode, &sum, &trace));
+        rows.push(row(mode, &s.scenario, &sum, &trace));
         name = s.scenario.name.clone();
         runs.push((mode.clone(), trace, sum));
     }

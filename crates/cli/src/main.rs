@@ -15,6 +15,7 @@ mod record;
 mod replay;
 mod simulate;
 mod soak;
+mod sweep;
 mod tap;
 
 /// Simulation and cruise control of a hydrostatic wheel-loader drive.
@@ -43,6 +44,8 @@ enum Cmd {
     BagPlot(bag_plot::Args),
     /// Write the soak's seeded random scenario (setpoints, terrain, fault windows) for simulate or launch --lockstep.
     SoakScenario(soak::Args),
+    /// Many batch runs over a grid or random sample of parameters and scenario fields, on every core; one summary row per run (CSV, Arrow IPC) and plots; `--shard K/N` and `sweep merge`.
+    Sweep(sweep::Args),
 }
 
 fn main() -> ExitCode {
@@ -56,6 +59,7 @@ fn main() -> ExitCode {
         Cmd::Bridge(a) => bridge::run(&a),
         Cmd::BagPlot(a) => bag_plot::run(&a),
         Cmd::SoakScenario(a) => soak::run(&a),
+        Cmd::Sweep(a) => sweep::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,13 +1,15 @@
 //! `wheel-loader simulate`: scenario file + parameter file → trace.csv,
 //! summary.json and SVG plots.
 
+use crate::plots::RunPlots;
 use anyhow::{bail, Context, Result};
 use std::fs;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use wl_model::VehicleModel;
 use wl_params::MachineConfig;
-use wl_sim::{Mode, Scenario, Stack, Summary, Timing, Trace};
+use wl_sim::trace::CsvWriter;
+use wl_sim::{Mode, RunInfo, SampleSink, Scenario, Stack, Summary, SummaryBuilder, Timing, Trace};
 
 /// Arguments of `simulate`.
 #[derive(clap::Args)]
@@ -72,18 +74,30 @@ pub fn setup_with(
     let text = fs::read_to_string(scenario)
         .with_context(|| format!("cannot read scenario {}", scenario.display()))?;
     let scenario_v = Scenario::parse(&text, &scenario.display().to_string())?;
-    let mut config = MachineConfig::load_with(params, overlays)?;
+    let config = MachineConfig::load_with(params, overlays)?;
+    setup_from(scenario_v, config, model, mode, params)
+}
+
+/// A [`Setup`] from a parsed scenario and parameters, with the overrides
+/// (`params` names the parameter file in errors).
+pub fn setup_from(
+    scenario: Scenario,
+    mut config: MachineConfig,
+    model: Option<&str>,
+    mode: Option<&str>,
+    params: &Path,
+) -> Result<Setup> {
     let model = match model {
         Some("simplified") => Some(VehicleModel::Simplified),
         Some(_) => Some(VehicleModel::Elaborated),
-        None => scenario_v.model,
+        None => scenario.model,
     };
     if let Some(m) = model {
         config.plant.plant.model = m;
     }
     let mode = match mode {
         Some(m) => Mode::from_name(m).with_context(|| format!("unknown mode {m}"))?,
-        None => scenario_v.mode,
+        None => scenario.mode,
     };
     if mode != Mode::Fixed && (config.optimizer.period_s - config.cruise.period_s).abs() > 1e-12 {
         bail!(
@@ -92,7 +106,7 @@ pub fn setup_with(
         );
     }
     Ok(Setup {
-        scenario: scenario_v,
+        scenario,
         config,
         mode,
     })
@@ -141,25 +155,109 @@ pub fn execute(s: &Setup, progress: &mut dyn FnMut(f64)) -> Result<Trace> {
 
 /// The summary of a run of `s`.
 pub fn summary(s: &Setup, trace: &Trace) -> Summary {
-    let model = match s.config.plant.plant.model {
-        VehicleModel::Simplified => "simplified",
-        VehicleModel::Elaborated => "elaborated",
-    };
-    wl_sim::summarize(&s.scenario, trace, s.mode.name(), model)
+    wl_sim::summarize(&s.scenario, trace, s.mode.name(), model_name(s))
 }
 
-/// Writes trace.csv, summary.json and the plots into `out`.
+/// Writes trace.csv, summary.json and the plots of a whole trace into
+/// `out` (the launcher's and bag-plot's recordings), through the same
+/// sinks a streamed run uses.
 pub fn write_outputs(s: &Setup, trace: &Trace, summary: &Summary, out: &Path) -> Result<()> {
-    fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let csv = out.join("trace.csv");
-    let f = fs::File::create(&csv).with_context(|| format!("cannot create {}", csv.display()))?;
-    wl_sim::trace::write_csv(trace, &mut BufWriter::new(f))
-        .with_context(|| format!("cannot write {}", csv.display()))?;
-    let json = out.join("summary.json");
-    fs::write(&json, serde_json::to_string_pretty(summary)? + "\n")
-        .with_context(|| format!("cannot write {}", json.display()))?;
-    crate::plots::write_run_plots(&s.scenario, trace, summary, out)?;
-    Ok(())
+    let mut sinks = Outputs::create(&s.scenario, out)?;
+    for x in &trace.samples {
+        sinks.csv.write(x);
+        sinks.plots.sample(x);
+    }
+    sinks.finish(summary)
+}
+
+/// The files of a run, written while it streams: the CSV row by row and
+/// the plots' decimated curves; nothing holds every sample.
+pub struct Outputs {
+    out: PathBuf,
+    csv: CsvWriter<BufWriter<fs::File>>,
+    plots: RunPlots,
+}
+
+impl Outputs {
+    /// Creates `out` and its trace.csv.
+    pub fn create(scn: &Scenario, out: &Path) -> Result<Self> {
+        fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+        let path = out.join("trace.csv");
+        let f =
+            fs::File::create(&path).with_context(|| format!("cannot create {}", path.display()))?;
+        Ok(Self {
+            out: out.to_path_buf(),
+            csv: CsvWriter::new(BufWriter::with_capacity(1 << 16, f)),
+            plots: RunPlots::new(scn),
+        })
+    }
+
+    /// Closes trace.csv, writes summary.json and the plots.
+    pub fn finish(self, summary: &Summary) -> Result<()> {
+        let csv = self.out.join("trace.csv");
+        self.csv
+            .finish()
+            .with_context(|| format!("cannot write {}", csv.display()))?;
+        let json = self.out.join("summary.json");
+        fs::write(&json, serde_json::to_string_pretty(summary)? + "\n")
+            .with_context(|| format!("cannot write {}", json.display()))?;
+        // The plots' scenario is the summary's; RunPlots kept the curves.
+        self.plots.write(summary, &self.out)
+    }
+}
+
+impl SampleSink for Outputs {
+    fn sample(&mut self, s: &wl_sim::Sample) {
+        self.csv.write(s);
+        self.plots.sample(s);
+    }
+}
+
+/// The model's name as summaries give it.
+pub fn model_name(s: &Setup) -> &'static str {
+    match s.config.plant.plant.model {
+        VehicleModel::Simplified => "simplified",
+        VehicleModel::Elaborated => "elaborated",
+    }
+}
+
+/// Runs `s`, streaming every sample into `sink` and into the summary it
+/// returns (unfinished, so callers can also read its grade metrics); no
+/// sample is kept.
+pub fn execute_into(
+    s: &Setup,
+    sink: &mut dyn SampleSink,
+    progress: &mut dyn FnMut(f64),
+) -> Result<(SummaryBuilder, RunInfo)> {
+    let c = &s.config;
+    let stack = Stack {
+        plant: &c.plant.plant,
+        optimizer: &c.optimizer.params,
+        cruise: &c.cruise.params,
+        timing: Timing {
+            step_s: c.plant.step_s,
+            control_period_s: c.cruise.period_s,
+        },
+    };
+    let mut summary = SummaryBuilder::new(&s.scenario);
+    let info = wl_sim::simulate_into(
+        &s.scenario,
+        &stack,
+        s.mode,
+        &mut (&mut summary, sink),
+        progress,
+    )?;
+    Ok((summary, info))
+}
+
+/// The summary.json of a run [`execute_into`] made.
+pub fn finish_summary(s: &Setup, b: &SummaryBuilder, info: &RunInfo) -> Summary {
+    b.finish(
+        s.mode.name(),
+        model_name(s),
+        info.step_s,
+        info.control_period_s,
+    )
 }
 
 /// `wheel-loader simulate`.
@@ -191,7 +289,8 @@ pub fn run(a: &Args) -> Result<()> {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
     let duration = s.scenario.duration_s;
-    let trace = execute(&s, &mut |f| {
+    let mut outputs = Outputs::create(&s.scenario, &a.out)?;
+    let (b, info) = execute_into(&s, &mut outputs, &mut |f| {
         // Only show the bar once a run has taken over a second.
         if started.elapsed().as_secs_f64() > 1.0 {
             bar.set_position((f * 1000.0) as u64);
@@ -199,8 +298,8 @@ pub fn run(a: &Args) -> Result<()> {
         }
     })?;
     bar.finish_and_clear();
-    let summary = summary(&s, &trace);
-    write_outputs(&s, &trace, &summary, &a.out)?;
+    let summary = finish_summary(&s, &b, &info);
+    outputs.finish(&summary)?;
     eprintln!(
         "{}: {} s simulated ({}, {}) in {:.2} s; outputs in {} (trace.csv, summary.json, plots/*.svg)",
         s.scenario.name,

@@ -120,13 +120,31 @@ pub fn simulate(
     mode: Mode,
     progress: &mut dyn FnMut(f64),
 ) -> Result<crate::Trace, crate::ScenarioError> {
+    let mut samples = Vec::new();
+    let info = simulate_into(scn, stack, mode, &mut samples, progress)?;
+    Ok(crate::Trace {
+        samples,
+        step_s: info.step_s,
+        control_period_s: info.control_period_s,
+    })
+}
+
+/// [`simulate`], streaming each sample into `sink` instead of keeping them.
+pub fn simulate_into(
+    scn: &crate::Scenario,
+    stack: &Stack,
+    mode: Mode,
+    sink: &mut dyn crate::SampleSink,
+    progress: &mut dyn FnMut(f64),
+) -> Result<crate::RunInfo, crate::ScenarioError> {
     scn.check_mode(mode)?;
     Ok(match (&scn.commands, mode) {
-        (Some(cmds), Mode::Fixed) => crate::run(
+        (Some(cmds), Mode::Fixed) => crate::runner::run_into(
             scn,
             stack.plant,
             stack.timing,
             &mut crate::runner::FixedDriver(cmds),
+            sink,
             progress,
         ),
         _ => {
@@ -138,7 +156,7 @@ pub fn simulate(
                 stack.timing.control_period_s,
             )
             .with_map(&scn.map_terrain);
-            crate::run(scn, stack.plant, stack.timing, &mut d, progress)
+            crate::runner::run_into(scn, stack.plant, stack.timing, &mut d, sink, progress)
         }
     })
 }

@@ -26,11 +26,12 @@ pub mod terrain;
 pub mod trace;
 pub mod world;
 
-pub use control::{guarded_input, simulate, ControlStack, Stack};
+pub use control::{guarded_input, simulate, simulate_into, ControlStack, Stack};
 pub use faults::{FaultInjector, FaultKind, FaultWindow, Injected};
-pub use metrics::{summarize, Summary};
+pub use metrics::{summarize, Summary, SummaryBuilder};
 pub use runner::{
-    run, Command, ControlTerms, Driver, FixedDriver, Observation, Sample, Timing, Trace,
+    run, run_into, Command, ControlTerms, Driver, FixedDriver, Observation, RunInfo, Sample,
+    SampleSink, Timing, Trace,
 };
 pub use scenario::{Mode, Profile, Scenario, ScenarioError};
 pub use split::{CruiseHalf, OptimizerHalf, StackInput};

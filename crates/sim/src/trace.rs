@@ -11,7 +11,7 @@
 //! 1 `setpoint_rejected`, 2 `deadman`, 4 `imu_stale`, 8 `state_lost`,
 //! 16 `engine_droop`, 32 `relief_open`, 64 `overspeed`).
 
-use crate::runner::{Sample, Trace};
+use crate::runner::{Sample, SampleSink, Trace};
 use std::io::{self, Write};
 use wl_model::WHEEL_NAMES;
 
@@ -133,22 +133,120 @@ pub fn row(s: &Sample) -> Vec<f64> {
     r
 }
 
+/// One value as the CSV holds it: integers (flags, bit fields, whole
+/// numbers) as integers, everything else as the shortest decimal that
+/// parses back to the same `f64` (Żmij's algorithm, many times faster than
+/// `format!`). `-0` keeps its sign and `NaN`, `inf`, `-inf` are spelled as
+/// Rust and pandas read them, so every value reads back bit for bit.
+pub fn push_value(line: &mut String, v: f64, floats: &mut zmij::Buffer) {
+    // 2^53: every integer up to it is exact in an f64 and in an i64.
+    if v == v.trunc() && v.abs() < 9.007_199_254_740_992e15 {
+        if v == 0.0 && v.is_sign_negative() {
+            line.push_str("-0");
+        } else {
+            line.push_str(itoa::Buffer::new().format(v as i64));
+        }
+    } else {
+        line.push_str(floats.format(v));
+    }
+}
+
+/// Streams samples to CSV as they come (header first), so a run of any
+/// length needs one line's memory; the first I/O error is kept and
+/// returned by [`CsvWriter::finish`].
+pub struct CsvWriter<W: Write> {
+    w: W,
+    line: String,
+    floats: zmij::Buffer,
+    error: Option<io::Error>,
+    rows: u64,
+}
+
+impl<W: Write> CsvWriter<W> {
+    /// Writes the header to `w`.
+    pub fn new(mut w: W) -> Self {
+        let error = writeln!(w, "{}", columns().join(",")).err();
+        Self {
+            w,
+            line: String::with_capacity(1024),
+            floats: zmij::Buffer::new(),
+            error,
+            rows: 0,
+        }
+    }
+
+    /// Writes one sample's row.
+    pub fn write(&mut self, s: &Sample) {
+        if self.error.is_some() {
+            return;
+        }
+        self.line.clear();
+        for (i, v) in row(s).iter().enumerate() {
+            if i > 0 {
+                self.line.push(',');
+            }
+            push_value(&mut self.line, *v, &mut self.floats);
+        }
+        self.line.push('\n');
+        self.rows += 1;
+        if let Err(e) = self.w.write_all(self.line.as_bytes()) {
+            self.error = Some(e);
+        }
+    }
+
+    /// Flushes; the rows written, or the first error.
+    pub fn finish(mut self) -> io::Result<u64> {
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        self.w.flush()?;
+        Ok(self.rows)
+    }
+}
+
+impl<W: Write> SampleSink for CsvWriter<W> {
+    fn sample(&mut self, s: &Sample) {
+        self.write(s);
+    }
+}
+
 /// Writes the header and every sample.
 pub fn write_csv(trace: &Trace, w: &mut dyn Write) -> io::Result<()> {
-    writeln!(w, "{}", columns().join(","))?;
+    let mut c = CsvWriter::new(w);
     for s in &trace.samples {
-        let r = row(s);
-        let mut line = String::with_capacity(r.len() * 12);
-        for (i, v) in r.iter().enumerate() {
-            if i > 0 {
-                line.push(',');
-            }
-            // Shortest representation that round-trips: the CSV loses nothing.
-            line.push_str(&format!("{v}"));
-        }
-        writeln!(w, "{line}")?;
+        c.write(s);
     }
-    w.flush()
+    c.finish().map(|_| ())
+}
+
+/// Parses `trace.csv` text back into its header and rows (what analysis
+/// code and the tests read; the values are the ones written, bit for bit).
+pub fn parse_csv(text: &str) -> Result<(Vec<String>, Vec<Vec<f64>>), String> {
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .ok_or("empty trace")?
+        .split(',')
+        .map(String::from)
+        .collect();
+    let mut rows = Vec::new();
+    for (i, l) in lines.enumerate() {
+        let r = l
+            .split(',')
+            .map(|v| v.parse::<f64>())
+            .collect::<Result<Vec<f64>, _>>()
+            .map_err(|e| format!("row {}: {e}", i + 1))?;
+        if r.len() != header.len() {
+            return Err(format!(
+                "row {}: {} values for {} columns",
+                i + 1,
+                r.len(),
+                header.len()
+            ));
+        }
+        rows.push(r);
+    }
+    Ok((header, rows))
 }
 
 #[cfg(test)]
@@ -171,5 +269,42 @@ mod tests {
             faults_injected: Default::default(),
         };
         assert_eq!(super::columns().len(), super::row(&s).len());
+    }
+
+    #[test]
+    fn awkward_values_read_back_bit_for_bit() {
+        let values = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            0.1,
+            1.0 / 3.0,
+            -2.5e-308,
+            f64::MIN_POSITIVE,
+            5e-324,
+            f64::MAX,
+            f64::MIN,
+            9.007_199_254_740_992e15,
+            9.007_199_254_740_993e15,
+            -4_503_599_627_370_497.0,
+            1e21,
+            123_456_789.125,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::EPSILON,
+            2.0e7 + 1e-8,
+        ];
+        let mut floats = zmij::Buffer::new();
+        for v in values {
+            let mut s = String::new();
+            super::push_value(&mut s, v, &mut floats);
+            let back: f64 = s.parse().expect("parses");
+            assert!(
+                back.to_bits() == v.to_bits() || (v.is_nan() && back.is_nan()),
+                "{v:e} -> {s} -> {back:e}"
+            );
+        }
     }
 }

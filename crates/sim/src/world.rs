@@ -335,4 +335,10 @@ impl World {
     pub fn take_recorded(&mut self) -> Vec<Recorded> {
         std::mem::take(&mut self.recorded)
     }
+
+    /// Takes the samples recorded since the last call, keeping the buffer
+    /// (the batch runner drains after every step, so it never grows).
+    pub fn drain_recorded(&mut self) -> std::vec::Drain<'_, Recorded> {
+        self.recorded.drain(..)
+    }
 }

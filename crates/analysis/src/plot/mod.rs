@@ -10,8 +10,9 @@
 //!
 //! Bad data never panics: non-finite samples become gaps, empty series are
 //! allowed, constant series get a padded range, and inconsistent input is a
-//! [`PlotError`]. Long series are min/max-decimated (see
-//! [`decimate_min_max`]) so a 600 s run at 1 kHz still gives a small file.
+//! [`PlotError`]. Long series are min/max-decimated to the figure's pixel
+//! columns (see [`ColumnDecimator`]) so a 600 s run at 1 kHz still gives a
+//! small file and every peak a pixel could show survives.
 //!
 //! Text is emitted as SVG `<text>` in the generic `sans-serif` family, so no
 //! font files are needed to write a figure.
@@ -40,7 +41,7 @@ mod render;
 use std::path::{Path, PathBuf};
 
 pub use bode::{render_bode_svg, write_bode_svg, Bode, BodeCurve, Margin};
-pub use data::{decimate_min_max, MAX_POINTS_PER_SERIES};
+pub use data::{decimate_min_max, decimate_to_columns, ColumnDecimator};
 
 /// Why a figure could not be produced.
 #[derive(Debug, thiserror::Error)]

@@ -267,11 +267,14 @@ pub(crate) fn render(spec: &Spec) -> Result<String, PlotError> {
                 .iter()
                 .map(|s| {
                     let xt: Vec<f64> = s.x.iter().map(|&v| tx(v)).collect();
+                    // One column per pixel of the figure's width (the plot
+                    // area is narrower): min/max per column keeps every peak.
+                    let columns = spec.width as usize;
                     if spec.x_range.is_some() {
                         let (mx, my) = data::mask_x(&xt, s.y, xlo, xhi);
-                        data::decimate_min_max(&mx, &my, data::MAX_POINTS_PER_SERIES)
+                        data::decimate_to_columns(&mx, &my, Some((xlo, xhi)), columns)
                     } else {
-                        data::decimate_min_max(&xt, s.y, data::MAX_POINTS_PER_SERIES)
+                        data::decimate_to_columns(&xt, s.y, Some((xlo, xhi)), columns)
                     }
                 })
                 .collect()
