@@ -229,7 +229,7 @@ pub fn decimate_to_columns(
     let (lo, hi) = range.unwrap_or_else(|| {
         (
             finite().next().unwrap_or(0.0),
-            finite().last().unwrap_or(0.0),
+            finite().next_back().unwrap_or(0.0),
         )
     });
     let mut d = ColumnDecimator::new(lo, hi, columns);
