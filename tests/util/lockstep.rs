@@ -13,10 +13,14 @@ use wl_sim::Trace;
 
 /// A domain id of its own for the conventions and lockstep tests (the
 /// nodes tests use 20..220); refuses to run outside a private namespace.
+/// Spread by the process id as well as a counter: nextest runs each test in
+/// a process of its own, where the counter always starts at 0, and two
+/// lockstep runs on one domain pair each other's messages.
 pub fn fresh_domain() -> u16 {
     require_private_network();
     static NEXT: AtomicU16 = AtomicU16::new(0);
-    221 + NEXT.fetch_add(1, Ordering::Relaxed) % 12
+    let base = (std::process::id() % 12) as u16;
+    221 + (base + NEXT.fetch_add(1, Ordering::Relaxed)) % 12
 }
 
 /// The `wheel-loader` the tests built (its node executables beside it).
