@@ -702,3 +702,77 @@ fn conventions_a_recorded_cmd_vel_replayed_in_lockstep_reproduces_the_batch_repl
     );
     let _ = std::fs::remove_dir_all(&base);
 }
+
+/// Two `launch --lockstep` on one domain (a second node set, by mistake)
+/// pair each other's messages: neither may hang. Each ends on its own, by
+/// finishing or by giving up with `--stall-timeout` (or being refused at
+/// start), and a failure says why. Before the stall timeout, two such runs
+/// held CI for 80 minutes.
+#[test]
+fn conventions_two_lockstep_node_sets_on_one_domain_never_hang() {
+    let base = std::env::temp_dir().join(format!("wl-conv-twice-{}", std::process::id()));
+    let scn = root().join("config/scenarios/ramp_10deg.yaml");
+    let domain = fresh_domain().to_string();
+    let start = |name: &str| {
+        Command::new(wheel_loader_bin())
+            .current_dir(root())
+            .args([
+                "launch",
+                "--lockstep",
+                "--stall-timeout",
+                "10",
+                "--scenario",
+            ])
+            .arg(&scn)
+            .arg("--out")
+            .arg(base.join(name))
+            .env("ROS_DOMAIN_ID", &domain)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("launch starts")
+    };
+    let mut runs = [start("a"), start("b")];
+    // Drained as they run, so a full pipe cannot stall one of them.
+    let logs: Vec<_> = runs
+        .iter_mut()
+        .map(|r| {
+            let mut e = r.stderr.take().unwrap();
+            std::thread::spawn(move || {
+                let mut s = String::new();
+                let _ = e.read_to_string(&mut s);
+                s
+            })
+        })
+        .collect();
+    // A bound for a hang, not a timing: each run's own stall timeout is 10 s.
+    let deadline = Instant::now() + Duration::from_secs(240);
+    let mut statuses = [None, None];
+    while statuses.iter().any(Option::is_none) {
+        for (run, st) in runs.iter_mut().zip(&mut statuses) {
+            if st.is_none() {
+                *st = run.try_wait().unwrap();
+            }
+        }
+        if Instant::now() > deadline {
+            for run in &mut runs {
+                let _ = run.kill();
+                let _ = run.wait();
+            }
+            panic!("a lockstep launch on a shared domain hung: {statuses:?}");
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    for (status, log) in statuses.into_iter().flatten().zip(logs) {
+        let err = log.join().unwrap();
+        eprintln!("exit {status}:\n{err}");
+        if !status.success() {
+            assert!(
+                err.contains("no simulated progress") || err.contains("ROS_DOMAIN_ID"),
+                "failed without saying why:\n{err}"
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&base);
+}

@@ -69,7 +69,7 @@ fn first_run_the_readme_main_job_logs_no_error_or_warn() {
         .current_dir(root())
         .args(&args)
         // A domain of its own: the suite's other DDS tests run beside it.
-        .env("ROS_DOMAIN_ID", "231")
+        .env("ROS_DOMAIN_ID", crate::util::fresh_domain().to_string())
         .stdin(Stdio::null())
         .output()
         .expect("wheel-loader runs");

@@ -1,16 +1,15 @@
 //! The node set as separate processes over DDS. The whole suite runs inside
 //! a private network namespace (scripts/test.sh), so these tests open DDS
-//! participants directly; each uses a fresh ROS_DOMAIN_ID, so they can run
-//! side by side.
+//! participants directly; each takes a ROS_DOMAIN_ID no other test process
+//! holds (`util::fresh_domain`), so they can run side by side.
 //!
 //! Times compared here are simulated seconds (message stamps, summaries),
 //! never wall-clock durations.
 
-use crate::util::{config, root, run};
+use crate::util::{config, fresh_domain, root, run};
 use futures::StreamExt;
 use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Stdio};
-use std::sync::atomic::{AtomicU16, Ordering};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 use wl_model::VehicleModel;
@@ -18,14 +17,6 @@ use wl_msgs::geometry_msgs::{Twist, Vector3};
 use wl_msgs::nav_msgs::Odometry;
 use wl_msgs::topics::{self, nodes};
 use wl_sim::{summarize, Mode, Profile, Scenario};
-
-/// A domain id no other test of this run uses.
-fn fresh_domain() -> u16 {
-    crate::util::require_private_network();
-    static NEXT: AtomicU16 = AtomicU16::new(0);
-    let base = (std::process::id() % 50) as u16 * 4;
-    20 + (base + NEXT.fetch_add(1, Ordering::Relaxed)) % 200
-}
 
 fn node_bin(name: &str) -> std::path::PathBuf {
     let wl = std::path::PathBuf::from(env!("CARGO_BIN_EXE_wheel-loader"));

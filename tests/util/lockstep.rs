@@ -4,24 +4,13 @@
 // Helpers below panic on failure, as the tests they serve.
 #![allow(clippy::unwrap_used)]
 
-use super::{require_private_network, root};
+use super::root;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::sync::atomic::{AtomicU16, Ordering};
 use wl_sim::Trace;
 
-/// A domain id of its own for the conventions and lockstep tests (the
-/// nodes tests use 20..220); refuses to run outside a private namespace.
-/// Spread by the process id as well as a counter: nextest runs each test in
-/// a process of its own, where the counter always starts at 0, and two
-/// lockstep runs on one domain pair each other's messages.
-pub fn fresh_domain() -> u16 {
-    require_private_network();
-    static NEXT: AtomicU16 = AtomicU16::new(0);
-    let base = (std::process::id() % 12) as u16;
-    221 + (base + NEXT.fetch_add(1, Ordering::Relaxed)) % 12
-}
+pub use super::fresh_domain;
 
 /// The `wheel-loader` the tests built (its node executables beside it).
 pub fn wheel_loader_bin() -> PathBuf {

@@ -57,5 +57,33 @@ pub fn require_private_network() {
     }
 }
 
+/// A ROS_DOMAIN_ID (1..=232) that no other test process in this network
+/// namespace holds while this one lives, so DDS tests can run side by side.
+///
+/// nextest runs each test in a process of its own, so a counter always
+/// starts at 0 and a process id spreads only by chance: last time two
+/// lockstep runs drew one domain, paired each other's messages and hung.
+/// An id is claimed by listening on TCP port 27400 + id on loopback (DDS
+/// here is UDP only): exclusive within the namespace, which is exactly
+/// where domains could collide, and released by the kernel when the
+/// process ends, however it ends. Refuses to run outside a private network
+/// namespace.
+pub fn fresh_domain() -> u16 {
+    use std::sync::Mutex;
+    require_private_network();
+    static HELD: Mutex<Vec<std::net::TcpListener>> = Mutex::new(Vec::new());
+    const COUNT: u16 = 232;
+    // Start where the process id points, so claims rarely contend.
+    let start = (std::process::id() % u32::from(COUNT)) as u16;
+    for i in 0..COUNT {
+        let domain = 1 + (start + i) % COUNT;
+        if let Ok(claim) = std::net::TcpListener::bind(("127.0.0.1", 27_400 + domain)) {
+            HELD.lock().unwrap_or_else(|e| e.into_inner()).push(claim);
+            return domain;
+        }
+    }
+    panic!("all {COUNT} test domains are held by other test processes");
+}
+
 pub mod lockstep;
 pub mod soak;

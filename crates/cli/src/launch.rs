@@ -101,6 +101,36 @@ pub struct Args {
     /// 127.0.0.1:8765), as `wheel-loader bridge` does (docs/interop.md).
     #[arg(long, num_args = 0..=1, default_missing_value = crate::bridge::DEFAULT_LISTEN, value_name = "ADDR:PORT")]
     pub foxglove: Option<std::net::SocketAddr>,
+    /// Give up on a scenario whose simulated time has not advanced for this
+    /// many wall-clock seconds (0: wait for ever), naming what was last
+    /// heard: a lockstep run waits on every message, so a node set that
+    /// stopped answering (another node set on the domain, a stuck node)
+    /// would otherwise hold the launcher for good.
+    #[arg(long, default_value_t = 60.0, value_name = "S", value_parser = parse_delay)]
+    pub stall_timeout: f64,
+}
+
+/// Why a scenario run was given up: no simulated progress for `timeout_s`.
+fn stall_message(
+    timeout_s: f64,
+    t: Option<f64>,
+    clock_k: Option<u64>,
+    sent_to: Option<u64>,
+) -> String {
+    let at = t.map_or_else(
+        || "before the first sample".to_owned(),
+        |t| format!("at t = {t:.3} s"),
+    );
+    let clock = match (clock_k, sent_to) {
+        (Some(k), Some(s)) => format!("; /clock at tick {k}, /cmd_vel sent up to tick {s}"),
+        (Some(k), None) => format!("; /clock at tick {k}"),
+        _ => String::new(),
+    };
+    format!(
+        "no simulated progress for {timeout_s} s {at}{clock}: a node stopped answering, or another \
+         node set shares this ROS_DOMAIN_ID (pick another, e.g. ROS_DOMAIN_ID=42); \
+         --stall-timeout 0 waits for ever"
+    )
 }
 
 /// A delay in seconds: finite and not negative.
@@ -592,6 +622,8 @@ impl RecorderNode {
             let mut check = tokio::time::interval(Duration::from_millis(100));
             let mut progress = Instant::now();
             let mut reported_t = None;
+            // Wall-clock instant and simulated time of the last advance.
+            let (mut advanced_at, mut advanced_t) = (Instant::now(), None::<f64>);
             while !done {
                 tokio::select! {
                     biased;
@@ -649,6 +681,13 @@ impl RecorderNode {
                             checked_k = clock_k;
                         }
                         if let Some(why) = find_dead(procs) { failure = Some(why); break; }
+                        let now_t = (!rec.is_empty()).then_some(last_t);
+                        if now_t != advanced_t {
+                            (advanced_at, advanced_t) = (Instant::now(), now_t);
+                        } else if a.stall_timeout > 0.0 && advanced_at.elapsed().as_secs_f64() > a.stall_timeout {
+                            failure = Some(stall_message(a.stall_timeout, now_t, clock_k, sent_to));
+                            break;
+                        }
                         if progress.elapsed() > Duration::from_secs(10) {
                             progress = Instant::now();
                             let stalled = match (reported_t == Some(last_t), clock_k) {
