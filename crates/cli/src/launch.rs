@@ -707,22 +707,37 @@ impl RecorderNode {
             self.shutdown().await;
             bail!("{why}; stopping the others");
         }
-        // Terms for the last samples may still be in flight.
-        let deadline = Instant::now() + Duration::from_millis(300);
-        while Instant::now() < deadline {
-            match self.terms.take() {
-                Ok(Some((v, _))) => {
-                    if let Some((stamp, t)) = decode_terms(&v.data) {
-                        rec.add_terms(stamp, t);
-                    }
+        // Terms for the last samples may still be in flight, and samples
+        // too: a reliable RustDDS reader hands on what arrives, so a sample
+        // repaired after a loss can come after the last one (seen under
+        // load: 5997 of 6000 recorded). Drain both for 0.3 s, longer (up to
+        // 3 s) while samples are missing.
+        let expected = (scn.duration_s / scn.output_period_s).round() as usize;
+        let started = Instant::now();
+        while started.elapsed() < Duration::from_millis(300)
+            || (!interrupted && rec.len() < expected && started.elapsed() < Duration::from_secs(3))
+        {
+            let mut got = false;
+            while let Ok(Some((v, _))) = self.samples.take() {
+                got = true;
+                match decode_sample(&v.data) {
+                    Some((sample, stamp)) => rec.add_sample(sample, stamp),
+                    None => bad += 1,
                 }
-                _ => tokio::time::sleep(Duration::from_millis(10)).await,
+            }
+            while let Ok(Some((v, _))) = self.terms.take() {
+                got = true;
+                if let Some((stamp, t)) = decode_terms(&v.data) {
+                    rec.add_terms(stamp, t);
+                }
+            }
+            if !got {
+                tokio::time::sleep(Duration::from_millis(10)).await;
             }
         }
         self.shutdown().await;
         let n = rec.len();
         let (trace, missing) = rec.into_trace(s.config.plant.step_s, period);
-        let expected = (scn.duration_s / scn.output_period_s).round() as usize;
         eprintln!(
             "launch: recorded {n} of {expected} samples ({missing} without controller terms, {bad} undecodable messages){}",
             if interrupted { "; interrupted, writing what was recorded" } else { "" }

@@ -63,6 +63,11 @@ impl<M: Serialize> StampedWriter<M> {
     }
 }
 
+/// Samples a recording subscription's topic cache may hold before RustDDS
+/// evicts the oldest, taken or not: 500 s of a 100 Hz topic behind, about
+/// 25 MB of `/plant_sim/sample` at most.
+pub const RECORDING_CACHE_SAMPLES: i32 = 50_000;
+
 /// A writer of a recording topic (`/plant_sim/sample`,
 /// `/cruise_controller/terms`): the node's own publisher, or (in a composed
 /// lockstep run, which outpaces its recorder) a reliable keep-all DDS
@@ -273,10 +278,37 @@ impl Ros {
         &mut self,
         t: &Topic,
     ) -> Result<Subscription<M>> {
+        use ros2_client::dds::rustdds::{
+            policy::ResourceLimits, QosPolicyBuilder, TopicDescription, TopicKind,
+        };
         let qos = t
             .qos
             .reader_profile()
             .history(ros2_client::qos::History::KeepAll);
+        // Keep-all is not enough: RustDDS caps a topic's cache at its
+        // resource limit, 64 samples when none is set, and evicts the oldest
+        // even if no reader has taken them (`TopicCache::remove_changes_before`);
+        // ros2-client's QosProfile cannot carry resource limits. A topic
+        // made through the participant with a limit raises the cap of the
+        // one cache its readers share (seen: 5997 and 11974 of 6000 and
+        // 12000 samples recorded at load 19).
+        let topic = self.topic::<M>(t, &qos)?;
+        let limits = QosPolicyBuilder::new()
+            .resource_limits(ResourceLimits {
+                max_samples: RECORDING_CACHE_SAMPLES,
+                max_instances: 1,
+                max_samples_per_instance: RECORDING_CACHE_SAMPLES,
+            })
+            .build();
+        self.ctx
+            .domain_participant()
+            .create_topic(
+                topic.name(),
+                topic.get_type().name().to_owned(),
+                &limits,
+                TopicKind::NoKey,
+            )
+            .map_err(|e| anyhow!("cannot raise the cache of {}: {e}", t.name))?;
         self.subscribe(t, qos)
     }
 
