@@ -7,9 +7,10 @@
 #![allow(clippy::unwrap_used)]
 
 use crate::util::lockstep::{
-    differences, fresh_domain, launch_lockstep, launch_lockstep_with, wheel_loader_bin, Table,
+    batch_trace, differences, fresh_domain, launch_lockstep, launch_lockstep_with,
+    wheel_loader_bin, Table,
 };
-use crate::util::{config, root, run_with, scenario};
+use crate::util::{config, root, scenario};
 use futures::StreamExt;
 use std::io::Read;
 use std::process::{Child, Command, Stdio};
@@ -486,12 +487,6 @@ fn conventions_a_parameter_set_changes_the_controller_and_a_bad_one_is_refused()
 fn lockstep_trace(name: &str, out: &std::path::Path) -> Table {
     let scn = root().join(format!("config/scenarios/{name}.yaml"));
     Table::parse(&launch_lockstep(&wheel_loader_bin(), &scn, out))
-}
-
-/// The batch trace of `name`, as `simulate` writes it.
-fn batch_trace(name: &str) -> Table {
-    let scn = scenario(name);
-    Table::from_trace(&run_with(&scn, &config(), scn.mode))
 }
 
 /// Lockstep reproduces the batch simulator: every column bit for bit except

@@ -10,6 +10,7 @@
 
 mod conventions;
 mod first_run;
+mod hosts;
 mod nodes;
 mod soak_nodes;
 // Shared with the `system` target; each uses a part.

@@ -54,6 +54,12 @@ pub fn launch_lockstep_with(bin: &Path, scenario: &Path, out: &Path, extra: &[&s
     std::fs::read_to_string(out.join("trace.csv")).unwrap()
 }
 
+/// The batch trace of the shipped scenario `name`, as `simulate` writes it.
+pub fn batch_trace(name: &str) -> Table {
+    let scn = super::scenario(name);
+    Table::from_trace(&super::run_with(&scn, &super::config(), scn.mode))
+}
+
 /// A trace as named columns of numbers: `trace.csv` read back, or a
 /// batch trace laid out as `trace.csv` lays it out.
 pub struct Table {

@@ -108,6 +108,20 @@ pub struct Args {
     /// would otherwise hold the launcher for good.
     #[arg(long, default_value_t = 60.0, value_name = "S", value_parser = parse_delay)]
     pub stall_timeout: f64,
+    /// Start only these nodes (comma-separated, e.g.
+    /// `plant_sim,terrain_pitch`); the others run elsewhere on the same
+    /// domain, on another host for instance, started by hand with the same
+    /// scenario and parameters (docs/nodes.md, "Across hosts").
+    #[arg(long, value_delimiter = ',', value_name = "NODES", conflicts_with = "composed", value_parser = parse_node)]
+    pub only: Vec<&'static str>,
+}
+
+/// One of the four node names.
+fn parse_node(s: &str) -> Result<&'static str, String> {
+    nodes::ALL
+        .into_iter()
+        .find(|n| *n == s)
+        .ok_or_else(|| format!("{s:?} is not a node of the set ({})", nodes::ALL.join(", ")))
 }
 
 /// Why a scenario run was given up: no simulated progress for `timeout_s`.
@@ -478,6 +492,21 @@ async fn launch(a: &Args) -> Result<()> {
         }
     );
 
+    if !a.only.is_empty() {
+        let elsewhere: Vec<&str> = nodes::ALL
+            .into_iter()
+            .filter(|n| !a.only.contains(n))
+            .collect();
+        eprintln!(
+            "launch: starting only {}; expecting {} on the graph",
+            a.only.join(", "),
+            if elsewhere.is_empty() {
+                "nothing else".to_owned()
+            } else {
+                elsewhere.join(", ")
+            }
+        );
+    }
     let _bridge = match a.foxglove {
         Some(addr) => Some(crate::bridge::start_background(
             addr,
@@ -497,6 +526,8 @@ async fn launch(a: &Args) -> Result<()> {
     let mut procs = Vec::new();
     let names: &[&'static str] = if a.composed {
         &[CONTAINER]
+    } else if !a.only.is_empty() {
+        &a.only
     } else {
         &nodes::ALL
     };
