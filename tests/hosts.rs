@@ -178,7 +178,7 @@ fn hosts_the_node_set_split_across_two_hosts_in_lockstep_is_the_batch_simulator(
     }
     let periods = ls.rows.len() as f64;
     eprintln!(
-        "{name} across two hosts: lockstep run {wall_s:.1} s, {:.2} ms per control period \
+        "{err}\n{name} across two hosts: lockstep run {wall_s:.1} s, {:.2} ms per control period \
          (two crossings each, with start-up); differs from the batch in {diff:?}",
         1e3 * wall_s / periods
     );
