@@ -12,7 +12,8 @@
 # parameters are scalars or 1-D arrays), rows first axis, columns second.
 #
 # `/**` holds the machine itself, shared by every node; each node section
-# holds that node's own settings.
+# holds that node's own settings, `/**/<node>` so that it applies in any
+# namespace (`launch --namespace /loader1`, `-r __ns:=/loader1`).
 
 /**:
   ros__parameters:
@@ -128,13 +129,13 @@
           d: 1.0                       # assumed: peak factor, scales the surface friction
           slip_speed_floor_mps: 0.5    # assumed: numerical, slip ratio denominator floor near standstill
 
-plant_sim:
+/**/plant_sim:
   ros__parameters:
     model: elaborated                  # elaborated | simplified
     step_s: 0.001                      # assumed: fixed integration step (docs/model.md: convergence)
     max_articulation_deg: 40.0         # assumed: articulation stop of a loader of this class (typically 35-45 deg); bounds the /cmd_vel yaw-rate steering
 
-power_optimizer:
+/**/power_optimizer:
   ros__parameters:
     period_s: 0.01                     # assumed: 100 Hz, the control rate of the node set
     stroke_max: 0.8                    # thesis 2.12: open-loop stroke saturated below full, feedback supplies up to 0.2
@@ -154,7 +155,7 @@ power_optimizer:
       engine_pole: 0.7788              # thesis
       engine_active_above_bar: 200.0   # thesis: G2 path switched in at 200 bar
 
-cruise_controller:
+/**/cruise_controller:
   ros__parameters:
     period_s: 0.01                     # assumed: 100 Hz
     feedback_authority: 0.2            # thesis: feedback supplies up to 0.2 of stroke
@@ -214,7 +215,7 @@ cruise_controller:
         tf_s: 0.04                     # thesis
         ff_stroke_per_deg: 0.0212      # derived: as above at 18.4 km/h, 2192 rpm
 
-terrain_pitch:
+/**/terrain_pitch:
   ros__parameters:
     # The measured pitch (/imu). The defaults are an ideal sensor, so the node
     # set reproduces the batch simulator (which feeds the true pitch); a MEMS

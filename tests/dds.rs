@@ -10,6 +10,7 @@
 
 mod conventions;
 mod first_run;
+mod fleet;
 mod hosts;
 mod nodes;
 mod soak_nodes;

@@ -6,6 +6,6 @@
 # assumed efficiency down -> stroke up -> flow up -> pressure up) is a
 # positive pressure feedback whose loop gain is this slope.
 #   wheel-loader simulate config/scenarios/appendix_c.yaml --overlay config/appendix_c/steep_efficiency.yaml --out …
-power_optimizer:
+/**/power_optimizer:
   ros__parameters:
     pump_efficiency_drop_per_100bar: 0.20   # derived: Table 2, 60 % stroke, 20-150 bar secant

@@ -145,6 +145,33 @@ impl Topic {
     pub fn relative_name(&self) -> &'static str {
         self.name.trim_start_matches('/')
     }
+
+    /// One per domain whatever the namespace, as in ROS 2: `/rosout`,
+    /// `/parameter_events`, `/clock` (one simulated clock per domain).
+    pub fn is_global(&self) -> bool {
+        matches!(self.name, "/rosout" | "/parameter_events" | "/clock")
+    }
+
+    /// The name as a node declares it: relative, so that a namespace
+    /// (`-r __ns:=/loader1`) moves it, or absolute for a global topic.
+    /// `name` is the fully qualified name in the root namespace.
+    pub fn declared_name(&self) -> &'static str {
+        if self.is_global() {
+            self.name
+        } else {
+            self.relative_name()
+        }
+    }
+
+    /// The fully qualified name in namespace `ns` (`/` or `/a/b`):
+    /// `/loader1/cmd_vel`; a global topic's name is the same everywhere.
+    pub fn in_namespace(&self, ns: &str) -> String {
+        if self.is_global() || ns == "/" || ns.is_empty() {
+            self.name.to_owned()
+        } else {
+            format!("{}{}", ns.trim_end_matches('/'), self.name)
+        }
+    }
 }
 
 /// Node names, as in the parameter file and the executables.
@@ -359,7 +386,9 @@ pub const ROSOUT: Topic = Topic {
     what: "log lines (also on stderr)",
 };
 
-/// The topic table of docs/reference/topics.md (Markdown).
+/// The topic table of docs/reference/topics.md (Markdown). Names are as
+/// the nodes declare them: relative ones resolve in the node's namespace
+/// (`odom` is `/odom`, or `/loader1/odom` under `-r __ns:=/loader1`).
 pub fn markdown_table() -> String {
     let mut s = String::from(
         "| topic | type | publisher | subscribers | rate | QoS | carries |\n| --- | --- | --- | --- | --- | --- | --- |\n",
@@ -385,7 +414,7 @@ pub fn markdown_table() -> String {
         };
         s.push_str(&format!(
             "| `{}` | `{}` | {} | {} | {} | {} | {} |\n",
-            t.name,
+            t.declared_name(),
             t.ros_type(),
             t.publisher,
             subs,
@@ -465,7 +494,29 @@ mod tests {
     fn the_table_lists_every_topic() {
         let md = markdown_table();
         for t in TOPICS {
-            assert!(md.contains(t.name), "{}", t.name);
+            assert!(
+                md.contains(&format!("`{}`", t.declared_name())),
+                "{}",
+                t.name
+            );
         }
+    }
+
+    #[test]
+    fn a_namespace_moves_every_topic_but_the_global_ones() {
+        assert_eq!(CMD_VEL.in_namespace("/"), "/cmd_vel");
+        assert_eq!(CMD_VEL.in_namespace("/loader1"), "/loader1/cmd_vel");
+        assert_eq!(
+            CRUISE_COMMAND.in_namespace("/site/loader2"),
+            "/site/loader2/cruise_controller/command"
+        );
+        assert_eq!(CMD_VEL.declared_name(), "cmd_vel");
+        for t in [CLOCK, ROSOUT, PARAMETER_EVENTS] {
+            assert!(t.is_global());
+            assert_eq!(t.in_namespace("/loader1"), t.name);
+            assert_eq!(t.declared_name(), t.name);
+        }
+        let global = TOPICS.iter().filter(|t| t.is_global()).count();
+        assert_eq!(global, 3, "only /rosout, /parameter_events and /clock");
     }
 }

@@ -307,7 +307,9 @@ def topic_table() -> dict[str, str]:
         if not line.startswith("|"):
             break
         cells = [c.strip().strip("`") for c in line.strip("|").split("|")]
-        rows[cells[0]] = cells[1]
+        # Relative names resolve in the root namespace here (`odom` is `/odom`).
+        name = cells[0] if cells[0].startswith("/") else "/" + cells[0]
+        rows[name] = cells[1]
     return rows
 
 

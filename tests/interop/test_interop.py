@@ -443,7 +443,7 @@ def machine_config():
 
 def configured_kp():
     """kp_per_mps of each gain region, in order (region index = position)."""
-    regions = machine_config()["cruise_controller"]["ros__parameters"]["regions"]
+    regions = machine_config()["/**/cruise_controller"]["ros__parameters"]["regions"]
     return [r["kp_per_mps"] for r in regions.values()]
 
 

@@ -25,6 +25,8 @@ use wl_msgs::topics::{Durability, Topic};
 /// One topic of a bag being written.
 struct Channel {
     topic: Topic,
+    /// The topic's name in the recorded namespace (`/loader1/odom`).
+    name: String,
     id: u16,
     count: u64,
 }
@@ -62,8 +64,8 @@ fn offered_qos_yaml(t: &Topic, indent: &str) -> String {
 
 impl BagWriter {
     /// Creates `dir` (which must not exist yet, as with `ros2 bag record -o`)
-    /// and the bag for `topics`.
-    pub fn create(dir: &Path, topics: &[Topic]) -> Result<Self> {
+    /// and the bag for `topics` in namespace `ns` (`/` or `/loader1`).
+    pub fn create(dir: &Path, topics: &[Topic], ns: &str) -> Result<Self> {
         if dir.exists() {
             bail!(
                 "{} already exists (a bag goes into a new directory)",
@@ -106,9 +108,11 @@ impl BagWriter {
                 ("offered_qos_profiles".to_string(), offered_qos_yaml(t, "")),
                 ("topic_type_hash".to_string(), hash.to_string()),
             ]);
-            let id = mcap.add_channel(schema, t.name, "cdr", &meta)?;
+            let name = t.in_namespace(ns);
+            let id = mcap.add_channel(schema, &name, "cdr", &meta)?;
             channels.push(Channel {
                 topic: *t,
+                name,
                 id,
                 count: 0,
             });
@@ -156,10 +160,10 @@ impl BagWriter {
     }
 
     /// Messages written per topic.
-    pub fn counts(&self) -> Vec<(&'static str, u64)> {
+    pub fn counts(&self) -> Vec<(String, u64)> {
         self.channels
             .iter()
-            .map(|c| (c.topic.name, c.count))
+            .map(|c| (c.name.clone(), c.count))
             .collect()
     }
 
@@ -183,7 +187,7 @@ impl BagWriter {
             let ty = c.topic.ros_type();
             y += &format!(
                 "    - topic_metadata:\n        name: {}\n        type: {ty}\n        serialization_format: cdr\n        offered_qos_profiles:\n{}        type_description_hash: {}\n      message_count: {}\n",
-                c.topic.name,
+                c.name,
                 offered_qos_yaml(&c.topic, "          "),
                 wl_msgs::definitions::rihs01(&ty).unwrap_or(""),
                 c.count
@@ -365,7 +369,7 @@ mod tests {
             "{}_0.mcap",
             dir.file_name().and_then(|n| n.to_str()).unwrap_or("")
         ));
-        let mut w = BagWriter::create(&dir, &[CMD_VEL, ODOM])?;
+        let mut w = BagWriter::create(&dir, &[CMD_VEL, ODOM], "/")?;
         let mut flushed_len = 0;
         for i in 0..100u32 {
             w.write(0, 1_000 + u64::from(i), &encode(&twist(f64::from(i)))?)?;
@@ -411,7 +415,7 @@ mod tests {
     fn a_bag_goes_into_a_new_directory() {
         let dir = fresh_dir("exists");
         let _ = std::fs::create_dir_all(&dir);
-        let e = BagWriter::create(&dir, &[CMD_VEL])
+        let e = BagWriter::create(&dir, &[CMD_VEL], "/")
             .err()
             .map(|e| e.to_string())
             .unwrap_or_default();

@@ -27,12 +27,17 @@ pub struct Args {
     /// Parameter file (model name, plant step and control period).
     #[arg(long, default_value = "config/iha_machine.yaml")]
     pub params: PathBuf,
+    /// The machine's namespace in the bag (`/loader1`: its samples are on
+    /// `/loader1/plant_sim/sample`), as `launch --namespace` ran it.
+    #[arg(long, value_name = "NS", default_value = "/", value_parser = crate::launch::parse_namespace)]
+    pub namespace: String,
 }
 
 /// `wheel-loader bag-plot`.
 pub fn run(a: &Args) -> Result<()> {
-    let wanted = [topics::PLANT_SAMPLE.name, topics::CRUISE_TERMS.name];
-    let contents = bag::read(&a.bag, &wanted)?;
+    let sample_topic = topics::PLANT_SAMPLE.in_namespace(&a.namespace);
+    let terms_topic = topics::CRUISE_TERMS.in_namespace(&a.namespace);
+    let contents = bag::read(&a.bag, &[&sample_topic, &terms_topic])?;
     if let Some(why) = &contents.truncated {
         eprintln!("bag-plot: the bag ends early ({why}); using the messages before that");
     }
@@ -43,7 +48,7 @@ pub fn run(a: &Args) -> Result<()> {
             bad += 1;
             continue;
         };
-        if m.topic == topics::PLANT_SAMPLE.name {
+        if m.topic == sample_topic {
             match decode_sample(&v.data) {
                 Some((s, stamp)) => rec.add_sample(s, stamp),
                 None => bad += 1,
@@ -58,7 +63,7 @@ pub fn run(a: &Args) -> Result<()> {
         bail!(
             "{}: no {} messages (record it, e.g. `wheel-loader record` or `ros2 bag record -a`)",
             a.bag.display(),
-            topics::PLANT_SAMPLE.name
+            sample_topic
         );
     }
     let end_s = rec.last_time_s().unwrap_or(0.0);

@@ -114,6 +114,24 @@ pub struct Args {
     /// scenario and parameters (docs/nodes.md, "Across hosts").
     #[arg(long, value_delimiter = ',', value_name = "NODES", conflicts_with = "composed", value_parser = parse_node)]
     pub only: Vec<&'static str>,
+    /// Run the machine in this namespace (`/loader1`): every node gets
+    /// `-r __ns:=NS`, so its topics (`/loader1/cmd_vel`, `/loader1/odom`,
+    /// …), parameter services and tf frames (`loader1/odom`) move with it;
+    /// `/rosout`, `/parameter_events` and `/clock` stay global. Several
+    /// machines can then share a domain (docs/nodes.md, "Fleets").
+    #[arg(long, value_name = "NS", default_value = "/", value_parser = parse_namespace)]
+    pub namespace: String,
+}
+
+/// An absolute ROS namespace (`/`, `/a`, `/a/b`).
+pub(crate) fn parse_namespace(s: &str) -> Result<String, String> {
+    if wl_node::args::valid_namespace(s) {
+        Ok(s.to_owned())
+    } else {
+        Err(format!(
+            "{s:?} is not a namespace (/ or /a/b, tokens [A-Za-z_][A-Za-z0-9_]*)"
+        ))
+    }
 }
 
 /// One of the four node names.
@@ -473,6 +491,9 @@ async fn launch(a: &Args) -> Result<()> {
         "--params-file".into(),
         params.display().to_string(),
     ];
+    if a.namespace != "/" {
+        ros_args.extend(["-r".into(), format!("__ns:={}", a.namespace)]);
+    }
     if a.lockstep {
         ros_args.extend(["-p".into(), "lockstep:=true".into()]);
     }
@@ -480,7 +501,12 @@ async fn launch(a: &Args) -> Result<()> {
         ros_args.extend(["-p".into(), "lockstep_operator:=cmd_vel".into()]);
     }
     eprintln!(
-        "launch: ROS_DOMAIN_ID {domain}; {}",
+        "launch: ROS_DOMAIN_ID {domain}{}; {}",
+        if a.namespace == "/" {
+            String::new()
+        } else {
+            format!(", namespace {}", a.namespace)
+        },
         match &setup {
             Some(s) => format!(
                 "scenario {} ({} s, {})",
@@ -516,7 +542,7 @@ async fn launch(a: &Args) -> Result<()> {
     };
     // The recorder joins first, so the plant's wait for the graph sees it.
     let recorder = match &setup {
-        Some(_) => Some(RecorderNode::new(replay.is_some())?),
+        Some(_) => Some(RecorderNode::new(replay.is_some(), &a.namespace)?),
         None => None,
     };
     let respawn = a.respawn.then(|| Respawn {
@@ -594,8 +620,8 @@ struct RecorderNode {
 const REPLAY_AHEAD: u64 = 4;
 
 impl RecorderNode {
-    fn new(replay: bool) -> Result<Self> {
-        let mut ros = Ros::new("launch")?;
+    fn new(replay: bool, namespace: &str) -> Result<Self> {
+        let mut ros = Ros::in_namespace("launch", namespace)?;
         let vel = ros.publisher::<Twist>(&topics::CMD_VEL)?;
         let replay_vel = if replay {
             Some(ros.stamped_writer::<Twist>(&topics::CMD_VEL)?)

@@ -26,6 +26,11 @@ pub struct Args {
     /// Stop after this many seconds (default: at Ctrl-C or SIGTERM).
     #[arg(long)]
     pub duration: Option<f64>,
+    /// The machine's namespace (`/loader1`, as `launch --namespace`): its
+    /// topics are recorded under their names there (`/loader1/odom`);
+    /// `--topics` names them as the table does (`/odom`).
+    #[arg(long, value_name = "NS", default_value = "/", value_parser = crate::launch::parse_namespace)]
+    pub namespace: String,
 }
 
 /// The node set's topics named in `names` (all if empty), in table order.
@@ -68,8 +73,8 @@ pub fn run(a: &Args) -> Result<()> {
 }
 
 async fn record(a: &Args, selected: &[Topic]) -> Result<()> {
-    let mut writer = BagWriter::create(&a.out, selected)?;
-    let mut ros = Ros::new("wheel_loader_record")?;
+    let mut writer = BagWriter::create(&a.out, selected, &a.namespace)?;
+    let mut ros = Ros::in_namespace("wheel_loader_record", &a.namespace)?;
     let subs = selected
         .iter()
         .map(|t| tap::subscribe(&mut ros, t))

@@ -62,6 +62,42 @@ pub fn state_sample(js: &JointState) -> StateSample {
     }
 }
 
+/// The tf frame ids of one machine (`odom`, `base_link`, `imu_link`,
+/// `terrain`), prefixed with its namespace as multi-robot setups name
+/// them: `loader1/odom` under `/loader1`, plain `odom` in the root.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Frames {
+    prefix: String,
+}
+
+impl Frames {
+    /// The frames of the machine in namespace `ns` (`/`, `/a/b`).
+    pub fn for_namespace(ns: &str) -> Self {
+        let p = ns.trim_matches('/');
+        Self {
+            prefix: if p.is_empty() {
+                String::new()
+            } else {
+                format!("{p}/")
+            },
+        }
+    }
+
+    /// `frame` of this machine (an empty frame id stays empty).
+    pub fn name(&self, frame: &str) -> String {
+        if frame.is_empty() || self.prefix.is_empty() {
+            frame.to_owned()
+        } else {
+            format!("{}{frame}", self.prefix)
+        }
+    }
+
+    /// The header's frame, made this machine's.
+    pub fn header(&self, h: &mut Header) {
+        h.frame_id = self.name(&h.frame_id);
+    }
+}
+
 /// The orientation of a machine on grade `grade_rad` heading `yaw_rad` (REP 103).
 pub fn orientation(grade_rad: f64, yaw_rad: f64) -> Quaternion {
     Quaternion::from_rpy(0.0, -grade_rad, yaw_rad)
@@ -291,6 +327,17 @@ pub fn diagnostics(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn frames_carry_the_machine_s_namespace() {
+        let f = Frames::for_namespace("/site/loader1");
+        assert_eq!(f.name("odom"), "site/loader1/odom");
+        assert_eq!(f.name(""), "");
+        assert_eq!(Frames::for_namespace("/").name("base_link"), "base_link");
+        let mut h = Header::new(stamp(1.0), "imu_link");
+        Frames::for_namespace("/loader2").header(&mut h);
+        assert_eq!(h.frame_id, "loader2/imu_link");
+    }
 
     #[test]
     fn grade_survives_the_rep103_orientation() {

@@ -149,6 +149,12 @@ impl Ros {
         Self::on_domain(name, domain_id()?)
     }
 
+    /// Like [`Self::new`] in the namespace `ns` (`/loader1`): the node's
+    /// relative topics resolve there.
+    pub fn in_namespace(name: &str, ns: &str) -> Result<Self> {
+        Self::open(name, ns, domain_id()?, &RosArgs::default())
+    }
+
     /// Like [`Self::new`] on an explicit domain (checked like `ROS_DOMAIN_ID`).
     pub fn on_domain(name: &str, domain: u16) -> Result<Self> {
         Self::open(name, "/", domain, &RosArgs::default())
@@ -209,6 +215,11 @@ impl Ros {
         })
     }
 
+    /// The node's namespace (`/`, `/loader1`).
+    pub fn namespace(&self) -> &str {
+        &self.namespace
+    }
+
     /// The node's fully qualified name.
     pub fn fq_name(&self) -> &str {
         &self.fq_name
@@ -236,7 +247,8 @@ impl Ros {
         if !t.carries::<M>() {
             bail!("{} carries {}, not {}", t.name, t.ros_type(), M::ros_name());
         }
-        let full = self.topic_name(t.name);
+        // Relative unless global: a namespace moves the whole machine.
+        let full = self.topic_name(t.declared_name());
         let name = Name::parse(&full).map_err(|e| anyhow!("bad topic name {full}: {e:?}"))?;
         self.node()?
             .create_topic(&name, t.message_type_name(), qos)

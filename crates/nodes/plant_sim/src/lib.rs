@@ -54,6 +54,7 @@ pub struct Pubs {
     sample: wl_node::Recording<Float64MultiArray>,
     report: Reporter,
     sim_time: bool,
+    frames: convert::Frames,
 }
 
 impl Pubs {
@@ -68,6 +69,7 @@ impl Pubs {
             sample: ros.recording_writer(&topics::PLANT_SAMPLE, acked)?,
             report: Reporter::new(ros, nodes::PLANT_SIM)?,
             sim_time,
+            frames: convert::Frames::for_namespace(ros.namespace()),
         })
     }
 
@@ -111,8 +113,12 @@ impl Pubs {
             clock: convert::stamp(t),
         };
         publish(&self.clock, clock, &topics::CLOCK).await;
-        publish(&self.odom, convert::odometry(world), &topics::ODOM).await;
-        let js = convert::joint_states(world);
+        let mut odom = convert::odometry(world);
+        self.frames.header(&mut odom.header);
+        odom.child_frame_id = self.frames.name(&odom.child_frame_id);
+        publish(&self.odom, odom, &topics::ODOM).await;
+        let mut js = convert::joint_states(world);
+        self.frames.header(&mut js.header);
         publish(&self.js, js, &topics::JOINT_STATES).await;
         for r in recorded {
             let v = encode_sample(&r.sample, r.command_stamp_s);

@@ -84,6 +84,7 @@ pub struct Pubs {
     imu: ros2_client::Publisher<Imu>,
     path: ros2_client::Publisher<Path>,
     report: Reporter,
+    frames: convert::Frames,
 }
 
 impl Pubs {
@@ -93,6 +94,7 @@ impl Pubs {
             imu: ros.publisher(&topics::IMU)?,
             path: ros.publisher(&topics::TERRAIN_AHEAD)?,
             report: Reporter::new(ros, nodes::TERRAIN_PITCH)?,
+            frames: convert::Frames::for_namespace(ros.namespace()),
         })
     }
 
@@ -106,7 +108,8 @@ impl Pubs {
                 yaw_rad,
                 noise_std_rad,
             }) => {
-                let m = convert::imu(convert::time(stamp), grade_rad, yaw_rad, noise_std_rad);
+                let mut m = convert::imu(convert::time(stamp), grade_rad, yaw_rad, noise_std_rad);
+                self.frames.header(&mut m.header);
                 publish(&self.imu, m, &topics::IMU).await;
             }
             Some(PitchMsg::TerrainAhead {
@@ -115,7 +118,11 @@ impl Pubs {
                 horizon_m,
                 spacing_m,
             }) => {
-                let m = convert::terrain_path(map, from_m, horizon_m, spacing_m, stamp_s);
+                let mut m = convert::terrain_path(map, from_m, horizon_m, spacing_m, stamp_s);
+                self.frames.header(&mut m.header);
+                for p in &mut m.poses {
+                    self.frames.header(&mut p.header);
+                }
                 publish(&self.path, m, &topics::TERRAIN_AHEAD).await;
             }
             None => {}
