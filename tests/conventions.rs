@@ -7,8 +7,8 @@
 #![allow(clippy::unwrap_used)]
 
 use crate::util::lockstep::{
-    batch_trace, differences, fresh_domain, launch_lockstep, launch_lockstep_with,
-    wheel_loader_bin, Table,
+    batch_trace, differences, fresh_domain, launch_lockstep, launch_lockstep_with, wheel_loader,
+    wheel_loader_bin, Logged, Table,
 };
 use crate::util::{config, root, scenario};
 use futures::StreamExt;
@@ -709,58 +709,32 @@ fn conventions_two_lockstep_node_sets_on_one_domain_never_hang() {
     let scn = root().join("config/scenarios/ramp_10deg.yaml");
     let domain = fresh_domain().to_string();
     let start = |name: &str| {
-        Command::new(wheel_loader_bin())
-            .current_dir(root())
-            .args([
-                "launch",
-                "--lockstep",
-                "--stall-timeout",
-                "10",
-                "--scenario",
-            ])
-            .arg(&scn)
-            .arg("--out")
-            .arg(base.join(name))
-            .env("ROS_DOMAIN_ID", &domain)
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("launch starts")
+        Logged::spawn(
+            wheel_loader(&domain)
+                .args(["launch", "--lockstep", "--stall-timeout", "10"])
+                .arg("--scenario")
+                .arg(&scn)
+                .arg("--out")
+                .arg(base.join(name)),
+        )
     };
     let mut runs = [start("a"), start("b")];
-    // Drained as they run, so a full pipe cannot stall one of them.
-    let logs: Vec<_> = runs
-        .iter_mut()
-        .map(|r| {
-            let mut e = r.stderr.take().unwrap();
-            std::thread::spawn(move || {
-                let mut s = String::new();
-                let _ = e.read_to_string(&mut s);
-                s
-            })
-        })
-        .collect();
     // A bound for a hang, not a timing: each run's own stall timeout is 10 s.
     let deadline = Instant::now() + Duration::from_secs(240);
-    let mut statuses = [None, None];
-    while statuses.iter().any(Option::is_none) {
-        for (run, st) in runs.iter_mut().zip(&mut statuses) {
-            if st.is_none() {
-                *st = run.try_wait().unwrap();
-            }
-        }
+    while runs
+        .iter_mut()
+        .any(|r| r.child.try_wait().unwrap().is_none())
+    {
         if Instant::now() > deadline {
-            for run in &mut runs {
-                let _ = run.kill();
-                let _ = run.wait();
+            for r in &mut runs {
+                let _ = r.child.kill();
             }
-            panic!("a lockstep launch on a shared domain hung: {statuses:?}");
+            panic!("a lockstep launch on a shared domain hung");
         }
         std::thread::sleep(Duration::from_millis(200));
     }
-    for (status, log) in statuses.into_iter().flatten().zip(logs) {
-        let err = log.join().unwrap();
+    for run in runs {
+        let (status, err) = run.finish();
         eprintln!("exit {status}:\n{err}");
         if !status.success() {
             assert!(

@@ -1,21 +1,19 @@
 //! Several machines on one domain, each in its own namespace
 //! (`launch --namespace /loaderN`): each follows its own setpoint and
-//! none reacts to another's topics. Wall clock, so checked with margins
-//! that hold at load 20 on 2 cores (two node sets of four processes each).
+//! none reacts to another's topics. In lockstep, so each machine's trace
+//! is compared with its batch run exactly, whatever the load.
 
 // Helpers below panic on failure, as the tests they serve.
 #![allow(clippy::unwrap_used)]
 
-use crate::util::lockstep::{fresh_domain, wheel_loader_bin, Table};
-use crate::util::root;
-use std::io::Read;
-use std::process::{Command, Stdio};
+use crate::util::lockstep::{fresh_domain, wheel_loader, Logged, Table};
 
 /// Two machines, /loader1 at 8 km/h and /loader2 at 15 km/h on level
-/// ground, launched side by side on one domain: each trace is complete,
-/// each machine ends within 1 km/h of its own setpoint (not the other's),
-/// and each launcher named its namespace; `record --namespace /loader2`
-/// records /loader2's topics under their names there, and `bag-plot
+/// ground, launched side by side in lockstep on one domain: each trace is
+/// its own scenario's batch run, byte for byte (a message of the other
+/// machine taken in would change it), and each launcher named its
+/// namespace; `record --namespace /loader2` (for the whole run) records
+/// /loader2's topics under their names there, and `bag-plot
 /// --namespace /loader2` draws that machine's run from the bag.
 #[test]
 fn fleet_two_namespaced_machines_on_one_domain_follow_their_own_setpoints() {
@@ -24,6 +22,14 @@ fn fleet_two_namespaced_machines_on_one_domain_follow_their_own_setpoints() {
     std::fs::create_dir_all(&base).unwrap();
     let domain = fresh_domain().to_string();
     let machines = [("/loader1", 8.0), ("/loader2", 15.0)];
+    // `record --namespace /loader2` for the whole run, stopped by SIGINT.
+    let bag = base.join("bag2");
+    let record = Logged::spawn(
+        wheel_loader(&domain)
+            .args(["record", "--namespace", "/loader2", "--out"])
+            .arg(&bag),
+    );
+    std::thread::sleep(std::time::Duration::from_secs(1));
     let mut runs = Vec::new();
     for (ns, kmh) in machines {
         let name = ns.trim_start_matches('/');
@@ -35,60 +41,31 @@ fn fleet_two_namespaced_machines_on_one_domain_follow_their_own_setpoints() {
             ),
         )
         .unwrap();
-        let child = Command::new(wheel_loader_bin())
-            .current_dir(root())
-            .args(["launch", "--namespace", ns, "--scenario"])
-            .arg(&scn)
-            .arg("--out")
-            .arg(base.join(name))
-            .env("ROS_DOMAIN_ID", &domain)
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("launch starts");
+        let child = Logged::spawn(
+            wheel_loader(&domain)
+                .args(["launch", "--lockstep", "--namespace", ns, "--scenario"])
+                .arg(&scn)
+                .arg("--out")
+                .arg(base.join(name)),
+        );
         runs.push((ns, kmh, child));
     }
-    // Drained as they run, so a full pipe cannot stall one of them.
-    let logs: Vec<_> = runs
-        .iter_mut()
-        .map(|(_, _, c)| {
-            let mut e = c.stderr.take().unwrap();
-            std::thread::spawn(move || {
-                let mut s = String::new();
-                let _ = e.read_to_string(&mut s);
-                s
-            })
-        })
-        .collect();
-    // `record --namespace /loader2` beside them, for 6 s of the run.
-    let bag = base.join("bag2");
-    let record = Command::new(wheel_loader_bin())
-        .current_dir(root())
-        .args([
-            "record",
-            "--namespace",
-            "/loader2",
-            "--duration",
-            "6",
-            "--out",
-        ])
-        .arg(&bag)
-        .env("ROS_DOMAIN_ID", &domain)
-        .stdin(Stdio::null())
-        .output()
-        .expect("record runs");
-    let rec_log = String::from_utf8_lossy(&record.stderr).to_string();
-    assert!(record.status.success(), "record failed:\n{rec_log}");
-    assert!(rec_log.contains("/loader2/plant_sim/sample"), "{rec_log}");
-    for ((ns, kmh, mut child), log) in runs.into_iter().zip(logs) {
-        let st = child.wait().unwrap();
-        let err = log.join().unwrap();
+    for (ns, kmh, child) in runs {
+        let (st, err) = child.finish();
         assert!(st.success(), "{ns} failed:\n{err}");
         assert!(err.contains(&format!("namespace {ns}")), "{err}");
         let name = ns.trim_start_matches('/');
-        let t = Table::parse(&std::fs::read_to_string(base.join(name).join("trace.csv")).unwrap());
-        assert_eq!(t.rows.len(), 1500, "{ns}: samples recorded");
+        let trace = std::fs::read_to_string(base.join(name).join("trace.csv")).unwrap();
+        let batch = wheel_loader(&domain)
+            .args(["simulate", "--quiet", "--out"])
+            .arg(base.join(format!("{name}_batch")))
+            .arg(base.join(format!("{name}.yaml")))
+            .status()
+            .unwrap();
+        assert!(batch.success());
+        let want =
+            std::fs::read_to_string(base.join(format!("{name}_batch")).join("trace.csv")).unwrap();
+        let t = Table::parse(&trace);
         let (v, sp) = (t.col("speed_mps"), t.col("setpoint_mps"));
         let last = t.rows.last().unwrap();
         eprintln!(
@@ -101,14 +78,20 @@ fn fleet_two_namespaced_machines_on_one_domain_follow_their_own_setpoints() {
             "{ns}: its own setpoint"
         );
         assert!(
-            (3.6 * last[v] - kmh).abs() < 1.0,
-            "{ns} ended at {:.2} km/h, not its {kmh} km/h:\n{err}",
-            3.6 * last[v]
+            trace == want,
+            "{ns}: the lockstep trace is not its batch run"
         );
     }
+    let st = std::process::Command::new("kill")
+        .args(["-INT", &record.child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let (st, rec_log) = record.finish();
+    assert!(st.success(), "record failed:\n{rec_log}");
+    assert!(rec_log.contains("/loader2/plant_sim/sample"), "{rec_log}");
     // The namespaced bag holds /loader2's run, not /loader1's.
-    let plot = Command::new(wheel_loader_bin())
-        .current_dir(root())
+    let plot = wheel_loader(&domain)
         .args(["bag-plot", "--namespace", "/loader2", "--out"])
         .arg(base.join("plot2"))
         .arg(&bag)
@@ -118,6 +101,8 @@ fn fleet_two_namespaced_machines_on_one_domain_follow_their_own_setpoints() {
     assert!(plot.status.success(), "bag-plot failed:\n{plot_log}");
     let t = Table::parse(&std::fs::read_to_string(base.join("plot2/trace.csv")).unwrap());
     let sp = t.col("setpoint_mps");
+    // A recorder the plant does not wait for may miss samples of a lockstep
+    // run, which outpaces it; those it has are the machine's own.
     assert!(t.rows.len() > 100, "{} samples in the bag", t.rows.len());
     assert!(
         t.rows.iter().all(|r| (3.6 * r[sp] - 15.0).abs() < 1e-9),

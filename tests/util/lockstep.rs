@@ -17,6 +17,54 @@ pub fn wheel_loader_bin() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_wheel-loader"))
 }
 
+/// `wheel-loader` from the workspace root on ROS_DOMAIN_ID `domain`.
+pub fn wheel_loader(domain: &str) -> Command {
+    let mut c = Command::new(wheel_loader_bin());
+    c.current_dir(root()).env("ROS_DOMAIN_ID", domain);
+    c
+}
+
+/// A child whose stderr is drained on a thread as it runs, so a full pipe
+/// cannot stall it while the test waits on something else.
+pub struct Logged {
+    /// The process.
+    pub child: std::process::Child,
+    log: Option<std::thread::JoinHandle<String>>,
+}
+
+impl Logged {
+    /// Starts `cmd` (stdin and stdout null, stderr kept).
+    pub fn spawn(cmd: &mut Command) -> Self {
+        let mut child = cmd
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("the command starts");
+        let mut e = child.stderr.take().unwrap();
+        let log = std::thread::spawn(move || {
+            let mut s = String::new();
+            let _ = e.read_to_string(&mut s);
+            s
+        });
+        Self {
+            child,
+            log: Some(log),
+        }
+    }
+
+    /// Waits for the end; its status and everything it wrote to stderr.
+    pub fn finish(mut self) -> (std::process::ExitStatus, String) {
+        let st = self.child.wait().unwrap();
+        let log = self
+            .log
+            .take()
+            .map(|h| h.join().unwrap())
+            .unwrap_or_default();
+        (st, log)
+    }
+}
+
 /// `<bin> launch --lockstep --scenario <scenario> --out <out>`, run to
 /// its end; the `trace.csv` it wrote. `bin` is a `wheel-loader` whose
 /// directory holds the node executables.
