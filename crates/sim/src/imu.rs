@@ -20,6 +20,7 @@
 //! assert!((r.measured_pitch_rad - 0.1).abs() < 1e-12);
 //! ```
 
+use crate::rng::SplitMix64;
 use crate::terrain::Terrain;
 use std::collections::VecDeque;
 
@@ -34,49 +35,6 @@ pub struct ImuParams {
     pub delay_s: f64,
     /// Seed of the noise generator.
     pub seed: u64,
-}
-
-/// A small, fast, seedable generator (SplitMix64) with normal deviates by
-/// the Box–Muller transform. Not cryptographic; plenty for sensor noise.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SplitMix64 {
-    state: u64,
-    spare: Option<f64>,
-}
-
-impl SplitMix64 {
-    /// A generator started from `seed`.
-    pub fn new(seed: u64) -> Self {
-        Self {
-            state: seed,
-            spare: None,
-        }
-    }
-
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in (0, 1]: never 0, so its logarithm is finite.
-    pub fn uniform(&mut self) -> f64 {
-        ((self.next_u64() >> 11) as f64 + 1.0) / (1u64 << 53) as f64
-    }
-
-    /// Standard normal.
-    pub fn normal(&mut self) -> f64 {
-        if let Some(z) = self.spare.take() {
-            return z;
-        }
-        let r = (-2.0 * self.uniform().ln()).sqrt();
-        let a = std::f64::consts::TAU * self.uniform();
-        self.spare = Some(r * a.sin());
-        r * a.cos()
-    }
 }
 
 /// One reading.
@@ -215,20 +173,6 @@ mod tests {
             delay_s: 0.0,
             seed: 7,
         }
-    }
-
-    #[test]
-    fn the_generator_is_seeded_and_normal() {
-        let mut a = SplitMix64::new(42);
-        let mut b = SplitMix64::new(42);
-        let xs: Vec<f64> = (0..20_000).map(|_| a.normal()).collect();
-        let ys: Vec<f64> = (0..20_000).map(|_| b.normal()).collect();
-        assert_eq!(xs, ys);
-        let mean = xs.iter().sum::<f64>() / xs.len() as f64;
-        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / xs.len() as f64;
-        assert!(mean.abs() < 0.03, "{mean}");
-        assert!((var - 1.0).abs() < 0.05, "{var}");
-        assert_ne!(SplitMix64::new(43).normal(), xs[0]);
     }
 
     #[test]

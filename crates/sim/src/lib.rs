@@ -18,6 +18,7 @@ pub mod faults;
 pub mod imu;
 pub mod metrics;
 pub mod record;
+pub mod rng;
 pub mod runner;
 pub mod scenario;
 pub mod soak;

@@ -3,33 +3,10 @@
 //! the soak through the node set (`launch --lockstep`) and a user
 //! (`wheel-loader soak-scenario`) run the very same schedule.
 //!
-//! The numbers come from a SplitMix64 sequence of the seed: a few lines of
-//! arithmetic, so the pure simulator takes no RNG crate and a seed gives
-//! the same scenario on every machine.
+//! The numbers come from the seed's [`SplitMix64`] sequence, so a seed
+//! gives the same scenario on every machine.
 
-/// SplitMix64 (Steele, Lea and Flood, 2014): a seeded sequence of
-/// well-mixed 64-bit numbers.
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1), from the top 53 bits.
-    fn f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Uniform in `0..n` (n > 0; the bias of the modulo is below 1e-17).
-    fn below(&mut self, n: usize) -> usize {
-        (self.next_u64() % n as u64) as usize
-    }
-}
+use crate::rng::SplitMix64;
 
 /// The fault kinds, in the order their windows cycle through.
 const KINDS: [&str; 4] = [
@@ -56,26 +33,26 @@ const BAD_SETPOINTS_KMH: [&str; 5] = [".nan", ".inf", "-.inf", "80", "-20"];
 /// The output period is the control period's 10 ms, so every tick's
 /// reported faults reach the trace.
 pub fn random_scenario(seed: u64, duration_s: f64) -> String {
-    let mut rng = SplitMix64(seed);
+    let mut rng = SplitMix64::new(seed);
     let mut y = format!(
         "name: soak_{seed}\ndescription: random setpoints, terrain and faults (wl_sim::soak, seed {seed})\n\
          duration_s: {duration_s}\noutput_period_s: 0.01\nterrain:\n  segments:\n"
     );
     let mut s = 0.0;
     while s < duration_s * 7.0 {
-        let len = 10.0 + 140.0 * rng.f64();
-        let slope = -5.0 + 15.0 * rng.f64();
+        let len = 10.0 + 140.0 * rng.unit();
+        let slope = -5.0 + 15.0 * rng.unit();
         y += &format!("    - {{length_m: {len:.1}, slope_deg: {slope:.2}}}\n");
         s += len;
     }
     y += "setpoint:\n";
     let mut t = 0.0;
     while t < duration_s {
-        y += &format!("  - {{t_s: {t:.2}, speed_kmh: {:.2}}}\n", 25.0 * rng.f64());
-        t += 5.0 + 40.0 * rng.f64();
+        y += &format!("  - {{t_s: {t:.2}, speed_kmh: {:.2}}}\n", 25.0 * rng.unit());
+        t += 5.0 + 40.0 * rng.unit();
     }
     y += "faults:\n";
-    let mut t = 5.0 + 20.0 * rng.f64();
+    let mut t = 5.0 + 20.0 * rng.unit();
     let mut order = KINDS;
     let mut n = 0;
     while t < duration_s - 10.0 {
@@ -86,7 +63,7 @@ pub fn random_scenario(seed: u64, duration_s: f64) -> String {
             }
         }
         let kind = order[n % KINDS.len()];
-        let len = 0.3 + 6.0 * rng.f64();
+        let len = 0.3 + 6.0 * rng.unit();
         let value = if kind == "setpoint_invalid" {
             let v = BAD_SETPOINTS_KMH[rng.below(BAD_SETPOINTS_KMH.len())];
             format!(", value_kmh: {v}")
@@ -97,7 +74,7 @@ pub fn random_scenario(seed: u64, duration_s: f64) -> String {
             "  - {{kind: {kind}, from_s: {t:.2}, to_s: {:.2}{value}}}\n",
             t + len
         );
-        t += len + 2.0 + 30.0 * rng.f64();
+        t += len + 2.0 + 30.0 * rng.unit();
         n += 1;
     }
     if n == 0 {

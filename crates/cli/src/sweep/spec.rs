@@ -12,7 +12,7 @@ use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use wl_params::{Entry, Origin, ParamFile, ParamValue, Section};
-use wl_sim::imu::SplitMix64;
+use wl_sim::rng::SplitMix64;
 
 /// The most runs one sweep may hold (a grid multiplies quickly).
 pub const MAX_RUNS: usize = 1_000_000;
@@ -353,8 +353,7 @@ impl Spec {
                         self.axes
                             .iter()
                             .map(|a| {
-                                // 53 random bits: a uniform double in [0, 1).
-                                let u = (g.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+                                let u = g.unit();
                                 match &a.domain {
                                     Domain::Range(lo, hi) => lo + (hi - lo) * u,
                                     Domain::Values(v) => {
