@@ -1,7 +1,8 @@
 //! Physics of the wheel loader's hydrostatic drive: a diesel engine with its
 //! governor, a variable-displacement pump, a closed two-line circuit with
 //! charge, flushing and relief valves, four parallel fixed-displacement wheel
-//! motors, and the vehicle (simplified one-wheel or elaborated four-wheel).
+//! motors, and the vehicle (simplified one-wheel or elaborated four-wheel);
+//! and the error model of the pitch sensor ([`sensor`]).
 //!
 //! The crate is pure: it reads no clock, does no I/O, holds no RNG and
 //! depends on nothing but `std` and `serde`. The caller owns the state and
@@ -25,6 +26,7 @@
 pub mod map;
 pub mod params;
 pub mod plant;
+pub mod sensor;
 pub mod units;
 
 pub use params::{

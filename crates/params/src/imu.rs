@@ -2,8 +2,8 @@
 
 use crate::error::ParamError;
 use crate::reader::{Range, Reader};
+use wl_model::sensor::ImuParams;
 use wl_model::units::deg_to_rad;
-use wl_sim::imu::ImuParams;
 
 /// The terrain_pitch node's settings.
 #[derive(Debug, Clone, PartialEq)]

@@ -9,7 +9,8 @@
 //! rule the plant uses ([`crate::Terrain::machine_pitch`]).
 //!
 //! ```
-//! use wl_sim::imu::{ImuParams, ImuSim};
+//! use wl_model::sensor::ImuParams;
+//! use wl_sim::imu::ImuSim;
 //! use wl_sim::Terrain;
 //! let terrain = Terrain::new(&[("ramp".into(), 100.0, 0.1)]);
 //! let p = ImuParams { noise_std_rad: 0.0, bias_rad: 0.0, delay_s: 0.0, seed: 1 };
@@ -23,19 +24,7 @@
 use crate::rng::SplitMix64;
 use crate::terrain::Terrain;
 use std::collections::VecDeque;
-
-/// The sensor's error model.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ImuParams {
-    /// Standard deviation of the white noise on each reading.
-    pub noise_std_rad: f64,
-    /// Constant offset of every reading.
-    pub bias_rad: f64,
-    /// Age of the pitch a reading reports.
-    pub delay_s: f64,
-    /// Seed of the noise generator.
-    pub seed: u64,
-}
+use wl_model::sensor::ImuParams;
 
 /// One reading.
 #[derive(Debug, Clone, Copy, PartialEq)]
