@@ -11,7 +11,12 @@
 //! Targets: p99 < 1 ms; each node < 3 % of a core and < 30 MB RSS.
 //!
 //! Run it inside a private network namespace:
-//! `scripts/in-netns cargo bench --bench nodes [-- --cycles N] [--realtime PRIO]`.
+//! `scripts/in-netns cargo bench --bench nodes [-- --cycles N] [--realtime PRIO] [--machines N]`.
+//!
+//! `--machines N` runs N machines on the domain, each a node set in its own
+//! namespace (`/loader1` … `/loaderN`, as `launch --namespace`; one machine
+//! runs in the root namespace), and reports each machine's CPU, RSS and
+//! latency beside the per-node table.
 //!
 //! `--realtime PRIO` starts every node under `chrt -f PRIO` (SCHED_FIFO, as
 //! ROS 2's real-time guidance does for control loops; needs root or
@@ -54,9 +59,16 @@ fn main() -> anyhow::Result<()> {
     wl_node::require_private_network()?;
     let mut cycles: u64 = 10_000;
     let mut realtime: Option<u8> = None;
+    let mut machines: usize = 1;
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
-        if a == "--cycles" {
+        if a == "--machines" {
+            machines = it
+                .next()
+                .and_then(|v| v.parse().ok())
+                .filter(|n| (1..=16).contains(n))
+                .ok_or_else(|| anyhow::anyhow!("--machines needs a number 1-16"))?;
+        } else if a == "--cycles" {
             cycles = it
                 .next()
                 .and_then(|v| v.parse().ok())
@@ -76,39 +88,54 @@ fn main() -> anyhow::Result<()> {
         .ok_or_else(|| anyhow::anyhow!("no binary directory"))?
         .to_path_buf();
     let domain: u16 = 97;
-    let lat_file =
-        std::env::temp_dir().join(format!("wl-bench-latency-{}.txt", std::process::id()));
-    let mut procs: Vec<(&str, Child)> = Vec::new();
-    for n in nodes::ALL {
-        let mut c = match realtime {
-            Some(prio) => {
-                let mut c = Command::new("chrt");
-                c.arg("-f").arg(prio.to_string()).arg(bin_dir.join(n));
-                c
+    let namespaces: Vec<String> = if machines == 1 {
+        vec!["/".into()]
+    } else {
+        (1..=machines).map(|k| format!("/loader{k}")).collect()
+    };
+    let lat_file = |m: usize| {
+        std::env::temp_dir().join(format!("wl-bench-latency-{}-{m}.txt", std::process::id()))
+    };
+    // (machine, node, process)
+    let mut procs: Vec<(usize, &str, Child)> = Vec::new();
+    for (m, ns) in namespaces.iter().enumerate() {
+        for n in nodes::ALL {
+            let mut c = match realtime {
+                Some(prio) => {
+                    let mut c = Command::new("chrt");
+                    c.arg("-f").arg(prio.to_string()).arg(bin_dir.join(n));
+                    c
+                }
+                None => Command::new(bin_dir.join(n)),
+            };
+            c.current_dir(&root)
+                .env("ROS_DOMAIN_ID", domain.to_string())
+                .env("ROS_DISTRO", "jazzy")
+                .stdin(Stdio::null())
+                .stdout(Stdio::null())
+                .stderr(Stdio::null());
+            if n == nodes::PLANT_SIM {
+                c.arg("--latency-out").arg(lat_file(m));
             }
-            None => Command::new(bin_dir.join(n)),
-        };
-        c.current_dir(&root)
-            .env("ROS_DOMAIN_ID", domain.to_string())
-            .env("ROS_DISTRO", "jazzy")
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::null());
-        if n == nodes::PLANT_SIM {
-            c.arg("--latency-out").arg(&lat_file);
+            c.args(["--ros-args", "-r", &format!("__ns:={ns}")]);
+            procs.push((m, n, c.spawn()?));
         }
-        procs.push((n, c.spawn()?));
     }
 
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()?;
     let result = rt.block_on(async {
-        let mut ros = wl_node::Ros::on_domain("bench", domain)?;
-        let vel = ros.publisher::<Twist>(&topics::CMD_VEL)?;
-        ros.spin()?;
-        ros.wait_until(Duration::from_secs(60), |n| n.subscription_count(&vel) >= 3)
-            .await?;
+        // One operator per machine, in its namespace.
+        let mut ops = Vec::new();
+        for ns in &namespaces {
+            let mut ros = wl_node::Ros::in_namespace("bench", ns)?;
+            let vel = ros.publisher::<Twist>(&topics::CMD_VEL)?;
+            ros.spin()?;
+            ros.wait_until(Duration::from_secs(60), |n| n.subscription_count(&vel) >= 3)
+                .await?;
+            ops.push((ros, vel));
+        }
         let twist = Twist {
             linear: Vector3::new(2.5, 0.0, 0.0),
             angular: Vector3::default(),
@@ -117,25 +144,29 @@ fn main() -> anyhow::Result<()> {
         let warm = Instant::now();
         while warm.elapsed() < Duration::from_secs(15) {
             // At 10 Hz: well inside the 0.5 s deadman (docs/safety.md).
-            wl_node::publish(&vel, twist, &topics::CMD_VEL).await;
+            for (_, vel) in &ops {
+                wl_node::publish(vel, twist, &topics::CMD_VEL).await;
+            }
             tokio::time::sleep(Duration::from_millis(100)).await;
         }
         let t0 = Instant::now();
-        let c0: Vec<Option<u64>> = procs.iter().map(|(_, c)| cpu_ticks(c.id())).collect();
+        let c0: Vec<Option<u64>> = procs.iter().map(|(_, _, c)| cpu_ticks(c.id())).collect();
         let span = Duration::from_secs_f64(cycles as f64 * 0.01);
         eprintln!(
             "bench: measuring {cycles} cycles ({:.0} s)",
             span.as_secs_f64()
         );
         while t0.elapsed() < span {
-            wl_node::publish(&vel, twist, &topics::CMD_VEL).await;
+            for (_, vel) in &ops {
+                wl_node::publish(vel, twist, &topics::CMD_VEL).await;
+            }
             tokio::time::sleep(Duration::from_millis(100)).await;
         }
         let wall = t0.elapsed().as_secs_f64();
         let usage: Vec<(f64, u64, u64)> = procs
             .iter()
             .zip(&c0)
-            .map(|((_, c), start)| {
+            .map(|((_, _, c), start)| {
                 let cpu = match (start, cpu_ticks(c.id())) {
                     (Some(a), Some(b)) => (b - a) as f64 / USER_HZ / wall,
                     _ => f64::NAN,
@@ -147,13 +178,15 @@ fn main() -> anyhow::Result<()> {
                 )
             })
             .collect();
-        drop(vel);
-        ros.shutdown().await;
+        for (ros, vel) in ops {
+            drop(vel);
+            ros.shutdown().await;
+        }
         anyhow::Ok(usage)
     });
 
     // Stop the nodes (the plant writes its latencies on the way out).
-    for (_, c) in &procs {
+    for (_, _, c) in &procs {
         if let Ok(pid) = i32::try_from(c.id()) {
             let _ = nix::sys::signal::kill(
                 nix::unistd::Pid::from_raw(pid),
@@ -161,34 +194,66 @@ fn main() -> anyhow::Result<()> {
             );
         }
     }
-    for (_, c) in &mut procs {
+    for (_, _, c) in &mut procs {
         let _ = c.wait();
     }
     let usage = result?;
-    let text = std::fs::read_to_string(&lat_file)?;
-    let _ = std::fs::remove_file(&lat_file);
-    let mut lat: Vec<u64> = text.lines().filter_map(|l| l.parse().ok()).collect();
-    // The plant measured from its start; keep the last `cycles` (after warm-up).
-    let skip = lat.len().saturating_sub(cycles as usize);
-    let mut lat = lat.split_off(skip);
-    lat.sort_unstable();
-    if lat.is_empty() {
-        anyhow::bail!("the plant measured no latency");
+    // Each machine's plant measured from its start; keep the last `cycles`.
+    let mut all: Vec<u64> = Vec::new();
+    let mut per_machine = Vec::new();
+    for m in 0..namespaces.len() {
+        let text = std::fs::read_to_string(lat_file(m))?;
+        let _ = std::fs::remove_file(lat_file(m));
+        let mut lat: Vec<u64> = text.lines().filter_map(|l| l.parse().ok()).collect();
+        let skip = lat.len().saturating_sub(cycles as usize);
+        let mut lat = lat.split_off(skip);
+        lat.sort_unstable();
+        if lat.is_empty() {
+            anyhow::bail!("the plant of {} measured no latency", namespaces[m]);
+        }
+        per_machine.push((quantile(&lat, 0.5), quantile(&lat, 0.99)));
+        all.extend(lat);
     }
+    all.sort_unstable();
+    let lat = all;
     let (p50, p99, max) = (
         quantile(&lat, 0.5),
         quantile(&lat, 0.99),
         quantile(&lat, 1.0),
     );
     println!(
-        "latency state -> stroke command over {} cycles{}: p50 {p50} us, p99 {p99} us, max {max} us (target p99 < 1000 us: {})",
+        "latency state -> stroke command over {} cycles of {} machine(s){}: p50 {p50} us, p99 {p99} us, max {max} us (target p99 < 1000 us: {})",
         lat.len(),
+        namespaces.len(),
         realtime.map_or(String::new(), |p| format!(" (SCHED_FIFO {p})")),
         if p99 < 1000 { "met" } else { "missed" }
     );
+    if namespaces.len() > 1 {
+        println!("| machine | CPU (% of a core, 4 nodes) | RSS (MiB, 4 nodes) | latency p50 (us) | p99 (us) |");
+        println!("| --- | --- | --- | --- | --- |");
+        for (m, ns) in namespaces.iter().enumerate() {
+            let (cpu, rss) = procs
+                .iter()
+                .zip(&usage)
+                .filter(|((pm, _, _), _)| *pm == m)
+                .fold((0.0, 0u64), |(c, r), (_, u)| (c + u.0, r + u.1));
+            println!(
+                "| {ns} | {:.2} | {:.1} | {} | {} |",
+                100.0 * cpu,
+                rss as f64 / 1024.0,
+                per_machine[m].0,
+                per_machine[m].1
+            );
+        }
+    }
     println!("| node | CPU (% of a core) | RSS (MiB) | peak RSS (MiB) |");
     println!("| --- | --- | --- | --- |");
-    for ((n, _), (cpu, rss, hwm)) in procs.iter().zip(&usage) {
+    for ((m, n, _), (cpu, rss, hwm)) in procs.iter().zip(&usage) {
+        let n = if namespaces.len() > 1 {
+            format!("{}/{n}", namespaces[*m])
+        } else {
+            (*n).to_owned()
+        };
         println!(
             "| {n} | {:.2} | {:.1} | {:.1} |",
             100.0 * cpu,
