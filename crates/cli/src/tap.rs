@@ -37,15 +37,21 @@ fn typed<M: Serialize + DeserializeOwned + 'static>(
 }
 
 /// A subscription of any of the node set's message types.
+/// Samples per topic a recorder may fall behind without losing one: 50 s
+/// of a 100 Hz topic; the topic caches then hold up to that many (about
+/// 2 MB for /joint_states).
+pub const LAG_SAMPLES: i32 = 5_000;
+
 macro_rules! any_subscription {
     ($($variant:ident => $ty:ty),* $(,)?) => {
         /// A subscription of one of the node set's message types.
         pub enum AnySub { $($variant(Arc<Subscription<$ty>>)),* }
 
-        /// A subscription to `t` with the table's reader QoS.
+        /// A subscription to `t` with the table's reader QoS that loses
+        /// nothing while the recorder is up to [`LAG_SAMPLES`] behind.
         pub fn subscribe(ros: &mut Ros, t: &Topic) -> Result<AnySub> {
             $(if t.carries::<$ty>() {
-                return Ok(AnySub::$variant(Arc::new(ros.subscription::<$ty>(t)?)));
+                return Ok(AnySub::$variant(Arc::new(ros.lagging_subscription::<$ty>(t, LAG_SAMPLES)?)));
             })*
             bail!("{}: no message type for {}", t.name, t.ros_type())
         }

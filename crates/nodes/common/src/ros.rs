@@ -290,26 +290,50 @@ impl Ros {
         &mut self,
         t: &Topic,
     ) -> Result<Subscription<M>> {
-        use ros2_client::dds::rustdds::{
-            policy::ResourceLimits, QosPolicyBuilder, TopicDescription, TopicKind,
-        };
         let qos = t
             .qos
             .reader_profile()
             .history(ros2_client::qos::History::KeepAll);
-        // Keep-all is not enough: RustDDS caps a topic's cache at its
-        // resource limit, 64 samples when none is set, and evicts the oldest
-        // even if no reader has taken them (`TopicCache::remove_changes_before`);
-        // ros2-client's QosProfile cannot carry resource limits. A topic
-        // made through the participant with a limit raises the cap of the
-        // one cache its readers share (seen: 5997 and 11974 of 6000 and
-        // 12000 samples recorded at load 19).
-        let topic = self.topic::<M>(t, &qos)?;
+        self.raise_cache_cap::<M>(t, &qos, RECORDING_CACHE_SAMPLES)?;
+        self.subscribe(t, qos)
+    }
+
+    /// A subscription to `t` with the table's reader QoS that a reader
+    /// falling up to `samples` behind loses nothing of (`record`, which
+    /// must keep every message of a busy machine).
+    pub fn lagging_subscription<M: RosType + DeserializeOwned + 'static>(
+        &mut self,
+        t: &Topic,
+        samples: i32,
+    ) -> Result<Subscription<M>> {
+        let qos = t.qos.reader_profile();
+        self.raise_cache_cap::<M>(t, &qos, samples)?;
+        self.subscribe(t, qos)
+    }
+
+    /// Keep-all or not, RustDDS caps a topic's cache at its resource
+    /// limit, 64 samples when none is set, and evicts the oldest even if
+    /// no reader has taken them (`TopicCache::remove_changes_before`);
+    /// ros2-client's QosProfile cannot carry resource limits. A topic made
+    /// through the participant with a limit raises the cap of the one
+    /// cache its readers share (seen: 5997 and 11974 of 6000 and 12000
+    /// samples recorded at load 19; `record` missing 22 of 760 commands at
+    /// load 17). The cache then holds up to `samples` for good.
+    fn raise_cache_cap<M: RosType>(
+        &self,
+        t: &Topic,
+        qos: &ros2_client::QosProfile,
+        samples: i32,
+    ) -> Result<()> {
+        use ros2_client::dds::rustdds::{
+            policy::ResourceLimits, QosPolicyBuilder, TopicDescription, TopicKind,
+        };
+        let topic = self.topic::<M>(t, qos)?;
         let limits = QosPolicyBuilder::new()
             .resource_limits(ResourceLimits {
-                max_samples: RECORDING_CACHE_SAMPLES,
+                max_samples: samples,
                 max_instances: 1,
-                max_samples_per_instance: RECORDING_CACHE_SAMPLES,
+                max_samples_per_instance: samples,
             })
             .build();
         self.ctx
@@ -320,8 +344,8 @@ impl Ros {
                 &limits,
                 TopicKind::NoKey,
             )
-            .map_err(|e| anyhow!("cannot raise the cache of {}: {e}", t.name))?;
-        self.subscribe(t, qos)
+            .map(|_| ())
+            .map_err(|e| anyhow!("cannot raise the cache of {}: {e}", t.name))
     }
 
     /// A subscription to the topic `name` (absolute, not remapped) with
