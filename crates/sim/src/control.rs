@@ -1,8 +1,9 @@
 //! The control stack as a [`Driver`]: optimiser, then cruise controller,
 //! combined as the scenario's mode asks.
 
-use crate::runner::{Command, Driver, Observation};
+use crate::runner::Driver;
 use crate::scenario::Mode;
+use crate::signals::{Command, Observation};
 use crate::split::{CruiseHalf, OptimizerHalf, StackInput};
 use wl_control::guard::SetpointRejected;
 use wl_control::{CruiseParams, Faults, GuardParams, OptimizerParams, SetpointGuard};

@@ -16,11 +16,13 @@
 pub mod control;
 pub mod faults;
 pub mod imu;
+pub mod injector;
 pub mod metrics;
 pub mod record;
 pub mod rng;
 pub mod runner;
 pub mod scenario;
+pub mod signals;
 pub mod soak;
 pub mod split;
 pub mod terrain;
@@ -28,13 +30,12 @@ pub mod trace;
 pub mod world;
 
 pub use control::{guarded_input, simulate, simulate_into, ControlStack, Stack};
-pub use faults::{FaultInjector, FaultKind, FaultWindow, Injected};
+pub use faults::{FaultKind, FaultWindow, Injected};
+pub use injector::FaultInjector;
 pub use metrics::{summarize, Summary, SummaryBuilder};
-pub use runner::{
-    run, run_into, Command, ControlTerms, Driver, FixedDriver, Observation, RunInfo, Sample,
-    SampleSink, Timing, Trace,
-};
+pub use runner::{run, run_into, Driver, FixedDriver, RunInfo, SampleSink, Timing, Trace};
 pub use scenario::{Mode, Profile, Scenario, ScenarioError};
+pub use signals::{Command, ControlTerms, Observation, Sample};
 pub use split::{CruiseHalf, OptimizerHalf, StackInput};
 pub use terrain::Terrain;
 pub use world::World;

@@ -1,8 +1,9 @@
 //! The summary of a run: steady speeds, step metrics, terrain traverse,
 //! pressures, engine range, saturation and energy.
 
-use crate::runner::{Sample, SampleSink, Trace};
+use crate::runner::{SampleSink, Trace};
 use crate::scenario::Scenario;
+use crate::signals::Sample;
 use serde::Serialize;
 use wl_model::units::{mps_to_kmh, pa_to_bar, rad_s_to_rpm, rad_to_deg};
 

@@ -9,7 +9,8 @@
 //! motor setting as its displacement fraction).
 
 use crate::faults::Injected;
-use crate::runner::{Command, ControlTerms, Sample, Trace};
+use crate::runner::Trace;
+use crate::signals::{Command, ControlTerms, Sample};
 use std::collections::BTreeMap;
 use wl_control::Faults;
 use wl_model::{MotorSetting, PlantInput, PlantOutput, PlantState, WHEEL_NAMES};

@@ -1,72 +1,12 @@
 //! The fixed-step batch runner: terrain and profiles in, plant stepped,
 //! a driver (fixed commands or the control stack) sampled at its period.
 
-use crate::faults::Injected;
+use crate::injector::FaultInjector;
 use crate::scenario::{Commands, Scenario};
+use crate::signals::{Command, ControlTerms, Observation, Sample};
 use crate::world::World;
 use serde::Serialize;
-use wl_control::Faults;
-use wl_model::{PlantInput, PlantOutput, PlantParams, PlantState};
-
-/// What the driver's sensors see at a control tick.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Observation {
-    /// Simulated time.
-    pub t_s: f64,
-    /// Operator's speed setpoint.
-    pub setpoint_mps: f64,
-    /// Wheel-motor speeds (encoders on the motors).
-    pub motor_speed_rad_s: [f64; 4],
-    /// Engine speed.
-    pub engine_speed_rad_s: f64,
-    /// Measured differential pressure.
-    pub dp_pa: f64,
-    /// Measured pitch (IMU).
-    pub pitch_rad: f64,
-    /// Path position (odometry).
-    pub distance_m: f64,
-    /// Measured pump stroke (swash-plate position).
-    pub stroke: f64,
-    /// Age of the pitch reading (0: fresh; grows while the IMU is out).
-    pub imu_age_s: f64,
-    /// A setpoint message arrived for this tick.
-    pub setpoint_received: bool,
-    /// The plant state is a fresh measurement (false: the last one, held).
-    pub state_fresh: bool,
-}
-
-/// Internal terms of the control stack, recorded in the trace.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
-pub struct ControlTerms {
-    /// Shaped speed reference the loop tracks.
-    pub reference_mps: f64,
-    /// Stroke from the power-management optimiser.
-    pub open_loop_stroke: f64,
-    /// Proportional term.
-    pub p: f64,
-    /// Integral term.
-    pub i: f64,
-    /// Derivative term.
-    pub d: f64,
-    /// Feed-forward term.
-    pub ff: f64,
-    /// Gain region in use (0, 1, 2; −1 when there is no feedback).
-    pub region: f64,
-    /// Faults the guards reported at the tick (setpoint guard and
-    /// controller guard), so the trace shows what was detected.
-    pub faults: Faults,
-}
-
-/// Actuator commands.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Command {
-    /// Engine governor setpoint.
-    pub engine_speed_rad_s: f64,
-    /// Pump stroke, fraction.
-    pub stroke: f64,
-    /// How the command was made.
-    pub terms: ControlTerms,
-}
+use wl_model::PlantParams;
 
 /// Anything that turns observations into commands at a fixed period.
 pub trait Driver {
@@ -88,29 +28,6 @@ impl Driver for FixedDriver<'_> {
             },
         }
     }
-}
-
-/// One row of the trace.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Sample {
-    /// Plant state after the step.
-    pub state: PlantState,
-    /// Step outputs.
-    pub out: PlantOutput,
-    /// Inputs of the step.
-    pub input: PlantInput,
-    /// Setpoint at that time.
-    pub setpoint_mps: f64,
-    /// The command in force.
-    pub command: Command,
-    /// Energy delivered by the engine so far.
-    pub engine_energy_j: f64,
-    /// Energy dumped through the relief valves so far.
-    pub relief_energy_j: f64,
-    /// Fuel burnt so far (the engine's BSFC map at its speed and torque).
-    pub fuel_g: f64,
-    /// The scenario's fault windows open at the sample's time.
-    pub faults_injected: Injected,
 }
 
 /// A whole run.
@@ -212,7 +129,7 @@ pub fn run_into(
     let ctrl_every = ((timing.control_period_s / dt).round() as u64).max(1);
     let progress_every = (n_steps / 100).max(1);
     let mut world = World::new(scn.clone(), plant.clone(), dt);
-    let mut faults = crate::faults::FaultInjector::new(&scn.faults);
+    let mut faults = FaultInjector::new(&scn.faults);
     let mut samples = 0;
     for k in 0..n_steps {
         if k % ctrl_every == 0 {

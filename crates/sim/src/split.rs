@@ -8,8 +8,8 @@
 //! inputs (the optimiser needs it for its flow, the controller for its
 //! error); started on the same tick they agree exactly.
 
-use crate::runner::{Command, ControlTerms};
 use crate::scenario::Mode;
+use crate::signals::{Command, ControlTerms};
 use wl_control::cruise::{self, advance_reference_guarded};
 use wl_control::guard::GuardInput;
 use wl_control::optimizer;

@@ -11,7 +11,8 @@
 //! 1 `setpoint_rejected`, 2 `deadman`, 4 `imu_stale`, 8 `state_lost`,
 //! 16 `engine_droop`, 32 `relief_open`, 64 `overspeed`).
 
-use crate::runner::{Sample, SampleSink, Trace};
+use crate::runner::{SampleSink, Trace};
+use crate::signals::Sample;
 use std::io::{self, Write};
 use wl_model::WHEEL_NAMES;
 
@@ -253,12 +254,12 @@ pub fn parse_csv(text: &str) -> Result<(Vec<String>, Vec<Vec<f64>>), String> {
 mod tests {
     #[test]
     fn header_and_row_agree_in_length() {
-        let s = crate::runner::Sample {
+        let s = crate::signals::Sample {
             state: wl_model::PlantState::default(),
             out: Default::default(),
             input: wl_model::PlantInput::new(0.0, 0.0),
             setpoint_mps: 0.0,
-            command: crate::runner::Command {
+            command: crate::signals::Command {
                 engine_speed_rad_s: 0.0,
                 stroke: 0.0,
                 terms: Default::default(),

@@ -14,8 +14,8 @@
 //! sample with the controller's terms.
 
 use crate::faults::Injected;
-use crate::runner::{Command, ControlTerms, Observation, Sample};
 use crate::scenario::Scenario;
+use crate::signals::{Command, ControlTerms, Observation, Sample};
 use wl_model::{step, wheel_speed_ratios, PlantInput, PlantOutput, PlantParams, PlantState};
 
 /// Below this speed the yaw-rate request is solved as if the machine moved
