@@ -52,6 +52,8 @@
         displacement_cc: 69.0          # derived: 25 km/h at full stroke and 2200 rpm (docs/model.md)
         swash_time_constant_s: 0.1     # assumed: servo-controlled swash plate (model.md: order 0.1 s)
         swash_rate_limit_per_s: 2.0    # assumed: full stroke in 0.5 s
+        pressure_cutoff_bar: 335.0     # assumed: pressure compensator (cut-off) of a hydrostatic drive pump, 15 bar below the relief (machine.circuit.relief_bar) so the relief only takes peaks; a 13 deg climb at 5 km/h needs about 337 bar and still gets 83 % stroke (docs/model.md)
+        pressure_cutoff_band_bar: 12.0 # assumed: the compensator takes the stroke from full to zero over 335-347 bar, still below the relief
         hydromechanical_efficiency: 0.92  # assumed: not in the thesis; axial-piston pump class
         volumetric_efficiency:         # thesis Table 2 (measured at 1200 rpm; used at every speed)
           pressure_bar: [20.0, 100.0, 200.0, 300.0, 400.0]
@@ -182,6 +184,8 @@
       relief_warn_s: 1.0               # assumed: longer than a start-up or ramp-entry pressure peak
       overspeed_start_rpm: 2200.0      # assumed: just above the governed maximum (machine.engine.speed_max_rpm); engine braking starts to be cut here
       overspeed_hold_rpm: 2280.0       # assumed: no deceleration at all at this engine speed (a diesel of this class has its high idle near 2400 rpm)
+    pid_form: parallel                 # thesis Table 4: parallel form Kp + Ki/s + Kd s/(Tf s + 1), its "Ti" column is Ki and "Td" is Kd (C(s)'s zeros are the thesis's closed-loop zeros, docs/control.md) | standard: Kp (1 + 1/(Ti s) + Td s/(Tf s + 1))
+    error_unit: kmh                    # thesis: the gains act on the speed error in km/h (the plant gains its transfer functions imply, 8.8 and 15.4 per unit stroke, fit km/h only) | mps
     region_hysteresis_rpm: 1.0         # assumed: keeps noise from chattering between gain sets
     predictive:                        # mode predictive (beyond the thesis, its 5.3 proposal; docs/control.md)
       horizon_s: 3.0                   # derived: engine spin-up 1000 -> 2200 rpm at 500 rpm/s (2.4 s) plus governor lag and margin
@@ -189,13 +193,13 @@
       stroke_lead_s: 0.1               # assumed: how far ahead the stroke feed-forward reads the pitch (swash lag 0.1 s and the pressure build-up); tuned on ramp_10deg
       engine_margin_s: 0.5             # assumed: extra time the engine is given beyond its rate limit and lag
       nominal_friction: 0.8            # assumed: surface friction the slip estimate uses (the scenarios' default surface)
-    regions:                           # thesis Table 4; scheduling variable: wheel-motor speed
+    regions:                           # thesis Table 4, read by pid_form and error_unit (the key names are those of the standard form on m/s); scheduling variable: wheel-motor speed
       low:
         motor_speed_min_rpm: 0.0
         motor_speed_max_rpm: 25.0
-        kp_per_mps: 0.7267             # thesis Table 4 (stroke per m/s of speed error)
-        ti_s: 3.0538                   # thesis
-        td_s: 0.3196                   # thesis
+        kp_per_mps: 0.7267             # thesis Table 4 Kp: stroke per unit of speed error (error_unit)
+        ti_s: 3.0538                   # thesis Table 4 "Ti": Ki, stroke per unit error per s (pid_form parallel); Ti in s (standard)
+        td_s: 0.3196                   # thesis Table 4 "Td": Kd, stroke s per unit error (pid_form parallel); Td in s (standard)
         tf_s: 0.04                     # thesis ("filter coefficient")
         ff_stroke_per_deg: 0.0281      # derived: `wheel-loader analyze`, model inverse at the region centre (3.1 km/h, 994 rpm), 0 -> 10 deg; used with feed_forward: region_constants
       intermediate:

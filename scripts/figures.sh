@@ -50,8 +50,14 @@ compare flat_steps feedback_ff,predictive flat_steps
 for scn in flat_steps ramp_10deg; do
   compare "$scn" feedback_ff,predictive "$scn-min_fuel" config/fuel/min_fuel.yaml
 done
+# Linear analysis (docs/control.md "Linear analysis"): the thesis's gains,
+# then the tuned overlay (config/tuned/, "Tuned gains").
 "$wl" analyze --model simplified --out "$work/analyze" > /dev/null
+"$wl" analyze --overlay config/tuned/half_gains.yaml --out "$work/analyze-tuned" > /dev/null
 for f in analysis.md analysis.json step.svg bode_low.svg bode_intermediate.svg bode_high.svg; do
   cp "$work/analyze/$f" "$dest/analyze-$f"
+  cp "$work/analyze-tuned/$f" "$dest/analyze-tuned-$f"
 done
+# docs/control.md's thesis-vs-project table, from the figures above.
+"$wl" thesis-table --figures "$dest" --update docs/control.md > /dev/null
 echo "figures written to $dest/"

@@ -1,7 +1,7 @@
 //! The plant held to the five facts of docs/model.md and to the
 //! physics the thesis describes (flow balance, traction loss, turning).
 
-use crate::util::{config, run, scenario, MODELS};
+use crate::util::{config, run, run_with, scenario, tuned, MODELS};
 use wl_model::units::*;
 use wl_model::*;
 use wl_sim::{summarize, Mode};
@@ -104,8 +104,13 @@ fn fact4_top_speed_25_kmh_full_and_50_kmh_half_displacement() {
 #[test]
 fn fact5_pressure_climbs_from_about_20_to_about_250_bar_on_the_ramp() {
     let scn = scenario("ramp_10deg");
+    // A plant fact, read with a controller that has margin on this plant:
+    // with the thesis's gains the simplified model limit-cycles on the
+    // ramp (182-305 bar, docs/control.md "Tuned gains").
     for model in MODELS {
-        let trace = run(&scn, model, Mode::Feedback, 1e-3);
+        let mut c = tuned();
+        c.plant.plant.model = model;
+        let trace = run_with(&scn, &c, Mode::Feedback);
         let s = summarize(&scn, &trace, "feedback", "");
         let ramp = &s.segments[1];
         let (entry, exit) = (
@@ -305,4 +310,42 @@ fn plant_is_deterministic_bit_for_bit() {
         assert_eq!(x.state.speed_mps.to_bits(), y.state.speed_mps.to_bits());
         assert_eq!(x.state.p_a_pa.to_bits(), y.state.p_a_pa.to_bits());
     }
+}
+
+/// The pump's pressure cut-off (pressure compensator): a machine held at
+/// full stroke against a 13° grade it cannot climb from standstill (Table
+/// 3's breakaway efficiency) keeps the relief open for under 2 s, then the
+/// compensator holds the pressure below the relief; without it (cut-off set
+/// above the relief) the relief stays open the whole 20 s, 16 kW into heat.
+#[test]
+fn a_machine_stalled_on_13_degrees_has_the_relief_open_under_2_s() {
+    let relief_open_s = |cutoff: bool| {
+        let mut p = plant(VehicleModel::Elaborated);
+        if !cutoff {
+            p.pump.cutoff_pressure_pa = 2.0 * p.circuit.relief_pressure_pa;
+        }
+        let mut x = PlantState::at_rest(&p);
+        let mut u = PlantInput::new(rpm_to_rad_s(1500.0), 1.0);
+        u.pitch_rad = deg_to_rad(13.0);
+        let (mut open, mut moved) = (0.0, 0.0f64);
+        for _ in 0..20_000 {
+            let (n, o) = step(&p, &x, &u, 1e-3);
+            if o.relief_open {
+                open += 1e-3;
+            }
+            moved = moved.max(n.distance_m.abs());
+            x = n;
+        }
+        assert!(!x.engine_stalled, "cutoff {cutoff}: engine stalled");
+        (open, moved, pa_to_bar(x.dp_pa()))
+    };
+    let (with, moved, dp) = relief_open_s(true);
+    assert!(with < 2.0, "relief open {with} s with the cut-off");
+    assert!(dp < 350.0, "held at {dp} bar");
+    assert!(moved < 1.0, "the machine must stand: moved {moved} m");
+    let (without, _, _) = relief_open_s(false);
+    assert!(
+        without > 15.0,
+        "relief open {without} s without the cut-off"
+    );
 }

@@ -63,7 +63,7 @@ fn at_22_kmh_the_climb_is_a_flow_limit_no_mode_removes() {
 }
 
 #[test]
-fn on_the_grades_predictive_keeps_moving_where_feedback_ff_stalls() {
+fn on_the_grades_predictive_keeps_moving_on_13_degrees() {
     let (ff, _) = run("grades", Mode::FeedbackFf);
     let (pr, _) = run("grades", Mode::Predictive);
     let up_13 = |s: &Summary| {
@@ -73,15 +73,12 @@ fn on_the_grades_predictive_keeps_moving_where_feedback_ff_stalls() {
             .expect("segment up_13")
             .clone()
     };
-    // feedback_ff stops on 13° at 5 km/h; the droop guard (docs/safety.md)
-    // backs its stroke off so the engine survives (it stalled before).
-    let ff_min = up_13(&ff).min_speed_kmh.expect("on up_13");
-    assert!(
-        ff_min < 0.5,
-        "feedback_ff stops on 13° at 5 km/h: {ff_min} km/h"
-    );
+    // With the thesis's gains (the default) feedback_ff climbs 13° at 5 km/h
+    // too (with the old m/s reading of Table 4 it stopped there and the
+    // droop guard kept the engine alive: tests/safety.rs holds the guard);
+    // neither leaves the relief open for long (the pump's cut-off).
     assert!(!ff.engine_stalled, "the droop guard keeps the engine alive");
-    assert!(up_13(&ff).exit_s.is_none(), "feedback_ff does not climb it");
+    assert!(ff.relief_open_s < 2.0 && pr.relief_open_s < 2.0);
     assert!(!pr.engine_stalled);
     let min = up_13(&pr).min_speed_kmh.expect("on up_13");
     assert!(min > 4.5, "predictive's slowest on 13°: {min} km/h");

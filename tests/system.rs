@@ -14,6 +14,7 @@ mod params;
 mod safety;
 mod scenario_control;
 mod scenario_facts;
+mod scenario_pid_forms;
 mod scenario_predictive;
 // Shared with the `dds` target; each uses a part.
 #[allow(dead_code)]

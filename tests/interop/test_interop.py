@@ -450,8 +450,10 @@ def configured_kp():
 def p_terms(session, t_from_ns=0, t_to_ns=None):
     """Per controller step: (stamp, region, p, reference - speed), the speed being
     what the controller measures (mean wheel-motor speed of a /joint_states
-    times the wheel radius) in the state the step answers."""
+    times the wheel radius) in the state the step answers, the error in the
+    controller's error_unit (kmh: m/s times 3.6)."""
     cfg = machine_config()
+    per_mps = {"kmh": 3.6, "mps": 1.0}[cfg["cruise_controller"]["ros__parameters"]["error_unit"]]
     radius = cfg["/**"]["ros__parameters"]["machine"]["vehicle"]["wheel_radius_m"]
     speed = {round(stamp_s(m.header), 6): sum(m.velocity[:4]) / 4 * radius
              for _, m in decoded(session, "/joint_states")}
@@ -463,7 +465,7 @@ def p_terms(session, t_from_ns=0, t_to_ns=None):
         region = int(m.data[7])
         v = speed.get(round(stamp, 6))
         if region >= 0 and v is not None and abs(ref - v) > 1e-4:
-            out.append((stamp, region, p, ref - v))
+            out.append((stamp, region, p, (ref - v) * per_mps))
     return out
 
 

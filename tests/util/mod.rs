@@ -15,6 +15,18 @@ pub fn config() -> MachineConfig {
     MachineConfig::load(&root().join("config/iha_machine.yaml")).expect("shipped config loads")
 }
 
+/// `config/iha_machine.yaml` with the retuned gains of
+/// `config/tuned/half_gains.yaml`: for the plant and beyond-the-thesis facts
+/// that need a controller with margin on this plant (the thesis's gains, the
+/// default, limit-cycle on the simplified model's 10° ramp; docs/control.md).
+pub fn tuned() -> MachineConfig {
+    MachineConfig::load_with(
+        &root().join("config/iha_machine.yaml"),
+        &[root().join("config/tuned/half_gains.yaml")],
+    )
+    .expect("shipped tuned overlay loads")
+}
+
 /// A shipped scenario by name.
 pub fn scenario(name: &str) -> Scenario {
     let path = root().join(format!("config/scenarios/{name}.yaml"));

@@ -4,7 +4,9 @@
 //! the [`plot`] module, which writes thesis-style SVG figures (stacked
 //! time-series panels, XY characteristics, Bode diagrams with stability
 //! margins), and [`linear`], which linearises the drive about steady points
-//! and analyses the closed loop (margins, poles, step metrics).
+//! and analyses the closed loop (margins, poles, step metrics), and
+//! [`thesis_plant`], which recovers the thesis's own linear plant from its
+//! published closed-loop poles.
 //!
 //! The crate has no ROS dependency and does no I/O beyond writing the files
 //! it is asked to write, so it can be used from the CLI, tests and notebooks.
@@ -13,3 +15,4 @@
 
 pub mod linear;
 pub mod plot;
+pub mod thesis_plant;

@@ -10,7 +10,7 @@
 
 use nalgebra::{Complex, DMatrix, DVector};
 use serde::Serialize;
-use wl_control::PidGains;
+use wl_control::ParallelGains;
 use wl_model::{step, PlantInput, PlantParams, PlantState};
 
 /// States perturbed: engine, swash, both lines, four wheels, body speed and
@@ -93,8 +93,10 @@ fn settle(p: &PlantParams, input: &PlantInput, dt: f64, seconds: f64) -> PlantSt
 }
 
 /// The steady state at `speed_mps` with the engine at `engine_rad_s`, found
-/// by bisection on the stroke (speed rises monotonically with stroke).
-/// `None` if even full stroke cannot reach the speed.
+/// on the stroke (speed rises monotonically with it, almost linearly: thesis
+/// fig. 36) by regula falsi (Illinois), which needs 4-8 settled runs where
+/// bisection to the same 1e-6 m/s needed 30. `None` if even full stroke
+/// cannot reach the speed.
 pub fn equilibrium(
     p: &PlantParams,
     speed_mps: f64,
@@ -105,24 +107,51 @@ pub fn equilibrium(
         let input = PlantInput::new(engine_rad_s, stroke);
         let x = settle(p, &input, dt, 40.0);
         (
-            p.vehicle.wheel_radius_m * x.wheel_speed_rad_s.iter().sum::<f64>() / 4.0,
+            p.vehicle.wheel_radius_m * x.wheel_speed_rad_s.iter().sum::<f64>() / 4.0 - speed_mps,
             x,
             input,
         )
     };
-    if measure(1.0).0 < speed_mps {
+    let hi_run = measure(1.0);
+    if hi_run.0 < 0.0 {
         return None;
     }
-    let (mut lo, mut hi) = (0.0, 1.0);
-    for _ in 0..30 {
-        let mid = 0.5 * (lo + hi);
-        if measure(mid).0 < speed_mps {
-            lo = mid;
+    let (mut lo, mut f_lo) = (0.0, -speed_mps);
+    let (mut hi, mut f_hi) = (1.0, hi_run.0);
+    let mut best = (f64::INFINITY, hi_run.1, hi_run.2);
+    let mut side = 0i8;
+    for _ in 0..40 {
+        let mut s = if f_hi > f_lo {
+            hi - f_hi * (hi - lo) / (f_hi - f_lo)
         } else {
-            hi = mid;
+            0.5 * (lo + hi)
+        };
+        if !(s > lo && s < hi) {
+            s = 0.5 * (lo + hi);
+        }
+        let (f, x, input) = measure(s);
+        if f.abs() < best.0 {
+            best = (f.abs(), x, input);
+        }
+        if f.abs() < 1e-6 || hi - lo < 1e-9 {
+            break;
+        }
+        // Illinois: halve the stale end's weight when the same end moves twice.
+        if f < 0.0 {
+            (lo, f_lo) = (s, f);
+            if side == -1 {
+                f_hi *= 0.5;
+            }
+            side = -1;
+        } else {
+            (hi, f_hi) = (s, f);
+            if side == 1 {
+                f_lo *= 0.5;
+            }
+            side = 1;
         }
     }
-    let (_, state, input) = measure(0.5 * (lo + hi));
+    let (_, state, input) = best;
     Some(OperatingPoint { state, input })
 }
 
@@ -222,9 +251,69 @@ impl LinearPlant {
     }
 }
 
+/// Eigenvalues through the real Schur form, balanced and with its
+/// iteration capped. The plant's states span eleven decades (pressure in Pa
+/// beside stroke), and on such a matrix nalgebra's uncapped
+/// `complex_eigenvalues` could iterate for minutes (the tuned gains on the
+/// elaborated plant: 2 min; what made `analyze` take 74 s and more with
+/// some gain sets). Balancing (a diagonal similarity, Parlett-Reinsch) keeps
+/// the eigenvalues and makes the QR iteration converge; should the cap still
+/// be hit, the balanced matrix is perturbed by 1e-12 of its norm and tried again.
+pub fn eigenvalues(m: &DMatrix<f64>) -> Vec<Complex<f64>> {
+    let n = m.nrows();
+    let mut b = m.clone();
+    for _ in 0..100 {
+        let mut done = true;
+        for i in 0..n {
+            let (mut c, mut r) = (0.0, 0.0);
+            for j in (0..n).filter(|&j| j != i) {
+                c += b[(j, i)].abs();
+                r += b[(i, j)].abs();
+            }
+            if c == 0.0 || r == 0.0 {
+                continue;
+            }
+            let (sum, mut f) = (c + r, 1.0);
+            while c < r / 2.0 {
+                c *= 2.0;
+                r /= 2.0;
+                f *= 2.0;
+            }
+            while c >= 2.0 * r {
+                c /= 2.0;
+                r *= 2.0;
+                f /= 2.0;
+            }
+            if c + r < 0.95 * sum {
+                done = false;
+                for j in 0..n {
+                    b[(i, j)] /= f;
+                    b[(j, i)] *= f;
+                }
+            }
+        }
+        if done {
+            break;
+        }
+    }
+    let norm = b.norm().max(f64::MIN_POSITIVE);
+    for k in 0..4i32 {
+        let mut a = b.clone();
+        if k > 0 {
+            let h = norm * 1e-12 * 10f64.powi(k - 1);
+            for i in 0..n {
+                a[(i, (i + k as usize) % n)] += h * (i + 1) as f64 / n as f64;
+            }
+        }
+        if let Some(s) = nalgebra::linalg::Schur::try_new(a, f64::EPSILON, 2_000) {
+            return s.complex_eigenvalues().iter().copied().collect();
+        }
+    }
+    Vec::new()
+}
+
 fn to_s_plane(m: &DMatrix<f64>, dt: f64) -> Vec<Complex<f64>> {
-    let mut v: Vec<Complex<f64>> = m
-        .complex_eigenvalues()
+    let mut v: Vec<Complex<f64>> = eigenvalues(m)
         .iter()
         .filter(|z| z.norm() > 1e-6)
         .map(|z| z.ln() / dt)
@@ -237,8 +326,8 @@ fn to_s_plane(m: &DMatrix<f64>, dt: f64) -> Vec<Complex<f64>> {
 /// measurement, integrator updated after use.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DiscretePid {
-    /// Gains.
-    pub gains: PidGains,
+    /// Gains (SI, parallel form: [`wl_control::CruiseParams::gains`]).
+    pub gains: ParallelGains,
     /// Controller period.
     pub ts_s: f64,
 }
@@ -247,9 +336,9 @@ impl DiscretePid {
     fn coefficients(&self) -> (f64, f64, f64, f64) {
         let g = self.gains;
         let alpha = g.tf_s / (g.tf_s + self.ts_s);
-        let beta = g.kp * g.td_s / (g.tf_s + self.ts_s);
-        let gamma = g.kp * self.ts_s / g.ti_s;
-        (g.kp, alpha, beta, gamma)
+        let beta = g.kd_s2_per_m / (g.tf_s + self.ts_s);
+        let gamma = g.ki_per_m * self.ts_s;
+        (g.kp_per_mps, alpha, beta, gamma)
     }
 
     /// Feedback from the measurement: `u = −K_y(z)·y` (loop broken at y).
@@ -445,6 +534,18 @@ mod tests {
         let h = p.held(10);
         assert!((h.a[(0, 0)] - (-0.01f64 / tau).exp()).abs() < 1e-12);
         assert!((h.b[0] - (1.0 - (-0.01f64 / tau).exp())).abs() < 1e-12);
+    }
+
+    #[test]
+    fn eigenvalues_survive_badly_scaled_states() {
+        // diag(−1, −2) seen through states scaled by 1 and 1e7, coupled.
+        let m = DMatrix::from_row_slice(2, 2, &[-1.0, 1e-7, 0.0, -2.0]);
+        let mut e = eigenvalues(&m);
+        e.sort_by(|a, b| a.re.total_cmp(&b.re));
+        assert!(
+            (e[0].re + 2.0).abs() < 1e-12 && (e[1].re + 1.0).abs() < 1e-12,
+            "{e:?}"
+        );
     }
 
     #[test]

@@ -17,6 +17,7 @@ mod simulate;
 mod soak;
 mod sweep;
 mod tap;
+mod thesis_table;
 
 /// Simulation and cruise control of a hydrostatic wheel-loader drive.
 #[derive(Parser)]
@@ -32,6 +33,8 @@ enum Cmd {
     Simulate(simulate::Args),
     /// Linearise the drive per gain region: margins, closed-loop poles and step metrics beside the thesis's.
     Analyze(analyze::Args),
+    /// docs/control.md's thesis-vs-project table from the figures of scripts/figures.sh.
+    ThesisTable(thesis_table::Args),
     /// Run one scenario in several modes; one table (markdown, JSON) and overlaid plots.
     Compare(compare::Args),
     /// Start the four ROS 2 nodes (plant_sim, terrain_pitch, power_optimizer, cruise_controller) over DDS; with a scenario, drive and record it.
@@ -54,6 +57,7 @@ fn main() -> ExitCode {
         Cmd::Simulate(a) => simulate::run(&a),
         Cmd::Analyze(a) => analyze::run(&a),
         Cmd::Compare(a) => compare::run(&a),
+        Cmd::ThesisTable(a) => thesis_table::run(&a),
         Cmd::Launch(a) => launch::run(&a),
         Cmd::Record(a) => record::run(&a),
         Cmd::Bridge(a) => bridge::run(&a),

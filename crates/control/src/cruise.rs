@@ -1,24 +1,104 @@
-//! The cruise controller (thesis chapter 3): a discrete PID in standard form
-//! with a filtered derivative, three gain sets scheduled on wheel-motor speed
-//! (Table 4), bumpless transfer between them, anti-windup against the stroke
-//! limits, a feedback authority limit, a low-pass speed reference and
-//! feed-forward from the measured pitch.
+//! The cruise controller (thesis chapter 3): a discrete PID with a filtered
+//! derivative, in parallel form on the speed error in km/h as the thesis's
+//! Table 4 is (or in standard form, or on m/s, by parameter), three gain sets
+//! scheduled on wheel-motor speed, bumpless transfer between them, anti-windup
+//! against the stroke limits, a feedback authority limit, a low-pass speed
+//! reference and feed-forward from the measured pitch.
 
 use crate::guard::{overspeed_decel_scale, GuardParams};
 use crate::inverse::SteadyInverse;
 use serde::{Deserialize, Serialize};
 
-/// One gain set, `C(s) = Kp (1 + 1/(Ti s) + Td s/(Tf s + 1))`.
+/// How a gain set's three numbers combine (the thesis's Table 4 heads its
+/// columns "Kp, Ti, Td", but its numbers are the parallel form's: the zeros
+/// of that C(s) are the closed-loop zeros it lists).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PidForm {
+    /// `C(s) = Kp + Ki/s + Kd s/(Tf s + 1)`, MATLAB's `pid(Kp, Ki, Kd, Tf)`:
+    /// the second number is Ki, the third Kd.
+    Parallel,
+    /// `C(s) = Kp (1 + 1/(Ti s) + Td s/(Tf s + 1))`: the second number is Ti
+    /// in s, the third Td in s.
+    Standard,
+}
+
+/// The unit the speed error is taken in before the gains act on it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SpeedErrorUnit {
+    /// km/h (the thesis: its plant gains, ≈ 8.8 and 15.4 per unit stroke,
+    /// only fit a speed in km/h).
+    Kmh,
+    /// m/s.
+    Mps,
+}
+
+impl SpeedErrorUnit {
+    /// Error units per m/s of speed error.
+    pub fn per_mps(self) -> f64 {
+        match self {
+            Self::Kmh => 3.6,
+            Self::Mps => 1.0,
+        }
+    }
+}
+
+/// One gain set as configured: Table 4's row, read by [`PidForm`] on the
+/// error in [`SpeedErrorUnit`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PidGains {
-    /// Proportional gain, stroke per (m/s) of speed error.
+    /// Proportional gain, stroke per unit of speed error.
     pub kp: f64,
-    /// Integral time.
-    pub ti_s: f64,
-    /// Derivative time.
-    pub td_s: f64,
+    /// Table 4's "Ti" column: Ki (stroke per unit error and second) in
+    /// parallel form, the integral time Ti in s in standard form.
+    pub ti: f64,
+    /// Table 4's "Td" column: Kd (stroke·s per unit error) in parallel form,
+    /// the derivative time Td in s in standard form.
+    pub td: f64,
     /// Derivative filter time constant (thesis: "filter coefficient" 0.04).
     pub tf_s: f64,
+}
+
+/// A gain set in SI, parallel form on the error in m/s:
+/// `C(s) = kp + ki/s + kd s/(tf s + 1)`. What the controller computes with,
+/// whatever form and unit the configuration states.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ParallelGains {
+    /// Stroke per m/s of error.
+    pub kp_per_mps: f64,
+    /// Stroke per m of integrated error (per m/s and second).
+    pub ki_per_m: f64,
+    /// Stroke per m/s² of error rate (stroke·s per m/s).
+    pub kd_s2_per_m: f64,
+    /// Derivative filter time constant.
+    pub tf_s: f64,
+}
+
+impl PidGains {
+    /// The gains in SI parallel form. A standard-form Ti of 0 or below
+    /// gives no integral action rather than an infinite one.
+    pub fn parallel(&self, form: PidForm, unit: SpeedErrorUnit) -> ParallelGains {
+        let k = unit.per_mps();
+        let (kp, ki, kd) = match form {
+            PidForm::Parallel => (self.kp, self.ti, self.td),
+            PidForm::Standard => (
+                self.kp,
+                if self.ti > 0.0 {
+                    self.kp / self.ti
+                } else {
+                    0.0
+                },
+                self.kp * self.td,
+            ),
+        };
+        ParallelGains {
+            kp_per_mps: kp * k,
+            ki_per_m: ki * k,
+            kd_s2_per_m: kd * k,
+            tf_s: self.tf_s,
+        }
+    }
 }
 
 /// A scheduling region: gains used while the motor speed is in `[lo, hi)`.
@@ -61,6 +141,10 @@ pub enum FeedForward {
 pub struct CruiseParams {
     /// Gain regions in ascending, contiguous bands (Table 4).
     pub regions: Vec<Region>,
+    /// How the regions' three gains combine.
+    pub pid_form: PidForm,
+    /// The unit the speed error is taken in.
+    pub error_unit: SpeedErrorUnit,
     /// Hysteresis on the region edges, so measurement noise cannot chatter.
     pub region_hysteresis_rad_s: f64,
     /// Largest |feedback| stroke (thesis: 0.2).
@@ -160,6 +244,19 @@ pub struct CruiseOutput {
     pub region: usize,
     /// The stroke command hit a limit.
     pub saturated: bool,
+}
+
+impl CruiseParams {
+    /// Region `i`'s gains in SI parallel form (none outside the table).
+    pub fn gains(&self, i: usize) -> ParallelGains {
+        self.regions.get(i).map_or(
+            ParallelGains {
+                tf_s: 1.0,
+                ..Default::default()
+            },
+            |r| r.gains.parallel(self.pid_form, self.error_unit),
+        )
+    }
 }
 
 /// Region index for motor speed `n`, keeping `current` inside its band
@@ -335,20 +432,12 @@ pub fn step(
         return (n, out);
     }
 
-    let g = p.regions.get(region_now).map_or(
-        PidGains {
-            kp: 0.0,
-            ti_s: 1.0,
-            td_s: 0.0,
-            tf_s: 1.0,
-        },
-        |r| r.gains,
-    );
+    let g = p.gains(region_now);
     let e = n.reference_mps - speed;
-    let prop = g.kp * e;
+    let prop = g.kp_per_mps * e;
     // Derivative on the measurement (no kick on reference changes), backward Euler.
     let d = if g.tf_s + dt_s > 0.0 {
-        (g.tf_s * x.derivative - g.kp * g.td_s * (speed - n.last_speed_mps)) / (g.tf_s + dt_s)
+        (g.tf_s * x.derivative - g.kd_s2_per_m * (speed - n.last_speed_mps)) / (g.tf_s + dt_s)
     } else {
         0.0
     };
@@ -366,7 +455,7 @@ pub fn step(
     let saturated = fb != unsat_fb || stroke != total;
     // Excess beyond every limit, in stroke units (negative when cut down).
     let excess = (fb - unsat_fb) + (stroke - total);
-    let ki_dt = g.kp * dt_s / g.ti_s;
+    let ki_dt = g.ki_per_m * dt_s;
     integral = match p.anti_windup {
         AntiWindup::None => integral + ki_dt * e,
         AntiWindup::BackCalculation => integral + ki_dt * e + dt_s / p.tracking_time_s * excess,

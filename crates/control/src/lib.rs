@@ -22,7 +22,8 @@ pub mod optimizer;
 pub mod preview;
 
 pub use cruise::{
-    AntiWindup, CruiseInput, CruiseOutput, CruiseParams, CruiseState, FeedForward, PidGains, Region,
+    AntiWindup, CruiseInput, CruiseOutput, CruiseParams, CruiseState, FeedForward, ParallelGains,
+    PidForm, PidGains, Region, SpeedErrorUnit,
 };
 pub use guard::{CruiseGuard, Fault, Faults, GuardParams, SetpointGuard};
 pub use inverse::SteadyInverse;

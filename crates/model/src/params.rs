@@ -92,6 +92,13 @@ pub struct PumpParams {
     pub swash_time_constant_s: f64,
     /// Largest swash-plate speed, fraction of full stroke per second.
     pub swash_rate_limit_per_s: f64,
+    /// Pressure compensator: above this differential pressure the pump's own
+    /// regulator takes stroke away, whatever the command, so a stalled
+    /// machine does not hold the relief open.
+    pub cutoff_pressure_pa: f64,
+    /// Pressure rise above the cut-off over which the stroke the
+    /// compensator allows falls from full to zero.
+    pub cutoff_band_pa: f64,
     /// Hydro-mechanical efficiency (not in the thesis; constant, assumed).
     pub hydromechanical_efficiency: f64,
     /// Table 2: rows differential pressure (Pa), columns stroke (fraction 0..1).

@@ -569,7 +569,14 @@ fn step_with<V: Vehicle>(
     let engine_stalled = x.engine_stalled || engine_speed < e.stall_speed_rad_s;
 
     // ---- Swash plate ------------------------------------------------------------
-    let stroke_cmd = finite_or(u.stroke_cmd, 0.0).clamp(-1.0, 1.0);
+    let mut stroke_cmd = finite_or(u.stroke_cmd, 0.0).clamp(-1.0, 1.0);
+    // Pressure compensator: while the pump feeds the high line, above the
+    // cut-off it destrokes toward zero over the band (the swash follows with
+    // its own lag and rate limit). Braking (the oil driving the pump) is not cut.
+    if stroke_cmd * dp > 0.0 {
+        let allowed = (1.0 - (dp_abs - pp.cutoff_pressure_pa) / pp.cutoff_band_pa).clamp(0.0, 1.0);
+        stroke_cmd = stroke_cmd.clamp(-allowed, allowed);
+    }
     let lagged = stroke_cmd + (x.stroke - stroke_cmd) * swash_decay;
     let max_ds = pp.swash_rate_limit_per_s * dt;
     let stroke = (x.stroke + (lagged - x.stroke).clamp(-max_ds, max_ds)).clamp(-1.0, 1.0);

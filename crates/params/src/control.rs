@@ -4,8 +4,8 @@ use crate::error::{ParamError, ParamErrorKind};
 use crate::reader::{Range, Reader};
 use wl_control::filters::FirstOrderZ;
 use wl_control::{
-    AntiWindup, CruiseParams, FeedForward, GuardParams, OptimizerParams, PidGains, PreviewParams,
-    Region, Strategy,
+    AntiWindup, CruiseParams, FeedForward, GuardParams, OptimizerParams, PidForm, PidGains,
+    PreviewParams, Region, SpeedErrorUnit, Strategy,
 };
 use wl_model::units::{bar_to_pa, deg_to_rad, kmh_to_mps, rpm_to_rad_s};
 use wl_model::PlantParams;
@@ -123,8 +123,8 @@ pub fn read_cruise(r: &Reader, plant: &PlantParams) -> Result<CruiseConfig, Para
         }
         let gains = PidGains {
             kp: r.f64(&k("kp_per_mps"), Range::closed(0.0, 100.0))?,
-            ti_s: r.f64(&k("ti_s"), Range::above(0.0, 1.0e4))?,
-            td_s: r.f64(&k("td_s"), Range::closed(0.0, 100.0))?,
+            ti: r.f64(&k("ti_s"), Range::above(0.0, 1.0e4))?,
+            td: r.f64(&k("td_s"), Range::closed(0.0, 100.0))?,
             tf_s: r.f64(&k("tf_s"), Range::above(0.0, 100.0))?,
         };
         let ff = r.f64(&k("ff_stroke_per_deg"), Range::closed(-1.0, 1.0))?;
@@ -163,6 +163,17 @@ pub fn read_cruise(r: &Reader, plant: &PlantParams) -> Result<CruiseConfig, Para
     }
     let params = CruiseParams {
         regions,
+        pid_form: r.choice(
+            "pid_form",
+            &[
+                ("parallel", PidForm::Parallel),
+                ("standard", PidForm::Standard),
+            ],
+        )?,
+        error_unit: r.choice(
+            "error_unit",
+            &[("kmh", SpeedErrorUnit::Kmh), ("mps", SpeedErrorUnit::Mps)],
+        )?,
         region_hysteresis_rad_s: rpm_to_rad_s(
             r.f64("region_hysteresis_rpm", Range::closed(0.0, 20.0))?,
         ),

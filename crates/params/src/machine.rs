@@ -140,6 +140,14 @@ pub fn read_machine(r: &Reader, model: VehicleModel) -> Result<PlantParams, Para
             &format!("{p}.swash_rate_limit_per_s"),
             Range::positive(1000.0),
         )?,
+        cutoff_pressure_pa: bar_to_pa(r.f64(
+            &format!("{p}.pressure_cutoff_bar"),
+            Range::positive(10_000.0),
+        )?),
+        cutoff_band_pa: bar_to_pa(r.f64(
+            &format!("{p}.pressure_cutoff_band_bar"),
+            Range::above(0.0, 1000.0),
+        )?),
         hydromechanical_efficiency: r
             .f64(&format!("{p}.hydromechanical_efficiency"), EFFICIENCY)?,
         volumetric_efficiency: table(
