@@ -53,7 +53,7 @@ done
 # Linear analysis (docs/control.md "Linear analysis"): the thesis's gains,
 # then the tuned overlay (config/tuned/, "Tuned gains").
 "$wl" analyze --model simplified --out "$work/analyze" > /dev/null
-"$wl" analyze --overlay config/tuned/half_gains.yaml --out "$work/analyze-tuned" > /dev/null
+"$wl" analyze --overlay config/tuned/gains.yaml --out "$work/analyze-tuned" > /dev/null
 for f in analysis.md analysis.json step.svg bode_low.svg bode_intermediate.svg bode_high.svg; do
   cp "$work/analyze/$f" "$dest/analyze-$f"
   cp "$work/analyze-tuned/$f" "$dest/analyze-tuned-$f"

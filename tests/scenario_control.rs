@@ -64,7 +64,7 @@ fn dip(s: &Summary) -> f64 {
 #[test]
 fn at_low_speed_feed_forward_shrinks_the_ramp_entry_dip() {
     // The pump has room at 5 km/h, so the pitch feed-forward acts before the
-    // speed error builds up. With the tuned gains (half the thesis's) it
+    // speed error builds up. With the tuned gains (config/tuned/gains.yaml) it
     // takes at least a third off the dip; the thesis's stiffer gains leave
     // feedback alone a dip of 0.09 km/h, which feed-forward still shrinks.
     let scn = scenario("ramp_10deg_low");
@@ -194,7 +194,7 @@ fn appendix_c_unfiltered_pressure_loop_oscillates_and_the_filters_remove_it() {
     let unfiltered =
         appendix_c_ripple_bar(&["appendix_c/steep_efficiency", "appendix_c/no_filters"]);
     let filtered = appendix_c_ripple_bar(&["appendix_c/steep_efficiency"]);
-    let shipped_unfiltered = appendix_c_ripple_bar(&["tuned/half_gains", "appendix_c/no_filters"]);
+    let shipped_unfiltered = appendix_c_ripple_bar(&["tuned/gains", "appendix_c/no_filters"]);
     println!(
         "shipped slope, unfiltered, thesis's gains: {} bar",
         appendix_c_ripple_bar(&["appendix_c/no_filters"])

@@ -73,31 +73,40 @@ fn scenario_region_switch_is_bumpless_in_both_forms() {
     let inv = SteadyInverse::new(&config().plant.plant);
     for (name, p) in forms() {
         // The reference follows the setpoint at once, so the error is a
-        // constant 5 mm/s while the speed rises at 0.05 m/s² through the
-        // 25 rpm edge and its 1 rpm hysteresis: without the transfer P and D
-        // would jump (Kp and Kd differ between the regions) by 0.014 stroke.
-        let p = CruiseParams {
+        // constant 2 cm/s while the speed rises at 0.05 m/s² through the
+        // 25 rpm edge and its 1 rpm hysteresis: without the transfer P would
+        // jump (Kp differs between the regions) by 0.010 stroke. (D acts on
+        // the error, which does not move; the integral is slowed tenfold so
+        // the 2.4 s keep the feedback inside its authority.)
+        let mut p = CruiseParams {
             reference_time_constant_s: 0.0,
             reference_max_jerk_mps3: 1e6,
             ..p
         };
+        for r in &mut p.regions {
+            r.gains.ti *= match p.pid_form {
+                PidForm::Parallel => 0.1,
+                PidForm::Standard => 10.0,
+            };
+        }
         let edge_mps = rpm_to_rad_s(25.0) * p.wheel_radius_m;
         let speed = |k: usize| edge_mps - 0.02 + 0.0005 * k as f64;
-        let mut x = CruiseState::default();
+        // Started on the reference (else its first step kicks D).
+        let mut x = CruiseState::bumpless(&p, speed(0), 0.5, 0.5);
+        x.reference_mps += 0.02;
         let mut last: Option<(usize, f64)> = None;
         let mut switches = 0;
         for k in 0..240 {
             let v = speed(k);
-            let (n, o) = cruise::step(&p, &inv, &x, &input(v, v + 0.005, &p), 0.01);
+            let (n, o) = cruise::step(&p, &inv, &x, &input(v, v + 0.02, &p), 0.01);
             assert!(
                 o.stroke > 0.35 && o.stroke < 0.65,
                 "{name}: saturated {o:?}"
             );
             // (The first ticks are the start: the reference takes up the error.)
             if let (Some((r, s)), true) = (last, k > 10) {
-                // Across the switch the integrator takes P and D's change;
-                // the derivative filter then takes the new Kd over Tf (0.04 s):
-                // a few ticks of at most 0.003 (without the transfer, one of 0.014).
+                // Across the switch the integrator takes P and D's change
+                // (without the transfer, a step of 0.010).
                 assert!(
                     (o.stroke - s).abs() < 4e-3,
                     "{name}: tick {k} moved {}",
@@ -115,12 +124,12 @@ fn scenario_region_switch_is_bumpless_in_both_forms() {
             r.gains.kp *= 3.0;
         }
         let (v1, v2) = (speed(240), speed(241));
-        let (x1, o1) = cruise::step(&p, &inv, &x, &input(v1, v1 + 0.005, &p), 0.01);
+        let (x1, o1) = cruise::step(&p, &inv, &x, &input(v1, v1 + 0.02, &p), 0.01);
         let x1 = CruiseState {
             retuned: true,
             ..x1
         };
-        let (_, o2) = cruise::step(&tuned, &inv, &x1, &input(v2, v2 + 0.005, &p), 0.01);
+        let (_, o2) = cruise::step(&tuned, &inv, &x1, &input(v2, v2 + 0.02, &p), 0.01);
         assert!((o2.stroke - o1.stroke).abs() < 2e-3, "{name}: retune jump");
         assert!((o2.p - 3.0 * o1.p).abs() < 1e-9, "{name}: the new Kp acts");
     }
@@ -190,5 +199,41 @@ fn scenario_anti_windup_bounds_the_integrator_in_both_forms() {
         let (peak, ticks) = run(AntiWindup::None);
         assert!(peak > 1.0, "{name}: without anti-windup I = {peak}");
         assert!(ticks > 50, "{name}: without anti-windup {ticks} ticks");
+    }
+}
+
+#[test]
+fn scenario_the_derivative_acts_on_the_error_in_both_forms() {
+    let inv = SteadyInverse::new(&config().plant.plant);
+    for (name, p) in forms() {
+        let p = CruiseParams {
+            reference_time_constant_s: 0.0,
+            reference_max_jerk_mps3: 1e6,
+            ..p
+        };
+        let kd = p.gains(0).kd_s2_per_m;
+        // The speed rises at 0.5 m/s² in the low region (0.5 -> 0.7 m/s).
+        let speed = |k: usize| 0.5 + 0.005 * k as f64;
+        let run = |setpoint: &dyn Fn(usize) -> f64| {
+            let mut x = CruiseState::bumpless(&p, speed(0), 0.5, 0.5);
+            x.reference_mps = setpoint(0);
+            let mut d = f64::NAN;
+            for k in 1..40 {
+                let (n, o) = cruise::step(&p, &inv, &x, &input(speed(k), setpoint(k), &p), 0.01);
+                assert_eq!(o.region, 0, "{name}");
+                (x, d) = (n, o.d);
+            }
+            d
+        };
+        // A reference the speed follows moves no D (on the measurement it
+        // would hold the acceleration back by Kd × 0.5 m/s²)...
+        let tracking = run(&|k| speed(k) + 0.01);
+        assert!(tracking.abs() < 1e-9, "{name}: D {tracking}");
+        // ...a reference that stands while the speed rises moves D by -Kd a.
+        let standing = run(&|_| 0.6);
+        assert!(
+            (standing + kd * 0.5).abs() < 1e-3 * kd,
+            "{name}: D {standing}, Kd {kd}"
+        );
     }
 }

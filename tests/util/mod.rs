@@ -16,13 +16,13 @@ pub fn config() -> MachineConfig {
 }
 
 /// `config/iha_machine.yaml` with the retuned gains of
-/// `config/tuned/half_gains.yaml`: for the plant and beyond-the-thesis facts
+/// `config/tuned/gains.yaml`: for the plant and beyond-the-thesis facts
 /// that need a controller with margin on this plant (the thesis's gains, the
 /// default, limit-cycle on the simplified model's 10° ramp; docs/control.md).
 pub fn tuned() -> MachineConfig {
     MachineConfig::load_with(
         &root().join("config/iha_machine.yaml"),
-        &[root().join("config/tuned/half_gains.yaml")],
+        &[root().join("config/tuned/gains.yaml")],
     )
     .expect("shipped tuned overlay loads")
 }

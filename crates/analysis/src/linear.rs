@@ -1,6 +1,6 @@
 //! Numerical linearisation of the drive about steady operating points, and
 //! the linear closed loop with the cruise controller as it is implemented
-//! (discrete PID, derivative on the measurement): loop frequency response,
+//! (discrete PID, derivative on the error): loop frequency response,
 //! gain and phase margins, closed-loop poles and the step response — the
 //! quantities the thesis reports per gain region (section 3.3).
 //!
@@ -323,7 +323,7 @@ fn to_s_plane(m: &DMatrix<f64>, dt: f64) -> Vec<Complex<f64>> {
 }
 
 /// The implemented PID as a discrete loop (period `ts_s`): derivative on the
-/// measurement, integrator updated after use.
+/// error (as `wl_control::cruise::step`), integrator updated after use.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DiscretePid {
     /// Gains (SI, parallel form: [`wl_control::CruiseParams::gains`]).
@@ -364,30 +364,33 @@ impl ClosedLoop {
     pub fn new(plant: &LinearPlant, pid: &DiscretePid) -> Self {
         let (kp, alpha, beta, gamma) = pid.coefficients();
         let n = plant.a.nrows();
-        // State: plant x (n), integrator I, derivative D, last measurement yp.
-        let (ii, di, yi) = (n, n + 1, n + 2);
+        // State: plant x (n), integrator I, derivative D, last error ep.
+        // With e = r − C x: D' = α D + β (e − ep), u = kp e + I + D'.
+        let (ii, di, ei) = (n, n + 1, n + 2);
         let mut m = DMatrix::zeros(n + 3, n + 3);
         let mut n_r = DVector::zeros(n + 3);
         let c = &plant.c;
-        // u = kp r − (kp + β) C x + I + α D + β yp
+        // u = (kp + β) (r − C x) + I + α D − β ep
         for i in 0..n {
             for j in 0..n {
                 m[(i, j)] = plant.a[(i, j)] - plant.b[i] * (kp + beta) * c[j];
             }
             m[(i, ii)] = plant.b[i];
             m[(i, di)] = plant.b[i] * alpha;
-            m[(i, yi)] = plant.b[i] * beta;
-            n_r[i] = plant.b[i] * kp;
+            m[(i, ei)] = -plant.b[i] * beta;
+            n_r[i] = plant.b[i] * (kp + beta);
         }
         for j in 0..n {
             m[(ii, j)] = -gamma * c[j];
             m[(di, j)] = -beta * c[j];
-            m[(yi, j)] = c[j];
+            m[(ei, j)] = -c[j];
         }
         m[(ii, ii)] = 1.0;
         n_r[ii] = gamma;
         m[(di, di)] = alpha;
-        m[(di, yi)] = beta;
+        m[(di, ei)] = -beta;
+        n_r[di] = beta;
+        n_r[ei] = 1.0;
         let mut cc = DVector::zeros(n + 3);
         for j in 0..n {
             cc[j] = c[j];

@@ -122,7 +122,7 @@ struct ThesisPlantResult {
     /// The closed loop with the thesis's published poles as they stand.
     step_of_published_poles: StepMetrics,
     margins: linear::Margins,
-    /// The implemented controller (discrete, 10 ms, derivative on the measurement) around it.
+    /// The implemented controller (discrete, 10 ms, derivative on the error) around it.
     implemented_closed_loop_poles: Vec<String>,
     implemented_step: StepMetrics,
     implemented_margins: linear::Margins,

@@ -435,9 +435,20 @@ pub fn step(
     let g = p.gains(region_now);
     let e = n.reference_mps - speed;
     let prop = g.kp_per_mps * e;
-    // Derivative on the measurement (no kick on reference changes), backward Euler.
+    // Derivative on the error, as the thesis's C(s) acts (its closed-loop
+    // zeros are C's), backward Euler. The reference is shaped (its
+    // acceleration and jerk limited), so it cannot kick D; acting on the
+    // measurement alone would hold every commanded acceleration back by
+    // Kd times it (with Table 4's Kd on km/h over five times the feedback
+    // authority at 1 m/s²). A (re)started reference moves nothing in D.
+    let reference_step = if x.started {
+        n.reference_mps - x.reference_mps
+    } else {
+        0.0
+    };
     let d = if g.tf_s + dt_s > 0.0 {
-        (g.tf_s * x.derivative - g.kd_s2_per_m * (speed - n.last_speed_mps)) / (g.tf_s + dt_s)
+        (g.tf_s * x.derivative + g.kd_s2_per_m * (reference_step - (speed - n.last_speed_mps)))
+            / (g.tf_s + dt_s)
     } else {
         0.0
     };
