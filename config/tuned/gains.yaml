@@ -9,7 +9,7 @@
 # tick, seven times what the swash plate can follow (2/s). Here 15-21 dB and
 # 35-58 deg (wheel-loader analyze --overlay config/tuned/gains.yaml).
 # Overlay on config/iha_machine.yaml: --overlay config/tuned/gains.yaml.
-cruise_controller:
+/**/cruise_controller:
   ros__parameters:
     regions:
       low:
