@@ -161,8 +161,8 @@
   ros__parameters:
     period_s: 0.01                     # assumed: 100 Hz
     feedback_authority: 0.2            # thesis: feedback supplies up to 0.2 of stroke
-    stroke_min: 0.0                    # assumed: forward drive only
-    stroke_max: 1.0                    # thesis: pump limit 0..1
+    stroke_min: -1.0                   # assumed: the pump goes over centre (negative drives backwards), as the swash plate allows
+    stroke_max: 1.0                    # thesis: pump limit 0..1 forwards
     anti_windup: back_calculation      # back_calculation | conditional | none
     tracking_time_s: 1.0               # assumed: back-calculation tracking time, about sqrt(Ti*Td)
     reference_time_constant_s: 1.0     # assumed: speed-reference low-pass (thesis 5.1 proposes one)
@@ -170,7 +170,7 @@
     reference_max_jerk_mps3: 2.0       # assumed: operator comfort, the shaped reference reaches full acceleration in 0.5 s
     feed_forward: model_inverse        # model_inverse | region_constants
     guard:                             # input validation and fault reactions (docs/safety.md)
-      setpoint_min_kmh: 0.0            # assumed: forward drive only (stroke_min 0); lower /cmd_vel values are rejected
+      setpoint_min_kmh: -25.0          # assumed: the reverse speed limit; the thesis gives none, so the forward range (the pump and motors are symmetric); lower /cmd_vel values are rejected
       setpoint_max_kmh: 25.0           # derived: top speed at full stroke and 2200 rpm (machine.pump.displacement_cc, docs/model.md)
       deadman_timeout_s: 0.5           # assumed: no valid /cmd_vel for 0.5 s ramps to standstill (docs/safety.md)
       imu_timeout_s: 0.25              # assumed: 25 missed /imu readings at 100 Hz; shorter trips on scheduling delays of a loaded host

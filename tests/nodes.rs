@@ -144,22 +144,11 @@ fn nodes_a_twist_brings_the_machine_to_that_speed_as_fast_as_the_batch_simulator
             linear: Vector3::new(TARGET, 0.0, 0.0),
             angular: Vector3::default(),
         };
-        wl_node::publish(&vel, twist, &topics::CMD_VEL).await;
-        let mut series = Vec::new();
-        let mut republish = tokio::time::interval(Duration::from_millis(100));
-        let wall = Instant::now();
-        loop {
-            tokio::select! {
-                m = stream.next() => {
-                    let o = m.unwrap().unwrap().0;
-                    let t = wl_node::convert::secs(&o.header);
-                    series.push((t, o.twist.twist.linear.x));
-                    if t > t0 + 15.0 { break; }
-                }
-                _ = republish.tick() => wl_node::publish(&vel, twist, &topics::CMD_VEL).await,
-            }
-            assert!(wall.elapsed() < Duration::from_secs(120), "no /odom");
-        }
+        let series: Vec<(f64, f64)> = hold_twist(&mut stream, &vel, twist, t0 + 15.0)
+            .await
+            .iter()
+            .map(|o| (wl_node::convert::secs(&o.header), o.twist.twist.linear.x))
+            .collect();
         drop(stream);
         drop((vel, odom));
         ros.shutdown().await;
@@ -184,6 +173,50 @@ fn nodes_a_twist_brings_the_machine_to_that_speed_as_fast_as_the_batch_simulator
     assert!(
         measured >= predicted - 0.5,
         "faster than the model allows: {measured:.2} s vs {predicted:.2} s"
+    );
+}
+
+/// What `teleop_twist_keyboard` sends for "back": the machine reverses at
+/// that speed, and `/odom` says so with REP 103 signs (negative twist, the
+/// pose moving along −x). Load: the node set's four processes and this
+/// peer; the 3 % band is the loop's settling, not timing.
+#[test]
+fn nodes_a_negative_twist_drives_the_machine_backwards_at_that_speed() {
+    const TARGET: f64 = -1.0;
+    let domain = fresh_domain();
+    let _set = NodeSet::start(domain);
+    let (held, x_first, x_last) = runtime().block_on(async {
+        let (mut ros, vel, odom) = driver("reverse_test", domain);
+        ros.spin().unwrap();
+        readers_matched(&ros, &vel).await;
+        tokio::time::sleep(Duration::from_millis(300)).await;
+        while let Ok(Some(_)) = odom.take() {}
+        let mut stream = Box::pin(odom.async_stream());
+        let first = stream.next().await.unwrap().unwrap().0;
+        let t0 = wl_node::convert::secs(&first.header);
+        let twist = Twist {
+            linear: Vector3::new(TARGET, 0.0, 0.0),
+            angular: Vector3::default(),
+        };
+        let seen = hold_twist(&mut stream, &vel, twist, t0 + 15.0).await;
+        let series: Vec<(f64, f64)> = seen
+            .iter()
+            .map(|o| (wl_node::convert::secs(&o.header), o.twist.twist.linear.x))
+            .collect();
+        let last_x = seen.last().map_or(f64::NAN, |o| o.pose.pose.position.x);
+        drop(stream);
+        drop((vel, odom));
+        ros.shutdown().await;
+        (tail_mean(&series, 3.0), first.pose.pose.position.x, last_x)
+    });
+    eprintln!("backwards: held {held:.4} m/s, x {x_first:.2} -> {x_last:.2} m");
+    assert!(
+        (held - TARGET).abs() <= 0.03 * TARGET.abs(),
+        "does not hold -1 m/s: {held} m/s"
+    );
+    assert!(
+        x_last < x_first - 8.0,
+        "the pose did not move back: {x_first} -> {x_last}"
     );
 }
 
@@ -781,6 +814,37 @@ fn nodes_a_killed_launcher_takes_its_nodes_with_it() {
         "all four nodes ended {:.2} s after the launcher was killed",
         start.elapsed().as_secs_f64()
     );
+}
+
+/// Publishes `twist` now and every 100 ms and collects `/odom` until a
+/// sample stamped after `until_s` (simulated) arrives.
+async fn hold_twist<S, I, E>(
+    stream: &mut S,
+    vel: &ros2_client::Publisher<Twist>,
+    twist: Twist,
+    until_s: f64,
+) -> Vec<Odometry>
+where
+    S: futures::Stream<Item = Result<(Odometry, I), E>> + Unpin,
+    E: std::fmt::Debug,
+{
+    wl_node::publish(vel, twist, &topics::CMD_VEL).await;
+    let mut seen = Vec::new();
+    let mut republish = tokio::time::interval(Duration::from_millis(100));
+    let wall = Instant::now();
+    loop {
+        tokio::select! {
+            m = stream.next() => {
+                let o = m.expect("odom stream").expect("odom").0;
+                let t = wl_node::convert::secs(&o.header);
+                seen.push(o);
+                if t > until_s { break; }
+            }
+            _ = republish.tick() => wl_node::publish(vel, twist, &topics::CMD_VEL).await,
+        }
+        assert!(wall.elapsed() < Duration::from_secs(120), "no /odom");
+    }
+    seen
 }
 
 /// Waits until the three nodes' `/cmd_vel` readers have matched `vel`.

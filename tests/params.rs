@@ -170,8 +170,8 @@ fn hostile_values_name_file_line_and_key() {
     let e = refused_at(&t, "deadmen_timeout_s", "guard.deadmen_timeout_s");
     assert_eq!(e.kind, ParamErrorKind::Unknown);
     // Inverted limits.
-    let t = shipped().replace("setpoint_max_kmh: 25.0", "setpoint_max_kmh: -1.0");
-    refused_at(&t, "setpoint_max_kmh: -1.0", "guard.setpoint_max_kmh");
+    let t = shipped().replace("setpoint_max_kmh: 25.0", "setpoint_max_kmh: -30.0");
+    refused_at(&t, "setpoint_max_kmh: -30.0", "guard.setpoint_max_kmh");
     let t = shipped().replace("overspeed_hold_rpm: 2280.0", "overspeed_hold_rpm: 2100.0");
     refused_at(&t, "overspeed_hold_rpm: 2100.0", "guard.overspeed_hold_rpm");
     // A negative timeout.

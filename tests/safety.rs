@@ -47,7 +47,7 @@ fn max_rpm(tr: &Trace) -> f64 {
 #[test]
 fn safety_invalid_setpoints_are_rejected_and_the_last_valid_one_stands() {
     let c = config();
-    let faults = "  - {kind: setpoint_invalid, from_s: 10, to_s: 10.3, value_kmh: .nan}\n  - {kind: setpoint_invalid, from_s: 11, to_s: 11.3, value_kmh: .inf}\n  - {kind: setpoint_invalid, from_s: 12, to_s: 12.3, value_kmh: -.inf}\n  - {kind: setpoint_invalid, from_s: 13, to_s: 13.3, value_kmh: 40}\n  - {kind: setpoint_invalid, from_s: 14, to_s: 14.3, value_kmh: -5}\n";
+    let faults = "  - {kind: setpoint_invalid, from_s: 10, to_s: 10.3, value_kmh: .nan}\n  - {kind: setpoint_invalid, from_s: 11, to_s: 11.3, value_kmh: .inf}\n  - {kind: setpoint_invalid, from_s: 12, to_s: 12.3, value_kmh: -.inf}\n  - {kind: setpoint_invalid, from_s: 13, to_s: 13.3, value_kmh: 40}\n  - {kind: setpoint_invalid, from_s: 14, to_s: 14.3, value_kmh: -30}\n";
     let (bad, log) = run_logged(&flat("bad_sp", 20.0, 9.0, faults), &c, Mode::FeedbackFf);
     let (good, _) = run_logged(&flat("good_sp", 20.0, 9.0, "  []\n"), &c, Mode::FeedbackFf);
     // The machine does exactly what it did without them.

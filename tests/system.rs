@@ -16,6 +16,7 @@ mod scenario_control;
 mod scenario_facts;
 mod scenario_pid_forms;
 mod scenario_predictive;
+mod scenario_reverse;
 // Shared with the `dds` target; each uses a part.
 #[allow(dead_code)]
 mod util;

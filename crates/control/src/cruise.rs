@@ -192,6 +192,10 @@ pub struct CruiseState {
     pub last_feedback: f64,
     /// Set once the first tick has run.
     pub started: bool,
+    /// Direction of the last nonzero reference (+1 forwards, −1 backwards;
+    /// 0 before any: forwards).
+    #[serde(default)]
+    pub direction: f64,
     /// The parameters changed since the last tick: the next tick transfers
     /// bumplessly, as across a region switch.
     #[serde(default)]
@@ -294,6 +298,7 @@ impl CruiseState {
             region: region_for(p, 0, n),
             last_feedback: fb,
             started: true,
+            direction: if speed_mps < 0.0 { -1.0 } else { 1.0 },
             retuned: false,
         }
     }
@@ -327,14 +332,15 @@ pub fn advance_reference_guarded(
 ) -> CruiseState {
     let decel_max =
         p.reference_max_accel_mps2 * overspeed_decel_scale(&p.guard, engine_speed_rad_s);
+    let accel_max = p.reference_max_accel_mps2;
     let mut n = x.clone();
     let (v, a) = if x.started {
         (x.reference_mps, x.reference_accel_mps2)
     } else {
-        (speed_mps.max(0.0), 0.0)
+        (start_reference(setpoint_mps, speed_mps), 0.0)
     };
     let setpoint = if setpoint_mps.is_finite() {
-        setpoint_mps.max(0.0)
+        setpoint_mps
     } else {
         v
     };
@@ -344,7 +350,18 @@ pub fn advance_reference_guarded(
     } else {
         gap / dt_s
     };
-    let wanted = wanted.clamp(-decel_max, p.reference_max_accel_mps2);
+    // Both directions: slowing down (toward standstill) is limited by the
+    // deceleration limit the overspeed guard cuts, speeding up (away from
+    // it, forwards or backwards) by the acceleration limit. A direction
+    // change passes through standstill under both (a shuttle).
+    let (lo, hi) = if v > 0.0 {
+        (-decel_max, accel_max)
+    } else if v < 0.0 {
+        (-accel_max, decel_max)
+    } else {
+        (-accel_max, accel_max)
+    };
+    let wanted = wanted.clamp(lo, hi);
     let jerk = p.reference_max_jerk_mps3 * dt_s;
     let mut accel = a + (wanted - a).clamp(-jerk, jerk);
 
@@ -358,6 +375,23 @@ pub fn advance_reference_guarded(
     n.reference_accel_mps2 = accel;
     n.started = true;
     n
+}
+
+/// Where a (re)started reference begins: at the measured speed, unless the
+/// machine rolls against the setpoint's direction (it springs back after a
+/// hard hydrostatic stop, or a grade pulls it back); then at standstill, so
+/// the reference never starts by pointing away from where the operator
+/// wants to go.
+fn start_reference(setpoint_mps: f64, speed_mps: f64) -> f64 {
+    if !speed_mps.is_finite() {
+        0.0
+    } else if setpoint_mps > 0.0 {
+        speed_mps.max(0.0)
+    } else if setpoint_mps < 0.0 {
+        speed_mps.min(0.0)
+    } else {
+        speed_mps
+    }
 }
 
 /// The shaped reference after one more tick (see [`advance_reference`]).
@@ -416,6 +450,36 @@ pub fn step(
         0.0
     } * u.ff_weight.clamp(0.0, 1.0);
 
+    // The stroke may point the ways the operator (setpoint) or the shaped
+    // reference wants to go, or, when both are at standstill, the way the
+    // machine last went: forwards that is [0, max] as with a forward-only
+    // pump, so stopping does not creep backwards; in a shuttle both ways
+    // are open until the reference has crossed zero, so nothing jumps.
+    let sign = |v: f64| {
+        if v > 0.0 {
+            1.0
+        } else if v < 0.0 {
+            -1.0
+        } else {
+            0.0
+        }
+    };
+    let (want_sp, want_ref) = (sign(u.setpoint_mps), sign(n.reference_mps));
+    let last = if x.direction < 0.0 { -1.0 } else { 1.0 };
+    let idle = want_sp == 0.0 && want_ref == 0.0;
+    let fwd = want_sp > 0.0 || want_ref > 0.0 || (idle && last > 0.0);
+    let back = want_sp < 0.0 || want_ref < 0.0 || (idle && last < 0.0);
+    let lo = if back {
+        p.stroke_min
+    } else {
+        p.stroke_min.max(0.0)
+    };
+    let hi = if fwd {
+        p.stroke_max
+    } else {
+        p.stroke_max.min(0.0)
+    };
+    n.direction = if want_ref != 0.0 { want_ref } else { last };
     let mut out = CruiseOutput {
         reference_mps: n.reference_mps,
         speed_mps: speed,
@@ -425,7 +489,7 @@ pub fn step(
     };
     if !u.feedback {
         let total = u.open_loop_stroke + ff;
-        out.stroke = total.clamp(p.stroke_min, p.stroke_max);
+        out.stroke = total.max(lo).min(hi);
         out.saturated = out.stroke != total;
         n.region = region_now;
         n.last_speed_mps = speed;
@@ -462,7 +526,7 @@ pub fn step(
     let unsat_fb = prop + integral + d;
     let fb = unsat_fb.clamp(-p.feedback_authority, p.feedback_authority);
     let total = u.open_loop_stroke + fb + ff;
-    let stroke = total.clamp(p.stroke_min, p.stroke_max);
+    let stroke = total.max(lo).min(hi);
     let saturated = fb != unsat_fb || stroke != total;
     // Excess beyond every limit, in stroke units (negative when cut down).
     let excess = (fb - unsat_fb) + (stroke - total);
@@ -497,4 +561,97 @@ pub fn step(
     out.d = d;
     out.saturated = saturated;
     (n, out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::preview::PreviewParams;
+
+    fn params() -> CruiseParams {
+        let gains = PidGains {
+            kp: 0.7,
+            ti_s: 3.0,
+            td_s: 0.3,
+            tf_s: 0.04,
+        };
+        CruiseParams {
+            regions: vec![Region {
+                lo_rad_s: 0.0,
+                hi_rad_s: 100.0,
+                gains,
+                ff_per_rad: 1.6,
+            }],
+            region_hysteresis_rad_s: 0.1,
+            feedback_authority: 0.2,
+            stroke_min: -1.0,
+            stroke_max: 1.0,
+            anti_windup: AntiWindup::BackCalculation,
+            tracking_time_s: 1.0,
+            reference_time_constant_s: 1.0,
+            reference_max_accel_mps2: 1.0,
+            reference_max_jerk_mps3: 2.0,
+            feed_forward: FeedForward::RegionConstants,
+            wheel_radius_m: 0.65,
+            preview: PreviewParams {
+                horizon_s: 3.0,
+                sample_s: 0.1,
+                stroke_lead_s: 0.1,
+                engine_margin_s: 0.5,
+                nominal_friction: 0.8,
+            },
+            guard: GuardParams::inactive(),
+        }
+    }
+
+    /// The shaped reference from `from` toward `to`, 10 ms ticks.
+    fn shaped(p: &CruiseParams, from: f64, to: f64, seconds: f64) -> Vec<(f64, f64)> {
+        let mut x = advance_reference(p, &CruiseState::default(), from, from, 0.01);
+        let mut out = Vec::new();
+        for _ in 0..(seconds / 0.01) as usize {
+            x = advance_reference(p, &x, to, from, 0.01);
+            out.push((x.reference_mps, x.reference_accel_mps2));
+        }
+        out
+    }
+
+    #[test]
+    fn a_shuttle_reference_is_the_mirror_image_and_crosses_standstill_once() {
+        let p = params();
+        let fwd_to_back = shaped(&p, 3.0, -3.0, 12.0);
+        let back_to_fwd = shaped(&p, -3.0, 3.0, 12.0);
+        for (a, b) in fwd_to_back.iter().zip(&back_to_fwd) {
+            assert_eq!(a.0, -b.0);
+            assert!(a.1.abs() <= p.reference_max_accel_mps2);
+        }
+        for w in fwd_to_back.windows(2) {
+            assert!((w[1].1 - w[0].1).abs() <= p.reference_max_jerk_mps3 * 0.01 + 1e-12);
+        }
+        let crossings = fwd_to_back
+            .windows(2)
+            .filter(|w| w[0].0 > 0.0 && w[1].0 <= 0.0);
+        assert_eq!(crossings.count(), 1);
+        let end = fwd_to_back.last().map_or(0.0, |x| x.0);
+        assert!((end + 3.0).abs() < 2e-3, "arrives backwards: {end}");
+    }
+
+    #[test]
+    fn the_overspeed_guard_cuts_the_deceleration_in_both_directions_only() {
+        let mut p = params();
+        p.guard.overspeed_start_rad_s = 230.0;
+        p.guard.overspeed_hold_rad_s = 240.0;
+        for dir in [1.0, -1.0] {
+            let mut x = advance_reference(&p, &CruiseState::default(), 3.0 * dir, 3.0 * dir, 0.01);
+            // Slowing down with the engine at the hold speed: not at all.
+            for _ in 0..100 {
+                x = advance_reference_guarded(&p, &x, 0.0, 3.0 * dir, 245.0, 0.01);
+            }
+            assert_eq!(x.reference_mps, 3.0 * dir, "held ({dir})");
+            // Speeding up in the direction of travel is not engine braking.
+            for _ in 0..100 {
+                x = advance_reference_guarded(&p, &x, 5.0 * dir, 3.0 * dir, 245.0, 0.01);
+            }
+            assert!(x.reference_mps * dir > 3.5, "accelerates ({dir})");
+        }
+    }
 }

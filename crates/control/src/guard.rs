@@ -341,7 +341,7 @@ pub struct GuardDecision {
     /// The state just came back (or the controller just started): restart
     /// the controller from the measured state (bumpless).
     pub restart: bool,
-    /// Cap on the stroke command (droop back-off).
+    /// Cap on |stroke command| (droop back-off, either direction).
     pub stroke_cap: f64,
     /// Active faults.
     pub faults: Faults,
@@ -451,7 +451,8 @@ impl CruiseGuard {
         let recovered = u.engine_speed_rad_s >= expected * (1.0 - 0.5 * p.droop_fraction);
         let back = p.droop_backoff_per_s * dt;
         self.stroke_cap = if droop {
-            (self.stroke_cap.min(last_stroke) - back).max(0.0)
+            // A cap on |stroke|: it backs off the pump in either direction.
+            (self.stroke_cap.min(last_stroke.abs()) - back).max(0.0)
         } else if !recovered {
             self.stroke_cap
         } else if self.stroke_cap.is_finite() {

@@ -66,6 +66,10 @@ impl SteadyInverse {
         stroke_max: f64,
         reserve: f64,
     ) -> f64 {
+        if v_mps < 0.0 {
+            // Backwards the machine is the mirror image: the same engine.
+            return self.engine_speed_for(-v_mps, -pitch_rad, stroke_max, reserve);
+        }
         let e = &self.plant.engine;
         let dp = self.load_pressure_pa(v_mps, pitch_rad).max(0.0);
         let per_stroke = self.plant.pump.displacement_m3_per_rad * dp
@@ -129,8 +133,12 @@ impl SteadyInverse {
         1.0 + 0.5 * (slip(front) + slip(rear))
     }
 
-    /// Differential pressure that holds speed `v_mps` on `pitch_rad`.
+    /// Differential pressure that holds speed `v_mps` on `pitch_rad`
+    /// (backwards: the mirror image, line B high on an uphill).
     pub fn load_pressure_pa(&self, v_mps: f64, pitch_rad: f64) -> f64 {
+        if v_mps < 0.0 {
+            return -self.load_pressure_pa(-v_mps, -pitch_rad);
+        }
         let p = &self.plant;
         let v = &p.vehicle;
         let force =
@@ -149,10 +157,16 @@ impl SteadyInverse {
     }
 
     /// Stroke that holds `v_mps` on `pitch_rad` with the engine at `w_e`.
+    /// Backwards it is the mirror image, `−ε(−v, −θ)`: a grade that is
+    /// uphill forwards is downhill in reverse (REP 103: pitch is the
+    /// machine's, uphill positive when facing up the slope).
     pub fn steady_stroke(&self, v_mps: f64, engine_rad_s: f64, pitch_rad: f64) -> f64 {
+        if v_mps < 0.0 {
+            return -self.steady_stroke(-v_mps, engine_rad_s, -pitch_rad);
+        }
         let p = &self.plant;
         let r = p.vehicle.wheel_radius_m;
-        let w = v_mps.max(0.0) / r;
+        let w = if v_mps.is_finite() { v_mps } else { 0.0 } / r;
         let dp = self.load_pressure_pa(v_mps, pitch_rad).abs();
         let q =
             4.0 * p.motor.displacement_m3_per_rad * w / p.motor.volumetric_efficiency.eval(dp, w);

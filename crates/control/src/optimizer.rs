@@ -123,9 +123,9 @@ impl OptimizerState {
 pub struct OptimizerOutput {
     /// Engine governor setpoint.
     pub engine_speed_rad_s: f64,
-    /// Open-loop pump stroke.
+    /// Open-loop pump stroke (negative backwards).
     pub stroke: f64,
-    /// Pump flow the inverse model asks for.
+    /// Pump flow the inverse model asks for (negative backwards: B to A).
     pub flow_m3_s: f64,
     /// Power the pump is estimated to draw at that flow.
     pub power_demand_w: f64,
@@ -200,23 +200,24 @@ pub fn step(
         dp_pump_path_pa: p.pump_filter.step(x.dp_pump_path_pa, dp),
         dp_engine_path_pa: p.engine_filter.step(x.dp_engine_path_pa, dp),
     };
+    // Both directions: the optimiser works on the speed's magnitude and the
+    // load pressure in the direction of travel (line B is the high line
+    // backwards); the stroke takes the speed's sign.
+    let v_signed = if v_mps.is_finite() { v_mps } else { 0.0 };
+    let dir = if v_signed < 0.0 { -1.0 } else { 1.0 };
     let (dp_pump, dp_engine, dp_active) = if p.filters_enabled {
         (
-            next.dp_pump_path_pa,
-            next.dp_engine_path_pa,
-            dp >= p.engine_demand_above_pa,
+            dir * next.dp_pump_path_pa,
+            dir * next.dp_engine_path_pa,
+            dir * dp >= p.engine_demand_above_pa,
         )
     } else {
-        (dp, dp, true)
+        (dir * dp, dir * dp, true)
     };
     // Linearised efficiency, kept in a sane band so a wild pressure cannot divide by ~0.
     let eta_vp = (p.pump_volumetric_efficiency - p.pump_efficiency_slope_per_pa * dp_pump.max(0.0))
         .clamp(0.3, 1.0);
-    let v = if v_mps.is_finite() {
-        v_mps.max(0.0)
-    } else {
-        0.0
-    };
+    let v = v_signed.abs();
     let w_wheel = v / m.wheel_radius_m;
     let flow = 4.0 * m.motor_displacement_m3_per_rad * w_wheel / p.motor_volumetric_efficiency;
     let per_rad = m.pump_displacement_m3_per_rad * eta_vp;
@@ -271,8 +272,8 @@ pub fn step(
         next,
         OptimizerOutput {
             engine_speed_rad_s: w_e,
-            stroke,
-            flow_m3_s: flow,
+            stroke: dir * stroke,
+            flow_m3_s: dir * flow,
             power_demand_w: power,
             power_limited,
             torque_limited,

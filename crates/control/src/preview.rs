@@ -102,7 +102,7 @@ pub struct LookAhead {
     pub ff_pitch_rad: f64,
     /// Engine speed the coming load needs now (0 when nothing is due).
     pub engine_speed_rad_s: f64,
-    /// Steepest previewed pitch over the horizon.
+    /// Steepest previewed climb over the horizon, in the direction of travel.
     pub peak_pitch_rad: f64,
     /// Steady load pressure at the feed-forward's pitch.
     pub ff_pressure_pa: f64,
@@ -151,7 +151,8 @@ pub fn plan(
     let finite = |x: f64| if x.is_finite() { x } else { 0.0 };
     let (s, v, measured) = (
         finite(u.distance_m),
-        finite(u.speed_mps).max(0.0),
+        // Signed: backwards the look-ahead reads the map behind the machine.
+        finite(u.speed_mps),
         finite(u.pitch_rad),
     );
     let here = map.pitch_rad(s, ahead, behind);
@@ -175,11 +176,13 @@ pub fn plan(
     let (mut w_cmd, mut peak) = (0.0f64, measured);
     // Most points of a horizon share a grade: solve each grade once.
     let mut solved: Vec<(f64, f64)> = Vec::new();
-    if v > 0.0 {
+    // The climb that matters is the one in the direction of travel.
+    let dir = if v < 0.0 { -1.0 } else { 1.0 };
+    if v != 0.0 {
         for k in 0..=n {
             let t = k as f64 * p.sample_s;
             let pitch = at(t);
-            peak = peak.max(pitch);
+            peak = dir * (dir * peak).max(dir * pitch);
             let w = match solved.iter().find(|x| x.0 == pitch) {
                 Some(x) => x.1,
                 None => {

@@ -16,8 +16,8 @@ const KINDS: [&str; 4] = [
     "state_loss",
 ];
 
-/// Values a `setpoint_invalid` window sends, km/h (outside 0..25 or not finite).
-const BAD_SETPOINTS_KMH: [&str; 5] = [".nan", ".inf", "-.inf", "80", "-20"];
+/// Values a `setpoint_invalid` window sends, km/h (outside −25..25 or not finite).
+const BAD_SETPOINTS_KMH: [&str; 5] = [".nan", ".inf", "-.inf", "80", "-40"];
 
 /// A seeded random scenario of `duration_s`, as YAML:
 ///

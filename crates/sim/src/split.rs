@@ -330,11 +330,18 @@ impl CruiseHalf {
         // The look-ahead also knows the tractive force the grade takes, so
         // it tracks speed over ground: wheel speed less the tire slip the
         // model expects at the nominal friction (1 % on 10°).
+        // Backwards is the mirror image (a grade uphill forwards is downhill
+        // in reverse).
         let mu = self.cruise.preview.nominal_friction;
+        let dir = if self.state.reference_mps < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
         let (slip_now, slip_ahead) = if predictive {
             (
-                self.inverse.slip_factor(u.pitch_rad, mu),
-                self.inverse.slip_factor(look.ff_pitch_rad, mu),
+                self.inverse.slip_factor(dir * u.pitch_rad, mu),
+                self.inverse.slip_factor(dir * look.ff_pitch_rad, mu),
             )
         } else {
             (1.0, 1.0)
@@ -365,10 +372,11 @@ impl CruiseHalf {
                 // Compressing the line for the coming pressure rise takes
                 // flow beyond the motors' (6 % during a 10° ramp-in): the
                 // same stroke per flow, linearised about the steady point.
-                let v = self.state.reference_mps * slip_ahead;
+                let v = (self.state.reference_mps * slip_ahead).abs();
                 let q_motors =
                     4.0 * self.motor_displacement_m3_per_rad * v / self.cruise.wheel_radius_m;
-                let q_compress = self.capacitance_m3_pa * look.ff_pressure_rate_pa_s.max(0.0);
+                let q_compress =
+                    self.capacitance_m3_pa * (dir * look.ff_pressure_rate_pa_s).max(0.0);
                 let compress = if q_motors > 0.0 {
                     steady * q_compress / q_motors
                 } else {
@@ -401,7 +409,10 @@ impl CruiseHalf {
             self.period_s,
         );
         self.state = s;
-        let mut stroke = co.stroke.min(d.stroke_cap).max(self.cruise.stroke_min);
+        let mut stroke = co
+            .stroke
+            .clamp(-d.stroke_cap, d.stroke_cap)
+            .clamp(self.cruise.stroke_min, self.cruise.stroke_max);
         if self.resuming {
             let step = self.cruise.guard.safe_stroke_rate_per_s * self.period_s;
             let limited = in_force + (stroke - in_force).clamp(-step, step);
