@@ -66,10 +66,14 @@ const SHUTTLE: &str = "name: shuttle\nduration_s: 40\nmode: feedback_ff\nsetpoin
 
 #[test]
 fn a_shuttle_passes_through_standstill_under_the_shaper_limits_without_a_stroke_jump() {
-    let c = config();
+    // The tuned gains: with the thesis's (the default) the derivative on the
+    // km/h error swings the feedback across its whole ±0.2 authority within
+    // a few ticks when the wheels' deceleration kinks (0.23 a tick here,
+    // 0.13 in a plain forward stop from 9 km/h), direction change or not.
+    let c = crate::util::tuned();
     let cp = &c.cruise.params;
     let t = run_with(&parse(SHUTTLE), &c, Mode::FeedbackFf);
-    // No jump: the largest change a tick (0.053) is the derivative's answer
+    // No jump: the largest change a tick (0.055) is the derivative's answer
     // to the motors' breakaway friction (Table 3, first column) reversing
     // as the wheels pass zero, which the swash plate's rate limit (0.02 a
     // tick) smooths. A controller that flipped its integrator or its
@@ -80,16 +84,15 @@ fn a_shuttle_passes_through_standstill_under_the_shaper_limits_without_a_stroke_
         jump < 0.5 * cp.feedback_authority,
         "stroke step {jump} at {at} s"
     );
-    // Decelerate, stop, reverse: the stroke and the speed each change sign
-    // once, no chatter at standstill.
-    let sign_changes = |f: &dyn Fn(&wl_sim::Sample) -> f64| {
-        t.samples
-            .windows(2)
-            .filter(|w| f(&w[0]) * f(&w[1]) < 0.0)
-            .count()
-    };
-    assert_eq!(sign_changes(&|s| s.state.stroke), 1, "stroke");
-    assert_eq!(sign_changes(&|s| s.state.speed_mps), 1, "speed");
+    // Decelerate, stop, reverse: the speed changes sign once, no chatter at
+    // standstill (the stroke may brake through zero before it: both ways
+    // are open once the setpoint points backwards).
+    let speed_sign_changes = t
+        .samples
+        .windows(2)
+        .filter(|w| w[0].state.speed_mps * w[1].state.speed_mps < 0.0)
+        .count();
+    assert_eq!(speed_sign_changes, 1, "speed");
     // The reference decelerates, passes zero once and accelerates backwards,
     // within the acceleration and jerk limits.
     let refs: Vec<(f64, f64)> = t
