@@ -571,8 +571,8 @@ mod tests {
     fn params() -> CruiseParams {
         let gains = PidGains {
             kp: 0.7,
-            ti_s: 3.0,
-            td_s: 0.3,
+            ti: 3.0,
+            td: 0.3,
             tf_s: 0.04,
         };
         CruiseParams {
@@ -582,6 +582,8 @@ mod tests {
                 gains,
                 ff_per_rad: 1.6,
             }],
+            pid_form: PidForm::Standard,
+            error_unit: SpeedErrorUnit::Mps,
             region_hysteresis_rad_s: 0.1,
             feedback_authority: 0.2,
             stroke_min: -1.0,
