@@ -21,6 +21,9 @@
     lockstep: false                    # assumed: false runs on the wall clock; true (launch --lockstep) makes plant_sim advance /clock one control period only after the command for the current one has arrived, as fast as the machine allows
     lockstep_operator: scenario        # assumed: in lockstep, the operator's setpoint is the scenario's profile (scenario) or the /cmd_vel whose DDS source timestamp is the state's time (cmd_vel: launch --lockstep --cmd-vel-bag replays a bag so)
     parameter_service_mapping: cyclone  # assumed: cyclone (request header in the payload, as rmw_cyclonedds_cpp) | enhanced (header in inline QoS, as rmw_fastrtps_cpp); how ros2 param reaches the node's parameter services
+    foreign_publishers: refuse         # assumed: refuse | warn; a second writer of an input the node has locked onto (/joint_states, /odom, /imu, a command topic, the followed node's /parameter_events) is an ERROR naming its GUID and its samples are refused (warn: a WARN, samples taken); docs/safety.md
+    stamp_ahead_s: 1.0                 # assumed: a state stamped more than 1 s ahead of the stream's newest is refused (the plant's stamps go one control period at a time, also after a stall)
+    stamp_back_s: 1.0                  # assumed: a state stamped more than 1 s back is refused; after 50 in a row the new timeline is taken (a restarted plant starts again at 0)
     machine:
       engine:
         speed_min_rpm: 1000.0          # thesis: governed range 1000-2200 rpm
@@ -111,6 +114,10 @@
                            3.8861e-11, 2.9737e-11, 2.4793e-11, 2.2091e-11,
                            3.8250e-11, 3.0347e-11, 2.5235e-11, 2.3426e-11]
           outside_m3_s_pa: 2.1730e-11
+      limits:                          # what a state can physically hold: beyond it a /joint_states sample is refused as a broken sensor or a forgery (docs/safety.md)
+        engine_speed_max_rpm: 3000.0   # assumed: mechanical limit of a 100 kW diesel of this class (high idle near 2400 rpm, engine braking took it to 2585 rpm unguarded)
+        motor_speed_max_rpm: 400.0     # assumed: 4x the wheel-motor speed at the top speed (about 100 rpm at 25 km/h, thesis range 0-100 rpm), beyond any downhill overrun
+        dp_max_bar: 500.0              # assumed: peak-pressure rating class of the pump and hoses, above machine.circuit.relief_bar (350) and its override
       vehicle:
         mass_kg: 4000.0                # thesis: "nearly 4 tons"
         wheel_radius_m: 0.65           # assumed: loader tire class; ~100 rpm motor speed at 25 km/h (thesis range 0-100 rpm)
@@ -136,6 +143,7 @@
     model: elaborated                  # elaborated | simplified
     step_s: 0.001                      # assumed: fixed integration step (docs/model.md: convergence)
     max_articulation_deg: 40.0         # assumed: articulation stop of a loader of this class (typically 35-45 deg); bounds the /cmd_vel yaw-rate steering
+    max_articulation_rate_deg_s: 30.0  # assumed: loader steering, lock to lock (80 deg) in under 3 s; the /cmd_vel yaw-rate steering moves the articulation no faster
 
 /**/power_optimizer:
   ros__parameters:

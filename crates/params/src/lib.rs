@@ -32,7 +32,7 @@ pub use control::{read_cruise, read_optimizer, CruiseConfig, OptimizerConfig, RE
 pub use error::{ParamError, ParamErrorKind};
 pub use file::{node_matches, parse_value, Entry, Origin, ParamFile, Section};
 pub use imu::{read_terrain_pitch, TerrainPitchConfig};
-pub use machine::{read_machine, read_plant, PlantConfig};
+pub use machine::{read_machine, read_plant, PlantConfig, StateLimits};
 pub use reader::{Range, Reader, Spec};
-pub use ros::{read_node_ros, LockstepOperator, NodeRosConfig, ServiceMapping};
+pub use ros::{read_node_ros, ForeignPublishers, LockstepOperator, NodeRosConfig, ServiceMapping};
 pub use value::ParamValue;

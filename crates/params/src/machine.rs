@@ -289,6 +289,18 @@ pub fn read_machine(r: &Reader, model: VehicleModel) -> Result<PlantParams, Para
     Ok(params)
 }
 
+/// What the machine can physically do (`machine.limits.*`): a state
+/// beyond it is a broken sensor or a forgery, refused by the controllers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StateLimits {
+    /// Highest engine speed (either sign beyond it is impossible).
+    pub engine_speed_max_rad_s: f64,
+    /// Highest wheel-motor speed, either direction.
+    pub motor_speed_max_rad_s: f64,
+    /// Highest differential pressure, either sign.
+    pub dp_max_pa: f64,
+}
+
 /// The plant_sim node's settings beside the machine.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlantConfig {
@@ -298,9 +310,43 @@ pub struct PlantConfig {
     pub step_s: f64,
     /// Largest articulation the operator's yaw rate may ask for (the frame's stop).
     pub max_articulation_rad: f64,
+    /// Fastest articulation the steering can make, either way.
+    pub max_articulation_rate_rad_s: f64,
+    /// What a state can physically hold.
+    pub limits: StateLimits,
 }
 
-/// Reads `machine.*`, `model`, `step_s` and `max_articulation_deg`.
+/// Reads `machine.limits.*`; each limit must lie beyond what the machine
+/// is made to do (the governed speed, the relief pressure).
+fn read_limits(r: &Reader, p: &PlantParams) -> Result<StateLimits, ParamError> {
+    let l = "machine.limits";
+    let engine_key = format!("{l}.engine_speed_max_rpm");
+    let dp_key = format!("{l}.dp_max_bar");
+    let limits = StateLimits {
+        engine_speed_max_rad_s: rpm_to_rad_s(r.f64(&engine_key, Range::positive(20_000.0))?),
+        motor_speed_max_rad_s: rpm_to_rad_s(r.f64(
+            &format!("{l}.motor_speed_max_rpm"),
+            Range::positive(20_000.0),
+        )?),
+        dp_max_pa: bar_to_pa(r.f64(&dp_key, Range::positive(10_000.0))?),
+    };
+    if limits.engine_speed_max_rad_s <= p.engine.speed_max_rad_s {
+        return Err(r.error(
+            &engine_key,
+            ParamErrorKind::Invalid("must be above machine.engine.speed_max_rpm".into()),
+        ));
+    }
+    if limits.dp_max_pa <= p.circuit.relief_pressure_pa {
+        return Err(r.error(
+            &dp_key,
+            ParamErrorKind::Invalid("must be above machine.circuit.relief_bar".into()),
+        ));
+    }
+    Ok(limits)
+}
+
+/// Reads `machine.*`, `model`, `step_s`, `max_articulation_deg` and
+/// `max_articulation_rate_deg_s`.
 pub fn read_plant(r: &Reader) -> Result<PlantConfig, ParamError> {
     let model = r.choice(
         "model",
@@ -312,9 +358,14 @@ pub fn read_plant(r: &Reader) -> Result<PlantConfig, ParamError> {
     let plant = read_machine(r, model)?;
     let step_s = r.f64("step_s", Range::closed(1.0e-5, 0.01))?;
     let max_articulation_rad = deg_to_rad(r.f64("max_articulation_deg", Range::closed(0.0, 60.0))?);
+    let max_articulation_rate_rad_s =
+        deg_to_rad(r.f64("max_articulation_rate_deg_s", Range::positive(360.0))?);
+    let limits = read_limits(r, &plant)?;
     Ok(PlantConfig {
         plant: plant.with_step(step_s),
         step_s,
         max_articulation_rad,
+        max_articulation_rate_rad_s,
+        limits,
     })
 }

@@ -1,9 +1,9 @@
 //! The keys every node has because it is a ROS 2 node (not because of the
-//! machine): simulated time, lockstep and how its parameter services are
-//! mapped onto DDS.
+//! machine): simulated time, lockstep, how its parameter services are
+//! mapped onto DDS, and how it checks who sends its inputs and when.
 
 use crate::error::ParamError;
-use crate::reader::Reader;
+use crate::reader::{Range, Reader};
 
 /// How request and reply of a service are told apart on DDS.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -26,8 +26,18 @@ pub enum LockstepOperator {
     CmdVel,
 }
 
-/// A node's ROS-level settings.
+/// What a node does with a sample from a second writer of an input it
+/// has locked onto (docs/safety.md, "foreign publishers").
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ForeignPublishers {
+    /// Refused and reported (ERROR).
+    Refuse,
+    /// Accepted and reported (WARN): for a graph that has two writers on purpose.
+    Warn,
+}
+
+/// A node's ROS-level settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NodeRosConfig {
     /// Stamps and timers follow `/clock` instead of the system clock.
     pub use_sim_time: bool,
@@ -37,10 +47,16 @@ pub struct NodeRosConfig {
     pub lockstep_operator: LockstepOperator,
     /// Mapping of the node's parameter services.
     pub service_mapping: ServiceMapping,
+    /// Second writers of a locked input.
+    pub foreign_publishers: ForeignPublishers,
+    /// A state stamped further ahead of the stream's newest than this is refused (s).
+    pub stamp_ahead_s: f64,
+    /// A state stamped further back than this from the stream's newest is refused (s).
+    pub stamp_back_s: f64,
 }
 
-/// Reads `use_sim_time`, `lockstep`, `lockstep_operator` and
-/// `parameter_service_mapping`.
+/// Reads `use_sim_time`, `lockstep`, `lockstep_operator`,
+/// `parameter_service_mapping`, `foreign_publishers` and the stamp margins.
 pub fn read_node_ros(r: &Reader) -> Result<NodeRosConfig, ParamError> {
     Ok(NodeRosConfig {
         use_sim_time: r.bool("use_sim_time")?,
@@ -59,5 +75,14 @@ pub fn read_node_ros(r: &Reader) -> Result<NodeRosConfig, ParamError> {
                 ("enhanced", ServiceMapping::Enhanced),
             ],
         )?,
+        foreign_publishers: r.choice(
+            "foreign_publishers",
+            &[
+                ("refuse", ForeignPublishers::Refuse),
+                ("warn", ForeignPublishers::Warn),
+            ],
+        )?,
+        stamp_ahead_s: r.f64("stamp_ahead_s", Range::positive(60.0))?,
+        stamp_back_s: r.f64("stamp_back_s", Range::positive(60.0))?,
     })
 }

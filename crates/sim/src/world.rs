@@ -82,6 +82,10 @@ pub struct World {
     operator_setpoint_mps: Option<f64>,
     yaw_rate_rad_s: f64,
     max_articulation_rad: f64,
+    /// How fast the yaw-rate steering may move the articulation.
+    max_steer_rate_rad_s: f64,
+    /// The articulation the yaw-rate steering holds now.
+    steer_rad: f64,
     engine_energy_j: f64,
     relief_energy_j: f64,
     fuel_g: f64,
@@ -124,6 +128,8 @@ impl World {
             operator_setpoint_mps: None,
             yaw_rate_rad_s: 0.0,
             max_articulation_rad: 0.0,
+            max_steer_rate_rad_s: f64::INFINITY,
+            steer_rad: 0.0,
             engine_energy_j: 0.0,
             relief_energy_j: 0.0,
             fuel_g: 0.0,
@@ -138,6 +144,13 @@ impl World {
     /// (0, the default, ignores yaw rates).
     pub fn with_max_articulation(mut self, max_rad: f64) -> Self {
         self.max_articulation_rad = max_rad;
+        self
+    }
+
+    /// The yaw-rate steering moves the articulation at most `rate_rad_s`
+    /// (the steering cylinders' speed; unlimited by default).
+    pub fn with_max_steer_rate(mut self, rate_rad_s: f64) -> Self {
+        self.max_steer_rate_rad_s = rate_rad_s;
         self
     }
 
@@ -269,12 +282,19 @@ impl World {
         let x = &self.x;
         let pitch = self.scn.terrain.machine_pitch(x.distance_m, ahead, behind);
         let setpoint = self.setpoint_mps(t);
-        let steer = articulation_for_yaw_rate(
+        let want = articulation_for_yaw_rate(
             &self.plant,
             self.yaw_rate_rad_s,
             x.speed_mps,
             self.max_articulation_rad,
         );
+        let max_step = self.max_steer_rate_rad_s * self.dt;
+        let steer = if max_step.is_finite() {
+            self.steer_rad + (want - self.steer_rad).clamp(-max_step, max_step)
+        } else {
+            want
+        };
+        self.steer_rad = steer;
         let input = PlantInput {
             engine_speed_cmd_rad_s: self.cmd.engine_speed_rad_s,
             stroke_cmd: self.cmd.stroke,

@@ -26,7 +26,14 @@ struct Books {
     writers: BTreeMap<GUID, BTreeSet<GUID>>,
     /// Our reader → the remote writers it matched.
     readers: BTreeMap<GUID, BTreeSet<GUID>>,
+    /// Remote writers discovery reported gone since the last take (at
+    /// most [`MAX_LOST`]).
+    lost_writers: Vec<GUID>,
 }
+
+/// Lost writers kept between two takes (more are dropped: a lock then
+/// hands over by silence instead).
+const MAX_LOST: usize = 256;
 
 /// The matches of one participant's endpoints (cheap to clone, shared with
 /// the watcher task).
@@ -55,6 +62,15 @@ impl Graph {
         self.books().readers.get(&s.guid()).map_or(0, BTreeSet::len)
     }
 
+    /// The remote writers reported gone since the last call, as the cores
+    /// name writers (the locks of their inputs hand over at once).
+    pub fn take_lost_writers(&self) -> Vec<wl_node_core::SourceId> {
+        std::mem::take(&mut self.books().lost_writers)
+            .into_iter()
+            .map(|g| wl_node_core::SourceId(Some(ros2_client::Gid::from(g).to_bytes16())))
+            .collect()
+    }
+
     fn apply(&self, event: &DomainParticipantStatusEvent) {
         use DomainParticipantStatusEvent as E;
         let mut b = self.books();
@@ -80,9 +96,14 @@ impl Graph {
             E::ReaderLost { guid, .. } => b.writers.values_mut().for_each(|s| {
                 s.remove(guid);
             }),
-            E::WriterLost { guid, .. } => b.readers.values_mut().for_each(|s| {
-                s.remove(guid);
-            }),
+            E::WriterLost { guid, .. } => {
+                b.readers.values_mut().for_each(|s| {
+                    s.remove(guid);
+                });
+                if b.lost_writers.len() < MAX_LOST {
+                    b.lost_writers.push(*guid);
+                }
+            }
             _ => {}
         }
     }
@@ -134,5 +155,8 @@ mod tests {
         });
         assert_eq!(g.books().writers[&w].len(), 1);
         assert!(g.books().readers[&r].is_empty());
+        let lost = g.take_lost_writers();
+        assert_eq!(lost, vec![wl_node_core::SourceId(Some([5; 16]))]);
+        assert!(g.take_lost_writers().is_empty());
     }
 }

@@ -31,8 +31,11 @@ use wl_msgs::rcl_interfaces::{self as rcl, parameter_type as pt, RosService};
 use wl_params::{Entry, MachineConfig, Origin, ParamFile, ParamValue, Range, Spec};
 
 /// Keys no node may change while running (prefixes end in `.`).
-const READ_ONLY: [&str; 10] = [
+const READ_ONLY: [&str; 13] = [
     "machine.",
+    "foreign_publishers",
+    "stamp_ahead_s",
+    "stamp_back_s",
     "period_s",
     "step_s",
     "model",
@@ -48,6 +51,8 @@ const READ_ONLY: [&str; 10] = [
 fn read_only_reason(name: &str) -> &'static str {
     if name.starts_with("machine.") || name == "model" {
         "the machine is fixed while running (restart with -p)"
+    } else if name == "foreign_publishers" {
+        "who may drive the node is fixed while running: a set could not refuse the sender itself (restart with -p)"
     } else if name.starts_with("reference_") {
         "the optimiser and the controller shape the same reference from it (restart with -p)"
     } else {
@@ -715,6 +720,11 @@ impl GuardFollower {
     /// The followed node's fully qualified name.
     pub fn node(&self) -> &str {
         &self.node
+    }
+
+    /// Whether `e` is an event of the followed node.
+    pub fn follows(&self, e: &rcl::ParameterEvent) -> bool {
+        e.node == self.node
     }
 
     /// The controller's guard after `e`, when `e` is its event and declares

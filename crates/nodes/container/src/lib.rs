@@ -166,8 +166,10 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                 Input::Closed => break,
             },
             m = events_stream.next() => match input(m) {
-                Input::Msg(e, i) => if let Some(change) = follower.apply(&e) {
-                    set.optimizer.on_guard(clock.rx(&i), follower.node(), change);
+                Input::Msg(e, i) => if follower.follows(&e) && set.optimizer.admit_guard_event(clock.rx(&i)) {
+                    if let Some(change) = follower.apply(&e) {
+                        set.optimizer.on_guard(clock.rx(&i), follower.node(), change);
+                    }
                     set.route(clock.now());
                 },
                 Input::Bad(e) => log::warn!("bad {} sample: {e}", topics::PARAMETER_EVENTS.name),
@@ -193,7 +195,12 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                     set.pitch.on_parameters(&c);
                 }
             }
-            _ = diag.tick() => set.report(clock.now()),
+            _ = diag.tick() => {
+                for w in opt.ros.graph().take_lost_writers() {
+                    set.optimizer.on_writer_lost(w);
+                }
+                set.report(clock.now());
+            }
             _ = tick.tick(), if set.plant.wants_ticks() => set.tick_plant(clock.now()),
             _ = watchdog.tick(), if !lockstep => set.tick_controller(clock.now()),
             _ = std::future::ready(()), if set.busy() => set.route(clock.now()),

@@ -13,7 +13,7 @@ use crate::optimizer::OptimizerCore;
 use crate::pitch::{PitchCore, PitchMsg};
 use crate::plant::{PlantCore, PlantMsg};
 use crate::report::Out;
-use crate::{DriveCommand, RunConfig, Rx, Stamp, Twist};
+use crate::{DriveCommand, RunConfig, Rx, SourceId, Stamp, Twist};
 use std::time::Duration;
 
 /// The nodes of the set.
@@ -60,6 +60,9 @@ pub struct NodeSet {
     /// that publishes between rounds keeps its other inputs (and Ctrl-C)
     /// served while the run goes on.
     pub rounds: Option<usize>,
+    /// The writer each node's messages come from, in [`Node`] order (in
+    /// memory: unnamed; a test names them to restart a node as a new one).
+    pub sources: [SourceId; 4],
     said: Vec<Said>,
 }
 
@@ -80,6 +83,7 @@ impl NodeSet {
             pitch: PitchCore::new(pitch),
             paused: Vec::new(),
             rounds: None,
+            sources: [SourceId::default(); 4],
             said: Vec::new(),
         }
     }
@@ -168,7 +172,16 @@ impl NodeSet {
     /// Passes what the cores said to the cores that read it, until all are
     /// quiet (in lockstep one event runs the whole loop of a period).
     pub fn route(&mut self, now: Duration) {
-        let rx = Rx::at(now);
+        let from = |n: Node| Rx {
+            now,
+            source: self.sources[n as usize],
+        };
+        let (rx_plant, rx_opt, rx_ctl, rx_pitch) = (
+            from(Node::Plant),
+            from(Node::Optimizer),
+            from(Node::Controller),
+            from(Node::Pitch),
+        );
         let mut left = self.rounds.unwrap_or(usize::MAX);
         while left > 0 {
             left -= 1;
@@ -178,18 +191,18 @@ impl NodeSet {
                 quiet = false;
                 if let Out::Publish(PlantMsg::State { sample, odom, .. }) = &o {
                     if self.up(Node::Optimizer) {
-                        self.optimizer.on_state(rx, *sample);
+                        self.optimizer.on_state(rx_plant, *sample);
                     }
                     if self.up(Node::Pitch) {
                         self.pitch
-                            .on_odom(rx, odom.stamp, odom.speed_mps, odom.yaw_rad);
+                            .on_odom(rx_plant, odom.stamp, odom.speed_mps, odom.yaw_rad);
                     }
                     if self.up(Node::Controller) {
                         if self.controller.reads_odom() {
                             let (s, v, g) = (odom.stamp, odom.speed_mps, odom.grade_rad);
-                            self.controller.on_odom(rx, s, v, g);
+                            self.controller.on_odom(rx_plant, s, v, g);
                         }
-                        self.controller.on_state(rx, *sample);
+                        self.controller.on_state(rx_plant, *sample);
                     }
                 }
                 self.said.push(Said::Plant(o));
@@ -204,7 +217,7 @@ impl NodeSet {
                     true,
                 ) = (&o, self.up(Node::Controller))
                 {
-                    self.controller.on_imu(rx, *stamp, Ok(*grade_rad));
+                    self.controller.on_imu(rx_pitch, *stamp, Ok(*grade_rad));
                 }
                 self.said.push(Said::Pitch(o));
             }
@@ -212,7 +225,7 @@ impl NodeSet {
             for o in said {
                 quiet = false;
                 if let (Out::Publish(c), true) = (&o, self.up(Node::Controller)) {
-                    self.controller.on_optimizer_command(rx, Some(*c));
+                    self.controller.on_optimizer_command(rx_opt, Some(*c));
                 }
                 self.said.push(Said::Optimizer(o));
             }
@@ -221,7 +234,7 @@ impl NodeSet {
                 quiet = false;
                 if let (Out::Publish(ControllerMsg::Command(c)), true) = (&o, self.up(Node::Plant))
                 {
-                    self.plant.on_command(rx, Some(*c));
+                    self.plant.on_command(rx_ctl, Some(*c));
                 }
                 self.said.push(Said::Controller(o));
             }

@@ -15,8 +15,8 @@
 use crate::lockstep::Operator;
 use crate::report::{fault_names, kv};
 use crate::{
-    fault_report, Diagnostic, DriveCommand, LockstepSetpoint, Outbox, Recent, RunConfig, Rx, Stamp,
-    StampCheck, StampMargins, StateSample, Throttle, Twist,
+    check_physical, fault_report, Diagnostic, DriveCommand, Locks, LockstepSetpoint, Outbox,
+    Recent, RunConfig, Rx, SourceId, Stamp, StampCheck, StateSample, Throttle, Twist,
 };
 use std::time::Duration;
 use wl_control::{ElevationProfile, Fault, Faults};
@@ -70,6 +70,11 @@ pub struct ControllerCore {
     blind_ticks: u64,
     ended: bool,
     report_due: bool,
+    locks: Locks,
+    lock_states: usize,
+    lock_commands: usize,
+    lock_imu: usize,
+    lock_odom: usize,
     warn_input: Throttle,
     out: Outbox<ControllerMsg>,
 }
@@ -85,6 +90,11 @@ impl ControllerCore {
             &c.cruise.params,
             c.cruise.period_s,
         );
+        let mut locks = Locks::default();
+        let lock_states = locks.add(run.source_lock(2, "/joint_states", false));
+        let lock_commands = locks.add(run.source_lock(2, "/power_optimizer/command", false));
+        let lock_imu = locks.add(run.source_lock(2, "/imu", false));
+        let lock_odom = locks.add(run.source_lock(2, "/odom", false));
         Self {
             half,
             operator: Operator::new(&run),
@@ -92,7 +102,12 @@ impl ControllerCore {
             states: Recent::new(KEEP),
             grades: Recent::new(KEEP),
             pending: Recent::new(KEEP),
-            state_stamps: StampCheck::new(StampMargins::default()),
+            state_stamps: StampCheck::new(run.stamp_margins(2)),
+            locks,
+            lock_states,
+            lock_commands,
+            lock_imu,
+            lock_odom,
             plant_now_s: 0.0,
             grade_rad: 0.0,
             imu_at_s: None,
@@ -156,6 +171,9 @@ impl ControllerCore {
     /// An `/imu` sample: its stamp and its grade (or why the orientation
     /// cannot give one).
     pub fn on_imu(&mut self, rx: Rx, stamp: Stamp, grade: Result<f64, String>) {
+        if !self.admit(self.lock_imu, rx) {
+            return;
+        }
         let t = stamp.secs();
         let checked = grade.and_then(|q| {
             if self.ticks > 0 && (t - self.plant_now_s).abs() > 1.0 {
@@ -183,6 +201,9 @@ impl ControllerCore {
 
     /// An `/odom` sample: stamp, speed along the path, the plant's grade.
     pub fn on_odom(&mut self, rx: Rx, stamp: Stamp, speed_mps: f64, grade_rad: f64) {
+        if !self.admit(self.lock_odom, rx) {
+            return;
+        }
         self.odometer.observe(stamp.secs(), speed_mps);
         if self.run.lockstep {
             self.grades.push((stamp, grade_rad));
@@ -203,7 +224,12 @@ impl ControllerCore {
 
     /// A `/joint_states` sample.
     pub fn on_state(&mut self, rx: Rx, s: StateSample) {
-        match self.state_stamps.check(s.stamp) {
+        if !self.admit(self.lock_states, rx) {
+            return;
+        }
+        let checked = check_physical(&s, &self.run.config.plant.limits)
+            .and_then(|()| self.state_stamps.check(s.stamp));
+        match checked {
             Ok(()) => {
                 // A stamp far back is a restarted plant's (the check took
                 // its new timeline): the clock goes with it, and the old
@@ -228,6 +254,9 @@ impl ControllerCore {
 
     /// A `/power_optimizer/command` (`None`: it could not be read).
     pub fn on_optimizer_command(&mut self, rx: Rx, cmd: Option<DriveCommand>) {
+        if !self.admit(self.lock_commands, rx) {
+            return;
+        }
         match cmd {
             Some(c) => {
                 if self.pending.push(c).is_some() {
@@ -244,6 +273,22 @@ impl ControllerCore {
         self.bad += 1;
         let msg = format!("bad {topic} sample: {err}");
         self.out.warn_limited(&mut self.warn_input, rx.now, &msg);
+    }
+
+    /// Discovery says the writer `source` is gone.
+    pub fn on_writer_lost(&mut self, source: SourceId) {
+        self.locks.lost(source);
+    }
+
+    /// Whether the sample received `rx` on input `lock` is to be used; a
+    /// new foreign writer is reported on `/diagnostics` at once.
+    fn admit(&mut self, lock: usize, rx: Rx) -> bool {
+        let (ok, new_foreign) = self.locks.admit(lock, rx, &mut self.out);
+        if new_foreign {
+            self.report_due = true;
+            self.settle(rx.now);
+        }
+        ok
     }
 
     /// A parameter set took effect: at once and bumplessly, `guard.*` too.
@@ -449,7 +494,11 @@ impl ControllerCore {
         } else {
             None
         };
-        let (level, message) = fault_report(self.seen, extra);
+        let (mut level, mut message) = fault_report(self.seen, extra);
+        if let Some((l, m)) = self.locks.take_alarm() {
+            level = level.max(l);
+            message = format!("{m}; {message}");
+        }
         let faults = fault_names(std::mem::take(&mut self.seen));
         let mut values = vec![
             kv("ticks", self.ticks),
@@ -462,6 +511,8 @@ impl ControllerCore {
             kv("distance_m", self.odometer.distance_m()),
             kv("map", self.half.map().is_some()),
             kv("blind_ticks", self.blind_ticks),
+            kv("foreign_samples_refused", self.locks.refused()),
+            kv("foreign_writers", self.locks.foreign_writers()),
         ];
         if let Some((_, c)) = &self.last {
             values.extend([

@@ -28,9 +28,11 @@ pub mod optimizer;
 pub mod pitch;
 pub mod plant;
 pub mod report;
+pub mod source;
 
 pub use lockstep::{LockstepSetpoint, PairedOperator, RunConfig};
 pub use report::{fault_report, DiagLevel, Diagnostic, LogLevel, Outbox, Throttle};
+pub use source::{Locks, SourceLock};
 
 use std::time::Duration;
 
@@ -77,8 +79,8 @@ impl Stamp {
 }
 
 /// Who sent a message: the DDS writer's GUID (16 bytes) when the transport
-/// names it. The checks of foreign publishers key on it; today the
-/// cores carry it through and count distinct sources per input.
+/// names it (`None`: passed in memory). Each input is locked onto one
+/// writer ([`source::SourceLock`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default)]
 pub struct SourceId(pub Option<[u8; 16]>);
 
@@ -133,6 +135,37 @@ pub struct StateSample {
     /// The plant values; `setpoint_mps`, `pitch_rad`, `distance_m` and
     /// `imu_age_s` are filled in by the core.
     pub input: Option<wl_sim::StackInput>,
+}
+
+/// Whether a state's values are ones the machine can hold
+/// (`machine.limits.*`): a wheel-motor speed, engine speed or pressure
+/// beyond them is a broken sensor or a forgery, and is refused.
+pub fn check_physical(s: &StateSample, l: &wl_params::StateLimits) -> Result<(), String> {
+    let Some(u) = &s.input else { return Ok(()) };
+    let e = u.engine_speed_rad_s;
+    if e.abs() > l.engine_speed_max_rad_s {
+        return Err(format!(
+            "engine speed {e:.4e} rad/s is beyond the machine's ±{:.1} rad/s (machine.limits.engine_speed_max_rpm)",
+            l.engine_speed_max_rad_s
+        ));
+    }
+    if let Some(w) = u
+        .motor_speed_rad_s
+        .iter()
+        .find(|w| w.abs() > l.motor_speed_max_rad_s)
+    {
+        return Err(format!(
+            "wheel-motor speed {w:.4e} rad/s is beyond the machine's ±{:.1} rad/s (machine.limits.motor_speed_max_rpm)",
+            l.motor_speed_max_rad_s
+        ));
+    }
+    if u.dp_pa.abs() > l.dp_max_pa {
+        return Err(format!(
+            "pressure difference {:.4e} Pa is beyond the machine's ±{:.3e} Pa (machine.limits.dp_max_bar)",
+            u.dp_pa, l.dp_max_pa
+        ));
+    }
+    Ok(())
 }
 
 /// Refusal margins of a stream's stamps (a value, so they can become parameters).

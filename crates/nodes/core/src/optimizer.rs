@@ -7,8 +7,8 @@
 
 use crate::lockstep::Operator;
 use crate::report::{fault_names, kv};
+use crate::{check_physical, Locks, RunConfig, Rx, SourceId, Stamp, StampCheck, StateSample};
 use crate::{fault_report, DiagLevel, Diagnostic, DriveCommand, LockstepSetpoint, Outbox};
-use crate::{RunConfig, Rx, Stamp, StampCheck, StampMargins, StateSample};
 use crate::{Throttle, Twist};
 use std::collections::VecDeque;
 use std::time::Duration;
@@ -28,6 +28,9 @@ pub struct OptimizerCore {
     bad: u64,
     last: OptimizerOutput,
     last_stamp_s: f64,
+    locks: Locks,
+    states_lock: usize,
+    events_lock: usize,
     warn_input: Throttle,
     out: Outbox<DriveCommand>,
 }
@@ -42,10 +45,17 @@ impl OptimizerCore {
             &c.cruise.params,
             c.optimizer.period_s,
         );
+        let mut locks = Locks::default();
+        let states_lock = locks.add(run.source_lock(1, "/joint_states", false));
+        let events_lock =
+            locks.add(run.source_lock(1, "/parameter_events (of the followed controller)", true));
         Self {
             half,
             operator: Operator::new(&run),
-            state_stamps: StampCheck::new(StampMargins::default()),
+            state_stamps: StampCheck::new(run.stamp_margins(1)),
+            locks,
+            states_lock,
+            events_lock,
             waiting: VecDeque::new(),
             seen: Faults::default(),
             ticks: 0,
@@ -84,7 +94,12 @@ impl OptimizerCore {
 
     /// A `/joint_states` sample.
     pub fn on_state(&mut self, rx: Rx, s: StateSample) {
-        match self.state_stamps.check(s.stamp) {
+        if !self.admit(self.states_lock, rx) {
+            return;
+        }
+        let checked = check_physical(&s, &self.run.config.plant.limits)
+            .and_then(|()| self.state_stamps.check(s.stamp));
+        match checked {
             Ok(()) => self.waiting.push_back(s),
             Err(e) => {
                 self.bad += 1;
@@ -100,6 +115,28 @@ impl OptimizerCore {
         self.bad += 1;
         let msg = format!("bad {topic} sample: {err}");
         self.out.warn_limited(&mut self.warn_input, rx.now, &msg);
+    }
+
+    /// Whether a `/parameter_events` sample naming the followed controller,
+    /// received `rx`, comes from the writer followed (the shell asks before
+    /// it reads the event).
+    pub fn admit_guard_event(&mut self, rx: Rx) -> bool {
+        self.admit(self.events_lock, rx)
+    }
+
+    /// Discovery says the writer `source` is gone.
+    pub fn on_writer_lost(&mut self, source: SourceId) {
+        self.locks.lost(source);
+    }
+
+    /// Whether the sample received `rx` on input `lock` is to be used;
+    /// a new foreign writer is reported on `/diagnostics` at once.
+    fn admit(&mut self, lock: usize, rx: Rx) -> bool {
+        let (ok, new_foreign) = self.locks.admit(lock, rx, &mut self.out);
+        if new_foreign {
+            self.on_report(rx.now);
+        }
+        ok
     }
 
     /// The followed controller's `guard.*` changed (`node` names it), or
@@ -136,9 +173,13 @@ impl OptimizerCore {
         } else {
             None
         };
-        let (mut level, message) = fault_report(self.seen, extra);
+        let (mut level, mut message) = fault_report(self.seen, extra);
         if self.seen.is_empty() && self.bad == 0 {
             level = DiagLevel::Ok;
+        }
+        if let Some((l, m)) = self.locks.take_alarm() {
+            level = level.max(l);
+            message = format!("{m}; {message}");
         }
         let faults = fault_names(std::mem::take(&mut self.seen));
         let l = &self.last;
@@ -151,6 +192,8 @@ impl OptimizerCore {
                 kv("setpoints_rejected", self.operator.setpoint.rejected()),
                 kv("ticks", self.ticks),
                 kv("bad_joint_states", self.bad),
+                kv("foreign_samples_refused", self.locks.refused()),
+                kv("foreign_writers", self.locks.foreign_writers()),
                 kv(
                     "setpoint_mps",
                     self.operator.setpoint_mps(self.last_stamp_s),

@@ -5,7 +5,7 @@
 //! terrain ahead of the machine as the scenario's map has it.
 
 use crate::report::kv;
-use crate::{DiagLevel, Diagnostic, Outbox, RunConfig, Rx, Stamp};
+use crate::{DiagLevel, Diagnostic, Outbox, RunConfig, Rx, SourceLock, Stamp, Throttle};
 use wl_sim::imu::{ImuSim, Reading};
 use wl_sim::Terrain;
 
@@ -45,6 +45,8 @@ pub struct PitchCore {
     readings: u64,
     last_t_s: f64,
     last: Option<Reading>,
+    odom: SourceLock,
+    warn_input: Throttle,
     out: Outbox<PitchMsg>,
 }
 
@@ -63,6 +65,8 @@ impl PitchCore {
             readings: 0,
             last_t_s: 0.0,
             last: None,
+            odom: run.source_lock(3, "/odom", false),
+            warn_input: Throttle::per_second(),
             out: Outbox::default(),
             run,
         }
@@ -90,7 +94,14 @@ impl PitchCore {
     }
 
     /// An `/odom` sample: stamp, speed along the path, heading.
-    pub fn on_odom(&mut self, _rx: Rx, stamp: Stamp, speed_mps: f64, yaw_rad: f64) {
+    pub fn on_odom(&mut self, rx: Rx, stamp: Stamp, speed_mps: f64, yaw_rad: f64) {
+        let foreign = self.odom.foreign_writers();
+        if !self.odom.admit(rx, &mut self.out) {
+            if self.odom.foreign_writers() > foreign {
+                self.on_report();
+            }
+            return;
+        }
         let t = stamp.secs();
         let r = self.imu.observe(t, speed_mps);
         self.out.publish(PitchMsg::Imu {
@@ -105,8 +116,14 @@ impl PitchCore {
     }
 
     /// A sample of `topic` that could not be decoded.
-    pub fn on_undecodable(&mut self, topic: &str, err: &str) {
-        self.out.warn(format!("bad {topic} sample: {err}"));
+    pub fn on_undecodable(&mut self, rx: Rx, topic: &str, err: &str) {
+        let msg = format!("bad {topic} sample: {err}");
+        self.out.warn_limited(&mut self.warn_input, rx.now, &msg);
+    }
+
+    /// Discovery says the writer `source` is gone.
+    pub fn on_writer_lost(&mut self, source: crate::SourceId) {
+        self.odom.lost(source);
     }
 
     /// A parameter set took effect.
@@ -127,15 +144,20 @@ impl PitchCore {
         let mut values = vec![
             kv("readings", self.readings),
             kv("distance_m", self.imu.distance_m()),
+            kv("foreign_odom_refused", self.odom.refused()),
         ];
         if let Some(r) = &self.last {
             values.push(kv("true_pitch_rad", r.true_pitch_rad));
             values.push(kv("measured_pitch_rad", r.measured_pitch_rad));
         }
+        let (level, message) = self
+            .odom
+            .take_alarm()
+            .unwrap_or((DiagLevel::Ok, "running".into()));
         self.out.diagnostic(Diagnostic {
             stamp_s: self.last_t_s,
-            level: DiagLevel::Ok,
-            message: "running".into(),
+            level,
+            message,
             values,
         });
     }

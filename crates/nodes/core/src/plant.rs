@@ -21,7 +21,7 @@
 pub use crate::link::{CommandLink, Latencies};
 use crate::report::kv;
 use crate::{DiagLevel, Diagnostic, DriveCommand, Outbox, PairedOperator, Recent, RunConfig, Rx};
-use crate::{Stamp, StateSample, Twist};
+use crate::{SourceLock, Stamp, StateSample, Throttle, Twist};
 use std::time::Duration;
 use wl_sim::world::Recorded;
 use wl_sim::{Command, ControlTerms, World};
@@ -163,7 +163,20 @@ pub struct PlantCore {
     held: Option<Command>,
     paired: Option<PairedOperator>,
     link: CommandLink,
+    commands: SourceLock,
+    /// The largest yaw rate `/cmd_vel` may ask for.
+    max_yaw_rate_rad_s: f64,
+    bad_cmd_vel: u64,
+    warn_input: Throttle,
     out: Outbox<PlantMsg>,
+}
+
+/// The yaw rate of the machine at full articulation and its top speed (the
+/// guard's largest setpoint either way): what the steering can make.
+pub fn max_yaw_rate_rad_s(c: &wl_params::MachineConfig) -> f64 {
+    let (_, yaw_per_m) = wl_model::wheel_speed_ratios(&c.plant.plant, c.plant.max_articulation_rad);
+    let g = &c.cruise.params.guard;
+    yaw_per_m.abs() * g.setpoint_max_mps.abs().max(g.setpoint_min_mps.abs())
 }
 
 impl PlantCore {
@@ -171,7 +184,8 @@ impl PlantCore {
     pub fn new(run: RunConfig) -> Self {
         let pc = &run.config.plant;
         let world = World::new(run.scenario.clone(), pc.plant.clone(), pc.step_s)
-            .with_max_articulation(pc.max_articulation_rad);
+            .with_max_articulation(pc.max_articulation_rad)
+            .with_max_steer_rate(pc.max_articulation_rate_rad_s);
         let dt = pc.step_s;
         let ctrl_every = ((run.period_s() / dt).round() as u64).max(1);
         let n_steps = if run.scripted {
@@ -194,6 +208,10 @@ impl PlantCore {
             held: None,
             paired: run.paired_operator(),
             link: CommandLink::new(run.config.cruise.params.guard.state_timeout_s),
+            commands: run.source_lock(0, "/cruise_controller/command", false),
+            max_yaw_rate_rad_s: max_yaw_rate_rad_s(&run.config),
+            bad_cmd_vel: 0,
+            warn_input: Throttle::per_second(),
             out: Outbox::default(),
             world,
             run,
@@ -243,6 +261,13 @@ impl PlantCore {
             return;
         };
         let now = rx.now;
+        let foreign = self.commands.foreign_writers();
+        if !self.commands.admit(rx, &mut self.out) {
+            if self.commands.foreign_writers() > foreign {
+                self.on_report(now);
+            }
+            return;
+        }
         if let Some(gap) = self.link.arrived(now) {
             self.out.warn(format!(
                 "commands on /cruise_controller/command again after {gap:.2} s without one"
@@ -288,6 +313,15 @@ impl PlantCore {
     /// A `/cmd_vel` message; `source_stamp` is its DDS source timestamp
     /// (a lockstep replay pairs by it).
     pub fn on_cmd_vel(&mut self, rx: Rx, tw: Twist, source_stamp: Option<Stamp>) {
+        let (w, max) = (tw.yaw_rate_rad_s, self.max_yaw_rate_rad_s);
+        if !(w.is_finite() && w.abs() <= max) {
+            self.bad_cmd_vel += 1;
+            let msg = format!(
+                "/cmd_vel refused: angular.z = {w} rad/s is not within ±{max:.3} rad/s (full articulation at the top speed)"
+            );
+            self.out.warn_limited(&mut self.warn_input, rx.now, &msg);
+            return;
+        }
         if let Some(p) = self.paired.as_mut() {
             p.push(tw, source_stamp);
         } else if self.run.scripted {
@@ -299,9 +333,15 @@ impl PlantCore {
     }
 
     /// A sample of `topic` that could not be decoded.
-    pub fn on_undecodable(&mut self, topic: &str, err: &str) {
+    pub fn on_undecodable(&mut self, rx: Rx, topic: &str, err: &str) {
         self.bad += 1;
-        self.out.warn(format!("bad {topic} sample: {err}"));
+        let msg = format!("bad {topic} sample: {err}");
+        self.out.warn_limited(&mut self.warn_input, rx.now, &msg);
+    }
+
+    /// Discovery says the writer `source` is gone.
+    pub fn on_writer_lost(&mut self, source: crate::SourceId) {
+        self.commands.lost(source);
     }
 
     /// A parameter set took effect.
@@ -309,7 +349,9 @@ impl PlantCore {
         self.world = self
             .world
             .clone()
-            .with_max_articulation(c.plant.max_articulation_rad);
+            .with_max_articulation(c.plant.max_articulation_rad)
+            .with_max_steer_rate(c.plant.max_articulation_rate_rad_s);
+        self.max_yaw_rate_rad_s = max_yaw_rate_rad_s(c);
     }
 
     /// The diagnostics period.
@@ -435,7 +477,10 @@ impl PlantCore {
         let o = w.output();
         let x = w.state();
         let link = self.link.report(now);
-        let (level, message) = if x.engine_stalled {
+        let foreign = self.commands.take_alarm();
+        let (level, message) = if let Some(f) = foreign {
+            f
+        } else if x.engine_stalled {
             (DiagLevel::Error, "engine stalled".to_string())
         } else if self.finished {
             (
@@ -476,6 +521,9 @@ impl PlantCore {
                 kv("late_commands", self.late),
                 kv("unmatched_commands", self.unmatched),
                 kv("bad_commands", self.bad),
+                kv("foreign_commands_refused", self.commands.refused()),
+                kv("foreign_writers", self.commands.foreign_writers()),
+                kv("bad_cmd_vel", self.bad_cmd_vel),
             ],
         }
     }

@@ -11,8 +11,11 @@ use wl_node_core::composed::{Node, NodeSet, Said};
 use wl_node_core::controller::{ControllerCore, ControllerMsg};
 use wl_node_core::plant::PlantMsg;
 use wl_node_core::report::Out;
-use wl_node_core::{Diagnostic, DriveCommand, LogLevel, RunConfig, Rx, Stamp, Twist};
-use wl_params::{LockstepOperator, MachineConfig};
+use wl_node_core::{
+    DiagLevel, Diagnostic, DriveCommand, LogLevel, RunConfig, Rx, SourceId, Stamp, StateSample,
+    Twist,
+};
+use wl_params::{ForeignPublishers, LockstepOperator, MachineConfig};
 use wl_sim::{Mode, Scenario};
 
 fn root() -> PathBuf {
@@ -119,8 +122,15 @@ impl Bench {
     /// Runs the wall clock on for `d`: the operator's `/cmd_vel` every
     /// 50 ms, the control period's timers, the diagnostics every second.
     fn run_for(&mut self, d: Duration) {
+        self.run_attacked(d, |_, _| {});
+    }
+
+    /// As [`Self::run_for`], with `attack` given the set every millisecond
+    /// first (a rogue writer's samples, straight into the cores).
+    fn run_attacked(&mut self, d: Duration, mut attack: impl FnMut(&mut NodeSet, Duration)) {
         let end = self.now + d;
         while self.now < end {
+            attack(&mut self.set, self.now);
             let n = self.now.as_millis() as u64;
             if let (Some(v), 0) = (self.operator, n % 50) {
                 self.set.cmd_vel(self.now, tw(v), None);
@@ -377,6 +387,8 @@ fn a_restarted_plant_takes_the_new_timeline_and_the_controller_starts_from_its_s
     b.run_for(Duration::from_secs(1));
     b.set.plant = wl_node_core::plant::PlantCore::new(cmd_vel_run(c));
     b.set.plant.on_start(b.now);
+    // A restarted process's writers have new GUIDs.
+    b.set.sources[Node::Plant as usize] = SourceId(Some([0x51; 16]));
     b.set.paused.clear();
     let t_new = b.now;
     b.run_for(Duration::from_secs(5));
@@ -707,6 +719,7 @@ fn hung_plant_replaced(c: MachineConfig) -> (f64, f64) {
     b.run_for(Duration::from_millis(2500));
     b.set.plant = wl_node_core::plant::PlantCore::new(cmd_vel_run(c));
     b.set.plant.on_start(b.now);
+    b.set.sources[Node::Plant as usize] = SourceId(Some([0x52; 16]));
     b.set.paused.clear();
     let t_back = b.now;
     b.run_for(Duration::from_secs(4));
@@ -733,4 +746,364 @@ fn hung_plant_replaced(c: MachineConfig) -> (f64, f64) {
     let max_ds = steps.iter().fold(0.0f64, |m, d| m.max(d.abs()));
     eprintln!("after the hang: first step {d0:.4}, steps in 1 s {steps:.4?}");
     (d0, max_ds)
+}
+
+/// A writer that is not one of the set's (another participant's GUID).
+const ROGUE: SourceId = SourceId(Some([0xee; 16]));
+
+fn rogue(now: Duration) -> Rx {
+    Rx { now, source: ROGUE }
+}
+
+/// The ROGUE GUID as the reports print it.
+fn rogue_name() -> String {
+    ROGUE.to_string()
+}
+
+fn with_policy(mut c: MachineConfig, p: ForeignPublishers) -> MachineConfig {
+    for r in &mut c.ros {
+        r.foreign_publishers = p;
+    }
+    c
+}
+
+/// The largest |speed − v| over the states published since `t`.
+fn worst_speed_error(b: &Bench, t: Duration, v: f64) -> f64 {
+    b.states
+        .iter()
+        .filter(|s| s.0 >= t)
+        .fold(0.0f64, |m, s| m.max((s.2 - v).abs()))
+}
+
+/// `attack` run for 5 s on a machine cruising at 2 m/s, and the same 5 s
+/// without it: the two benches.
+fn attacked_and_clean(
+    policy: ForeignPublishers,
+    attack: impl FnMut(&mut NodeSet, Duration),
+) -> (Bench, Bench, Duration) {
+    let c = with_policy(config(), policy);
+    let mut clean = cruising(c.clone(), 2.0);
+    let t0 = clean.now;
+    clean.run_for(Duration::from_secs(5));
+    let mut b = cruising(c, 2.0);
+    b.run_attacked(Duration::from_secs(5), attack);
+    (b, clean, t0)
+}
+
+/// `node` named the rogue at `level` on `/rosout` (at most once a second
+/// for each of its `inputs` the rogue writes) and on `/diagnostics`.
+fn foreign_reported(b: &Bench, node: Node, inputs: usize, level: LogLevel, diag: DiagLevel) {
+    let named = b.logged(node, level, &format!("writer {}", rogue_name()));
+    assert!(
+        !named.is_empty(),
+        "{node:?} did not name the rogue: {:?}",
+        b.lines
+    );
+    assert!(
+        named.len() <= 6 * inputs,
+        "{node:?}: {} lines in 5 s, not rate limited",
+        named.len()
+    );
+    assert!(
+        b.diags.iter().any(|d| d.1 == node
+            && d.2.level == diag
+            && d.2.message.contains("foreign publisher")
+            && d.2.message.contains(&rogue_name())),
+        "{node:?}: no {diag:?} on /diagnostics naming the rogue"
+    );
+}
+
+#[test]
+fn a_second_command_writer_is_refused_and_named_and_a_restarted_controller_takes_over() {
+    let rpm2000 = 2000.0 * std::f64::consts::PI / 30.0;
+    for stroke in [-1.0, 1.0] {
+        let attack = |set: &mut NodeSet, now: Duration| {
+            if now.as_millis() % 10 == 5 {
+                let stamp = Stamp::from_secs(set.plant.world().time_s());
+                let c = DriveCommand {
+                    stamp,
+                    stroke,
+                    engine_speed_rad_s: rpm2000,
+                };
+                set.plant.on_command(rogue(now), Some(c));
+            }
+        };
+        let (b, clean, t0) = attacked_and_clean(ForeignPublishers::Refuse, attack);
+        let (w, _, _) = attacked_and_clean(ForeignPublishers::Warn, attack);
+        let (err, err_warn) = (
+            worst_speed_error(&b, t0, 2.0),
+            worst_speed_error(&w, t0, 2.0),
+        );
+        eprintln!(
+            "rogue stroke {stroke}: speed off 2.0 m/s by {err:.4} (refuse), {err_warn:.3} (warn), speed at the end {:.3} / {:.3}",
+            b.speed(),
+            w.speed()
+        );
+        // Refused: the machine does exactly what it does without the rogue.
+        let speeds = |x: &Bench| x.states.iter().map(|s| s.2).collect::<Vec<_>>();
+        assert_eq!(speeds(&b), speeds(&clean), "the rogue changed the run");
+        foreign_reported(&b, Node::Plant, 1, LogLevel::Error, DiagLevel::Error);
+        // Taken (warn): the attack is real, the machine is driven away.
+        assert!(
+            err_warn > 0.3,
+            "the rogue's commands did nothing: {err_warn}"
+        );
+        foreign_reported(&w, Node::Plant, 1, LogLevel::Warn, DiagLevel::Warn);
+    }
+
+    // A controller killed and restarted (launch --respawn): its commands
+    // come from a new writer after the old one fell silent, and drive on.
+    let c = config();
+    let mut b = cruising(c.clone(), 2.0);
+    b.set.paused.push(Node::Controller);
+    b.run_for(Duration::from_secs(1));
+    b.set.controller = ControllerCore::new(cmd_vel_run(c));
+    b.set.sources[Node::Controller as usize] = SourceId(Some([0xc2; 16]));
+    b.set.paused.clear();
+    b.run_for(Duration::from_secs(10));
+    let handed = b.logged(Node::Plant, LogLevel::Warn, "following the new writer");
+    assert_eq!(handed.len(), 1, "{:?}", b.lines);
+    assert!(b
+        .worst(LogLevel::Error)
+        .iter()
+        .all(|l| !l.text.contains("foreign")));
+    assert!(
+        (b.speed() - 2.0).abs() < 0.1,
+        "the new controller drives: {}",
+        b.speed()
+    );
+}
+
+/// The newest state as the plant published it, with `f` applied.
+fn forged_state(set: &NodeSet, f: impl Fn(&mut wl_sim::StackInput)) -> StateSample {
+    let mut s = wl_node_core::plant::state_sample(set.plant.world());
+    if let Some(u) = s.input.as_mut() {
+        f(u);
+    }
+    s
+}
+
+fn commands_since(b: &Bench, t: Duration) -> Vec<DriveCommand> {
+    b.commands_since(t).into_iter().map(|c| c.1).collect()
+}
+
+#[test]
+fn forged_joint_states_and_imu_from_a_second_writer_are_refused_and_named() {
+    // Three forged copies of each state with the wheels standing, and an
+    // IMU reading of 15°, right after each real state.
+    let attack = |set: &mut NodeSet, now: Duration| {
+        if now.as_millis() % 10 == 1 {
+            let s = forged_state(set, |u| u.motor_speed_rad_s = [0.0; 4]);
+            for _ in 0..3 {
+                set.optimizer.on_state(rogue(now), s);
+                set.controller.on_state(rogue(now), s);
+            }
+            set.controller
+                .on_imu(rogue(now), s.stamp, Ok(15f64.to_radians()));
+        }
+    };
+    let (b, clean, t0) = attacked_and_clean(ForeignPublishers::Refuse, attack);
+    let (w, _, _) = attacked_and_clean(ForeignPublishers::Warn, attack);
+    let max_stroke = |x: &Bench| {
+        x.commands_since(t0)
+            .iter()
+            .fold(f64::MIN, |m, c| m.max(c.1.stroke))
+    };
+    eprintln!(
+        "forged states and imu: max stroke {:.3} (refuse) / {:.3} (clean) / {:.3} (warn); speed off 2.0 by {:.4} / {:.3}",
+        max_stroke(&b),
+        max_stroke(&clean),
+        max_stroke(&w),
+        worst_speed_error(&b, t0, 2.0),
+        worst_speed_error(&w, t0, 2.0)
+    );
+    assert_eq!(
+        commands_since(&b, t0),
+        commands_since(&clean, t0),
+        "the forgeries changed a command"
+    );
+    foreign_reported(&b, Node::Optimizer, 1, LogLevel::Error, DiagLevel::Error);
+    foreign_reported(&b, Node::Controller, 2, LogLevel::Error, DiagLevel::Error);
+    assert!(
+        max_stroke(&w) > max_stroke(&clean) + 0.1,
+        "taken, the forgeries do not move the stroke: {} vs {}",
+        max_stroke(&w),
+        max_stroke(&clean)
+    );
+}
+
+#[test]
+fn forged_parameter_events_of_the_followed_controller_are_refused_until_its_writer_is_lost() {
+    let mut core = wl_node_core::optimizer::OptimizerCore::new(cmd_vel_run(config()));
+    let legit = SourceId(Some([0x11; 16]));
+    let at = |ms: u64, source| Rx {
+        now: Duration::from_millis(ms),
+        source,
+    };
+    assert!(
+        core.admit_guard_event(at(0, legit)),
+        "the controller's announce"
+    );
+    assert!(!core.admit_guard_event(at(60_000, ROGUE)), "a forged event");
+    assert!(core.admit_guard_event(at(60_001, legit)));
+    let said: Vec<_> = core.outbox().drain().collect();
+    let text = format!("{said:?}");
+    assert!(
+        text.contains("Error") && text.contains(&rogue_name()),
+        "{text}"
+    );
+    // The controller goes (discovery reports its writer disposed) and a
+    // new one announces itself.
+    core.on_writer_lost(legit);
+    let new = SourceId(Some([0x12; 16]));
+    assert!(core.admit_guard_event(at(61_000, new)));
+    assert!(!core.admit_guard_event(at(61_001, ROGUE)), "still refused");
+}
+
+#[test]
+fn a_state_stamped_off_the_timeline_is_refused_and_control_carries_on() {
+    // One state 9.9 s ahead from the plant's own writer (a bad clock).
+    let run = |ahead_s: f64| {
+        let mut c = config();
+        for r in &mut c.ros {
+            r.stamp_ahead_s = ahead_s;
+        }
+        let mut b = cruising(c, 2.0);
+        let t0 = b.now;
+        let mut sent = false;
+        b.run_attacked(Duration::from_secs(3), |set, now| {
+            if !sent && now.as_millis() % 10 == 1 {
+                sent = true;
+                let mut s = forged_state(set, |_| {});
+                s.stamp = Stamp(s.stamp.0 + 9_900_000_000);
+                let rx = Rx::at(now);
+                set.optimizer.on_state(rx, s);
+                set.controller.on_state(rx, s);
+            }
+        });
+        let cmds = b.commands_since(t0);
+        let gap = cmds
+            .windows(2)
+            .map(|p| p[1].0.saturating_sub(p[0].0))
+            .max()
+            .unwrap_or_default();
+        (b, gap)
+    };
+    let (b, gap) = run(config().ros[2].stamp_ahead_s);
+    let (_, gap_wide) = run(10.0);
+    eprintln!(
+        "9.9 s ahead: longest command gap {gap:?} (stamp_ahead_s 1), {gap_wide:?} (10 s, as before)"
+    );
+    assert!(gap <= ms(20), "a gap of {gap:?} in the commands");
+    assert!(
+        gap_wide >= ms(400),
+        "the wide margin no longer jumps: {gap_wide:?}"
+    );
+    for node in [Node::Optimizer, Node::Controller] {
+        assert!(
+            !b.logged(node, LogLevel::Warn, "from the future").is_empty(),
+            "{node:?} did not report it"
+        );
+    }
+    assert!(
+        b.worst(LogLevel::Error).is_empty(),
+        "{:?}",
+        b.worst(LogLevel::Error)
+    );
+}
+
+#[test]
+fn physically_impossible_states_are_refused_and_reported() {
+    let l = config().plant.limits;
+    let attack = |set: &mut NodeSet, now: Duration| {
+        let k = now.as_millis();
+        if k % 10 == 1 {
+            let s = forged_state(set, |u| match (k / 10) % 3 {
+                0 => u.engine_speed_rad_s = 1e9,
+                1 => u.dp_pa = 1e15,
+                _ => u.motor_speed_rad_s = [1e6; 4],
+            });
+            let rx = Rx::at(now);
+            set.optimizer.on_state(rx, s);
+            set.controller.on_state(rx, s);
+        }
+    };
+    let (b, clean, t0) = attacked_and_clean(ForeignPublishers::Refuse, attack);
+    assert_eq!(
+        commands_since(&b, t0),
+        commands_since(&clean, t0),
+        "an impossible state was used"
+    );
+    for node in [Node::Optimizer, Node::Controller] {
+        let w = b.logged(node, LogLevel::Warn, "beyond the machine");
+        assert!(!w.is_empty() && w.len() <= 6, "{node:?}: {} WARNs", w.len());
+    }
+    // The shipped states are within the limits with room.
+    let top = clean.set.plant.world().state().engine_speed_rad_s;
+    assert!(top < l.engine_speed_max_rad_s / 1.2);
+}
+
+#[test]
+fn the_plant_refuses_a_wild_yaw_rate_and_steers_no_faster_than_the_steering() {
+    let c = config();
+    let pc = c.plant.clone();
+    let mut b = cruising(c.clone(), 2.0);
+    let max_yaw = wl_node_core::plant::max_yaw_rate_rad_s(&c);
+    // 200 bad yaw rates in 2 s (NaN, ±inf, 1e308) with a valid speed.
+    for (i, w) in [f64::NAN, f64::INFINITY, -f64::INFINITY, 1e308]
+        .iter()
+        .cycle()
+        .take(200)
+        .enumerate()
+    {
+        let now = b.now;
+        b.set.cmd_vel(
+            now,
+            Twist {
+                speed_mps: 2.0,
+                yaw_rate_rad_s: *w,
+            },
+            None,
+        );
+        b.run_for(ms(10));
+        assert_eq!(
+            b.set.plant.world().input().articulation_rad,
+            0.0,
+            "sample {i} steered"
+        );
+    }
+    let warns = b.logged(Node::Plant, LogLevel::Warn, "angular.z");
+    assert!(
+        (1..=3).contains(&warns.len()),
+        "{} WARNs for 200 samples",
+        warns.len()
+    );
+    // The largest valid yaw rate: the articulation follows at the steering's rate.
+    let t = b.now;
+    b.operator = None;
+    let mut max_rate = 0.0f64;
+    let mut prev = 0.0;
+    while b.now < t + Duration::from_secs(3) {
+        let now = b.now;
+        b.set.cmd_vel(
+            now,
+            Twist {
+                speed_mps: 2.0,
+                yaw_rate_rad_s: max_yaw,
+            },
+            None,
+        );
+        b.run_for(ms(10));
+        // The plant steps a control period at a time.
+        let a = b.set.plant.world().input().articulation_rad;
+        max_rate = max_rate.max((a - prev).abs() / c.cruise.period_s);
+        prev = a;
+    }
+    eprintln!(
+        "articulation {:.1} deg after 3 s at the largest yaw rate {max_yaw:.3} rad/s; fastest {:.1} deg/s",
+        prev.to_degrees(),
+        max_rate.to_degrees()
+    );
+    assert!(max_rate <= pc.max_articulation_rate_rad_s * (1.0 + 1e-9) + 1e-9);
+    assert!(prev > 0.0 && prev <= pc.max_articulation_rad + 1e-9);
 }

@@ -162,7 +162,12 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                     core.on_parameters(clock.now(), &c);
                 }
             }
-            _ = diag.tick() => core.on_report(clock.now()),
+            _ = diag.tick() => {
+                for w in ros.graph().take_lost_writers() {
+                    core.on_writer_lost(w);
+                }
+                core.on_report(clock.now());
+            }
             _ = watchdog.tick(), if !lockstep => core.on_tick(clock.now()),
         }
         pubs.emit(&mut core).await;

@@ -161,12 +161,12 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             r = &mut stop => { r?; break; }
             m = cmd_stream.next() => match input(m) {
                 Input::Msg(c, i) => core.on_command(clock.rx(&i), convert::drive_command(&c)),
-                Input::Bad(e) => core.on_undecodable(topics::CRUISE_COMMAND.name, &e),
+                Input::Bad(e) => core.on_undecodable(clock.rx_now(), topics::CRUISE_COMMAND.name, &e),
                 Input::Closed => break,
             },
             m = vel_stream.next() => match input(m) {
                 Input::Msg(tw, i) => core.on_cmd_vel(clock.rx(&i), convert::twist(&tw), convert::source_stamp(&i)),
-                Input::Bad(e) => core.on_undecodable(topics::CMD_VEL.name, &e),
+                Input::Bad(e) => core.on_undecodable(clock.rx_now(), topics::CMD_VEL.name, &e),
                 Input::Closed => break,
             },
             req = params.next() => {
@@ -174,7 +174,12 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                     core.on_parameters(&c);
                 }
             }
-            _ = diag_tick.tick() => core.on_report(clock.now()),
+            _ = diag_tick.tick() => {
+                for w in ros.graph().take_lost_writers() {
+                    core.on_writer_lost(w);
+                }
+                core.on_report(clock.now());
+            }
             _ = tick.tick(), if core.wants_ticks() => core.on_tick(clock.now()),
         }
         pubs.emit(&mut core).await;

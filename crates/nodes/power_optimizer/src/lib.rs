@@ -67,8 +67,10 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                 Input::Closed => break,
             },
             m = events_stream.next() => match input(m) {
-                Input::Msg(e, i) => if let Some(change) = follower.apply(&e) {
-                    core.on_guard(clock.rx(&i), follower.node(), change);
+                Input::Msg(e, i) => if follower.follows(&e) && core.admit_guard_event(clock.rx(&i)) {
+                    if let Some(change) = follower.apply(&e) {
+                        core.on_guard(clock.rx(&i), follower.node(), change);
+                    }
                 },
                 Input::Bad(e) => core.on_undecodable(clock.rx_now(), topics::PARAMETER_EVENTS.name, &e),
                 Input::Closed => break,
@@ -78,7 +80,12 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                     core.on_parameters(clock.now(), &c);
                 }
             }
-            _ = diag.tick() => core.on_report(clock.now()),
+            _ = diag.tick() => {
+                for w in ros.graph().take_lost_writers() {
+                    core.on_writer_lost(w);
+                }
+                core.on_report(clock.now());
+            }
         }
         pubs.emit(&mut core).await;
     }

@@ -17,7 +17,6 @@ use wl_msgs::sensor_msgs::Imu;
 use wl_msgs::topics::{self, nodes};
 use wl_node::core::pitch::{PitchCore, PitchMsg};
 use wl_node::core::report::Out;
-use wl_node::core::Rx;
 use wl_node::params::ParamServer;
 use wl_node::shell::{input, Input, Reporter};
 use wl_node::{convert, publish, NodeArgs, Ros, Setup};
@@ -45,6 +44,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     );
 
     let mut odom_stream = Box::pin(odom_sub.async_stream());
+    let clock = wl_node::clock::Monotonic::start();
     let stop = wl_node::shutdown_signal();
     tokio::pin!(stop);
     loop {
@@ -52,12 +52,12 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             biased;
             r = &mut stop => { r?; break; }
             m = odom_stream.next() => match input(m) {
-                Input::Msg(odom, _) => {
+                Input::Msg(odom, i) => {
                     let (_, _, yaw) = odom.pose.pose.orientation.to_rpy();
                     let stamp = convert::stamp_of(&odom.header);
-                    core.on_odom(Rx::default(), stamp, odom.twist.twist.linear.x, yaw);
+                    core.on_odom(clock.rx(&i), stamp, odom.twist.twist.linear.x, yaw);
                 }
-                Input::Bad(e) => core.on_undecodable(topics::ODOM.name, &e),
+                Input::Bad(e) => core.on_undecodable(clock.rx_now(), topics::ODOM.name, &e),
                 Input::Closed => break,
             },
             req = params.next() => {
@@ -65,7 +65,12 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                     core.on_parameters(&c);
                 }
             }
-            _ = slow.tick() => core.on_report(),
+            _ = slow.tick() => {
+                for w in ros.graph().take_lost_writers() {
+                    core.on_writer_lost(w);
+                }
+                core.on_report();
+            }
         }
         pubs.emit(&mut core).await;
     }
