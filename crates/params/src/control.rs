@@ -209,7 +209,76 @@ pub fn read_cruise(r: &Reader, plant: &PlantParams) -> Result<CruiseConfig, Para
         },
         guard: read_guard(r, plant)?,
     };
+    check_guard_against_strokes(r, plant, &params)?;
     Ok(CruiseConfig { params, period_s })
+}
+
+/// The largest |safe stroke|: the stroke the controller ramps to while
+/// blind must leave the machine at standstill or braking. At 0.05 the
+/// pump's flow at idle moves the machine at most about 0.6 km/h, within
+/// the zero tolerance of a swash plate (docs/safety.md).
+pub const SAFE_STROKE_MAX_ABS: f64 = 0.05;
+
+/// The speed the machine makes at full stroke and the governed maximum
+/// engine speed without any loss (the pump's flow shared by the four wheel
+/// motors): no setpoint can be reached beyond it, either way.
+pub fn ideal_top_speed_mps(p: &PlantParams) -> f64 {
+    p.pump.displacement_m3_per_rad * p.engine.speed_max_rad_s
+        / (4.0 * p.motor.displacement_m3_per_rad)
+        * p.vehicle.wheel_radius_m
+}
+
+/// Rules across the guard and the stroke limits, each refusal naming its
+/// rule: a safe stroke that is standstill-or-braking and inside the stroke
+/// limits, and setpoint limits the stroke limits can reach (a reverse
+/// setpoint needs a reverse stroke; no setpoint beyond the top speed the
+/// stroke allows). Reverse drive is legitimate: negative strokes and
+/// setpoints pass when they are consistent.
+fn check_guard_against_strokes(
+    r: &Reader,
+    plant: &PlantParams,
+    c: &CruiseParams,
+) -> Result<(), ParamError> {
+    let g = &c.guard;
+    let invalid = |key: &str, why: String| Err(r.error(key, ParamErrorKind::Invalid(why)));
+    if g.safe_stroke.abs() > SAFE_STROKE_MAX_ABS {
+        return invalid(
+            "guard.safe_stroke",
+            format!(
+                "rule safe-stroke-standstill: |safe_stroke| must be at most {SAFE_STROKE_MAX_ABS} (the stroke held while blind must stop or brake the machine, not drive it)"
+            ),
+        );
+    }
+    if !(c.stroke_min..=c.stroke_max).contains(&g.safe_stroke) {
+        return invalid(
+            "guard.safe_stroke",
+            "rule safe-stroke-within-limits: must lie in [stroke_min, stroke_max]".into(),
+        );
+    }
+    let v_top = ideal_top_speed_mps(plant);
+    let kmh = |v: f64| v * 3.6;
+    if g.setpoint_max_mps > c.stroke_max.max(0.0) * v_top + 1e-9 {
+        return invalid(
+            "guard.setpoint_max_kmh",
+            format!(
+                "rule setpoint-reachable: must be at most stroke_max × the top speed ({:.1} km/h at stroke {}, full stroke {:.1} km/h lossless)",
+                kmh(c.stroke_max.max(0.0) * v_top),
+                c.stroke_max,
+                kmh(v_top)
+            ),
+        );
+    }
+    if g.setpoint_min_mps < c.stroke_min.min(0.0) * v_top - 1e-9 {
+        return invalid(
+            "guard.setpoint_min_kmh",
+            format!(
+                "rule setpoint-reachable: must be at least stroke_min × the top speed ({:.1} km/h at stroke_min {}; a reverse setpoint needs a reverse stroke)",
+                kmh(c.stroke_min.min(0.0) * v_top),
+                c.stroke_min
+            ),
+        );
+    }
+    Ok(())
 }
 
 /// Reads `guard.*` of the cruise_controller (docs/safety.md); the engine's

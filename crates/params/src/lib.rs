@@ -28,7 +28,10 @@ mod ros;
 mod value;
 
 pub use config::{Loaded, MachineConfig, NodeParams, NODE_NAMES};
-pub use control::{read_cruise, read_optimizer, CruiseConfig, OptimizerConfig, REGION_NAMES};
+pub use control::{
+    ideal_top_speed_mps, read_cruise, read_optimizer, CruiseConfig, OptimizerConfig, REGION_NAMES,
+    SAFE_STROKE_MAX_ABS,
+};
 pub use error::{ParamError, ParamErrorKind};
 pub use file::{node_matches, parse_value, Entry, Origin, ParamFile, Section};
 pub use imu::{read_terrain_pitch, TerrainPitchConfig};

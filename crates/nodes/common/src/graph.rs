@@ -104,6 +104,25 @@ impl Graph {
                     b.lost_writers.push(*guid);
                 }
             }
+            // A participant gone (disposed, or its lease ran out): every
+            // writer of it our readers matched.
+            E::ParticipantLost { id, .. } => {
+                let gone: BTreeSet<GUID> = b
+                    .readers
+                    .values()
+                    .flatten()
+                    .filter(|g| g.prefix == *id)
+                    .copied()
+                    .collect();
+                for s in b.readers.values_mut() {
+                    s.retain(|g| g.prefix != *id);
+                }
+                for g in gone {
+                    if b.lost_writers.len() < MAX_LOST {
+                        b.lost_writers.push(g);
+                    }
+                }
+            }
             _ => {}
         }
     }

@@ -471,6 +471,117 @@ impl ParamStore {
     }
 }
 
+/// At most this many names (or parameters) in one request: a node has
+/// under 100 parameters, and `ros2 param load` sends them in one set.
+pub const MAX_NAMES_PER_REQUEST: usize = 256;
+
+/// At most this many bytes of names and values in one request.
+pub const MAX_REQUEST_BYTES: usize = 64 * 1024;
+
+/// Requests a second the services answer, on average ...
+pub const REQUESTS_PER_S: f64 = 20.0;
+
+/// ... and in a burst (`ros2 param dump` of every node is a few dozen).
+pub const REQUEST_BURST: f64 = 40.0;
+
+/// What the gate of the parameter services lets through: the work one
+/// request can cost the node's loop is bounded in size, and the requests
+/// in rate (a token bucket), so a flood of them cannot starve control.
+#[derive(Debug, Clone)]
+pub struct RequestGate {
+    tokens: f64,
+    last: Option<std::time::Duration>,
+    dropped: u64,
+}
+
+/// Why a request is not served.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Gated {
+    /// Over the rate: dropped unanswered (answering costs too).
+    RateLimited,
+    /// Too large: answered with this refusal.
+    TooLarge(String),
+}
+
+impl Default for RequestGate {
+    fn default() -> Self {
+        Self {
+            tokens: REQUEST_BURST,
+            last: None,
+            dropped: 0,
+        }
+    }
+}
+
+impl RequestGate {
+    /// Whether a request of `names` names and `bytes` bytes, received at
+    /// `now` (the node's monotonic time), is served.
+    pub fn admit(
+        &mut self,
+        now: std::time::Duration,
+        names: usize,
+        bytes: usize,
+    ) -> Result<(), Gated> {
+        if let Some(l) = self.last {
+            let dt = now.saturating_sub(l).as_secs_f64();
+            self.tokens = (self.tokens + dt * REQUESTS_PER_S).min(REQUEST_BURST);
+        }
+        self.last = Some(now);
+        if self.tokens < 1.0 {
+            self.dropped += 1;
+            return Err(Gated::RateLimited);
+        }
+        self.tokens -= 1.0;
+        if names > MAX_NAMES_PER_REQUEST || bytes > MAX_REQUEST_BYTES {
+            return Err(Gated::TooLarge(format!(
+                "request refused: {names} names, {bytes} bytes; at most {MAX_NAMES_PER_REQUEST} names and {MAX_REQUEST_BYTES} bytes per request"
+            )));
+        }
+        Ok(())
+    }
+
+    /// Requests dropped over the rate so far.
+    pub fn dropped(&self) -> u64 {
+        self.dropped
+    }
+}
+
+fn value_bytes(v: &rcl::ParameterValue) -> usize {
+    v.string_value.len()
+        + v.byte_array_value.len()
+        + v.bool_array_value.len()
+        + 8 * (v.integer_array_value.len() + v.double_array_value.len())
+        + v.string_array_value.iter().map(String::len).sum::<usize>()
+        + 8 * v.string_array_value.len()
+}
+
+fn names_bytes(names: &[String]) -> (usize, usize) {
+    (names.len(), names.iter().map(|n| n.len() + 4).sum())
+}
+
+fn params_bytes(ps: &[rcl::Parameter]) -> (usize, usize) {
+    (
+        ps.len(),
+        ps.iter()
+            .map(|p| p.name.len() + 4 + 16 + value_bytes(&p.value))
+            .sum(),
+    )
+}
+
+impl Request {
+    /// How many names and bytes it carries.
+    fn size(&self) -> (usize, usize) {
+        match self {
+            Self::Get(_, q) => names_bytes(&q.names),
+            Self::Types(_, q) => names_bytes(&q.names),
+            Self::Describe(_, q) => names_bytes(&q.names),
+            Self::List(_, q) => names_bytes(&q.prefixes),
+            Self::Set(_, q) => params_bytes(&q.parameters),
+            Self::Atomic(_, q) => params_bytes(&q.parameters),
+        }
+    }
+}
+
 /// Request/reply QoS of the services (rclcpp's services default: reliable,
 /// volatile, keep-last 10).
 fn service_qos() -> ros2_client::QosProfile {
@@ -490,6 +601,9 @@ pub struct ParamServer {
     list: Srv<rcl::ListParameters>,
     describe: Srv<rcl::DescribeParameters>,
     events: Publisher<rcl::ParameterEvent>,
+    gate: RequestGate,
+    clock: crate::clock::Monotonic,
+    warn: wl_node_core::Throttle,
 }
 
 /// One request, taken from whichever service had one.
@@ -556,7 +670,17 @@ impl ParamServer {
             describe: server::<rcl::DescribeParameters>(ros, mapping, "describe_parameters")?,
             events,
             store,
+            gate: RequestGate::default(),
+            clock: crate::clock::Monotonic::start(),
+            warn: wl_node_core::Throttle::per_second(),
         })
+    }
+
+    /// A WARN, at most one a second (with the count held back).
+    fn warn(&mut self, text: &str) {
+        if let Some(line) = self.warn.admit(self.clock.now(), text) {
+            log::warn!("{line}");
+        }
     }
 
     /// The parameters.
@@ -575,8 +699,64 @@ impl ParamServer {
         crate::publish(&self.events, e, &wl_msgs::topics::PARAMETER_EVENTS).await;
     }
 
-    /// The next request to any of the six services.
-    pub async fn next(&self) -> Request {
+    /// The next request to any of the six services that the gate lets
+    /// through (one too large is refused here, one over the rate dropped).
+    pub async fn next(&mut self) -> Request {
+        loop {
+            let req = self.receive().await;
+            let (names, bytes) = req.size();
+            match self.gate.admit(self.clock.now(), names, bytes) {
+                Ok(()) => return req,
+                Err(Gated::RateLimited) => {
+                    let text = format!(
+                        "parameter requests over {REQUESTS_PER_S}/s: dropped ({} so far)",
+                        self.gate.dropped()
+                    );
+                    self.warn(&text);
+                }
+                Err(Gated::TooLarge(why)) => {
+                    self.warn(&why);
+                    self.refuse(req, why).await;
+                }
+            }
+        }
+    }
+
+    /// Answers `req` with nothing but the refusal `why`.
+    async fn refuse(&self, req: Request, why: String) {
+        let fail = || rcl::SetParametersResult {
+            successful: false,
+            reason: why.clone(),
+        };
+        let r = match req {
+            Request::Get(id, _) => self.get.async_send_response(id, Default::default()).await,
+            Request::Types(id, _) => self.types.async_send_response(id, Default::default()).await,
+            Request::List(id, _) => self.list.async_send_response(id, Default::default()).await,
+            Request::Describe(id, _) => {
+                self.describe
+                    .async_send_response(id, Default::default())
+                    .await
+            }
+            Request::Set(id, _) => {
+                let results = vec![fail()];
+                self.set
+                    .async_send_response(id, rcl::SetParametersResponse { results })
+                    .await
+            }
+            Request::Atomic(id, _) => {
+                let result = fail();
+                self.atomic
+                    .async_send_response(id, rcl::SetParametersAtomicallyResponse { result })
+                    .await
+            }
+        };
+        if let Err(e) = r {
+            log::debug!("cannot answer a refused parameter request: {e}");
+        }
+    }
+
+    /// The next request to any of the six services, as it came.
+    async fn receive(&mut self) -> Request {
         loop {
             let r = tokio::select! {
                 r = self.get.async_receive_request() => r.map(|(i, q)| Request::Get(i, q)),
@@ -588,17 +768,29 @@ impl ParamServer {
             };
             match r {
                 Ok(req) => return req,
-                Err(e) => log::warn!("bad parameter service request: {e}"),
+                Err(e) => self.warn(&format!("bad parameter service request: {e}")),
             }
         }
     }
 
-    /// Answers `req`; returns the new configuration when a set changed it.
+    /// Answers `req`; when a set changed the configuration, `on_change`
+    /// gets it before the answer goes out, and it is returned.
     pub async fn handle(
         &mut self,
         req: Request,
         stamp: wl_msgs::builtin_interfaces::Time,
+        on_change: impl FnOnce(&MachineConfig),
     ) -> Option<MachineConfig> {
+        // The node takes a change before the client learns of it, so a
+        // state the client sends after the answer meets the new values.
+        let mut on_change = Some(on_change);
+        let mut took = |o: &SetOutcome, config: &MachineConfig| {
+            if !o.changed.is_empty() {
+                if let Some(f) = on_change.take() {
+                    f(config);
+                }
+            }
+        };
         let sent = |r: Result<(), ros2_client::WriteError<()>>| {
             if let Err(e) = r {
                 log::warn!("cannot answer a parameter request: {e}");
@@ -643,6 +835,7 @@ impl ParamServer {
             }
             Request::Set(id, q) => {
                 let o = self.store.set(&q.parameters);
+                took(&o, &self.store.config);
                 sent(
                     self.set
                         .async_send_response(
@@ -657,6 +850,7 @@ impl ParamServer {
             }
             Request::Atomic(id, q) => {
                 let o = self.store.set_atomically(&q.parameters);
+                took(&o, &self.store.config);
                 let result = o.results.first().cloned().unwrap_or_default();
                 sent(
                     self.atomic
@@ -686,6 +880,102 @@ impl ParamServer {
 
     /// Drops the servers and the publisher (before the node goes).
     pub fn close(self) {}
+
+    /// Serves the requests on a thread of their own, apart from the node's
+    /// control loop: a request's work (a set validates the whole
+    /// configuration once per parameter, milliseconds for a large one)
+    /// never delays a command. What a set changed comes back through the
+    /// handle; the handle's stamp is the one change events carry.
+    pub fn spawn(mut self) -> Result<ParamHandle> {
+        let (tx, changes) = tokio::sync::mpsc::unbounded_channel();
+        let (stop_tx, mut stop) = tokio::sync::oneshot::channel::<()>();
+        let stamp = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0f64.to_bits()));
+        let shared = stamp.clone();
+        let name = format!("params {}", self.node);
+        let thread = std::thread::Builder::new().name(name).spawn(move || {
+            let rt = match tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()
+            {
+                Ok(rt) => rt,
+                Err(e) => {
+                    log::error!("parameter services: cannot start their runtime: {e}");
+                    return;
+                }
+            };
+            rt.block_on(async move {
+                loop {
+                    tokio::select! {
+                        _ = &mut stop => break,
+                        req = self.next() => {
+                            let t = f64::from_bits(shared.load(std::sync::atomic::Ordering::Relaxed));
+                            let stamp = crate::convert::stamp(t);
+                            let send = |c: &MachineConfig| {
+                                // The node is going when nobody listens.
+                                let _ = tx.send(c.clone());
+                            };
+                            self.handle(req, stamp, send).await;
+                        }
+                    }
+                }
+                self.close();
+            });
+        })?;
+        Ok(ParamHandle {
+            changes,
+            stamp,
+            stop: Some(stop_tx),
+            thread: Some(thread),
+        })
+    }
+}
+
+/// The node's side of its parameter services running apart
+/// ([`ParamServer::spawn`]).
+pub struct ParamHandle {
+    changes: tokio::sync::mpsc::UnboundedReceiver<MachineConfig>,
+    stamp: std::sync::Arc<std::sync::atomic::AtomicU64>,
+    stop: Option<tokio::sync::oneshot::Sender<()>>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl ParamHandle {
+    /// The configuration after the next set that changed it (never, once
+    /// the services stopped).
+    pub async fn next(&mut self) -> MachineConfig {
+        match self.changes.recv().await {
+            Some(c) => c,
+            None => std::future::pending().await,
+        }
+    }
+
+    /// The stamp (s) of the node's time that change events carry from now on.
+    pub fn set_stamp(&self, t_s: f64) {
+        self.stamp
+            .store(t_s.to_bits(), std::sync::atomic::Ordering::Relaxed);
+    }
+
+    /// Stops the services and drops them (before the node goes).
+    pub fn close(mut self) {
+        self.stop_and_join();
+    }
+
+    fn stop_and_join(&mut self) {
+        if let Some(s) = self.stop.take() {
+            let _ = s.send(());
+        }
+        if let Some(t) = self.thread.take() {
+            if t.join().is_err() {
+                log::error!("the parameter services' thread panicked");
+            }
+        }
+    }
+}
+
+impl Drop for ParamHandle {
+    fn drop(&mut self) {
+        self.stop_and_join();
+    }
 }
 
 /// The cruise controller's `guard.*`, followed from its
@@ -697,6 +987,10 @@ impl ParamServer {
 pub struct GuardFollower {
     node: String,
     store: ParamStore,
+    /// The last announce of the followed node from a writer the core
+    /// refused: a restarted controller's, followed once its predecessor's
+    /// writer is lost and the lock passes to it.
+    held: Option<(wl_node_core::Rx, rcl::ParameterEvent)>,
 }
 
 impl GuardFollower {
@@ -714,7 +1008,11 @@ impl GuardFollower {
             .get(CONTROLLER)
             .ok_or_else(|| anyhow!("no parameters for {name}"))?;
         let store = ParamStore::new(CONTROLLER, params, &l.config, &setup.files);
-        Ok(Self { node, store })
+        Ok(Self {
+            node,
+            store,
+            held: None,
+        })
     }
 
     /// The followed node's fully qualified name.
@@ -722,9 +1020,48 @@ impl GuardFollower {
         &self.node
     }
 
-    /// Whether `e` is an event of the followed node.
-    pub fn follows(&self, e: &rcl::ParameterEvent) -> bool {
-        e.node == self.node
+    /// An event off `/parameter_events`, received `rx`: followed by the
+    /// optimiser `core` when it is the followed node's and comes from the
+    /// writer the core locked onto (a forged one is refused and reported
+    /// by the core).
+    pub fn on_event(
+        &mut self,
+        core: &mut wl_node_core::optimizer::OptimizerCore,
+        rx: wl_node_core::Rx,
+        e: rcl::ParameterEvent,
+    ) {
+        if e.node != self.node {
+            return;
+        }
+        if !core.admit_guard_event(rx) {
+            if !e.new_parameters.is_empty() {
+                self.held = Some((rx, e));
+            }
+            return;
+        }
+        if let Some(change) = self.apply(&e) {
+            core.on_guard(rx, &self.node, change);
+        }
+    }
+
+    /// Writers discovery reports gone, at `now`: the core's locks let them
+    /// go, and a held announce is tried again (its writer may now take the
+    /// lock).
+    pub fn on_lost(
+        &mut self,
+        core: &mut wl_node_core::optimizer::OptimizerCore,
+        lost: Vec<wl_node_core::SourceId>,
+        now: std::time::Duration,
+    ) {
+        if lost.is_empty() {
+            return;
+        }
+        for w in lost {
+            core.on_writer_lost(w);
+        }
+        if let Some((rx, e)) = self.held.take() {
+            self.on_event(core, wl_node_core::Rx { now, ..rx }, e);
+        }
     }
 
     /// The controller's guard after `e`, when `e` is its event and declares
@@ -1078,6 +1415,78 @@ mod tests {
         let low = s.list(&["regions.low".into()], 1);
         assert_eq!(low.names.len(), 7, "{:?}", low.names);
         assert_eq!(low.prefixes, vec!["regions.low".to_string()]);
+    }
+
+    #[test]
+    fn the_gate_bounds_a_request_and_the_request_rate() {
+        let ms = std::time::Duration::from_millis;
+        let mut g = RequestGate::default();
+        assert!(g.admit(ms(0), 3, 100).is_ok());
+        let big = g.admit(ms(0), 100_000, 7_000_000);
+        assert!(matches!(&big, Err(Gated::TooLarge(w)) if w.contains("at most 256 names")));
+        assert!(matches!(
+            g.admit(ms(0), 10, 70_000),
+            Err(Gated::TooLarge(_))
+        ));
+        // 1000 requests in one second: the burst and the rate pass, the rest is dropped.
+        let served = (0..1000)
+            .filter(|k| g.admit(ms(1000 + k), 1, 40).is_ok())
+            .count() as f64;
+        assert!(
+            served <= REQUEST_BURST + REQUESTS_PER_S + 1.0,
+            "{served} served"
+        );
+        assert!(served >= REQUESTS_PER_S, "{served} served");
+        assert!(g.dropped() >= 900);
+        // After a quiet second the rate is back.
+        assert!(g.admit(ms(3000), 1, 40).is_ok());
+    }
+
+    #[test]
+    fn a_run_time_set_gets_the_files_rules_and_names_the_rule() {
+        let mut s = store(2);
+        for (p, rule) in [
+            (
+                double("guard.safe_stroke", 1.0),
+                "rule safe-stroke-standstill",
+            ),
+            (
+                double("guard.setpoint_min_kmh", -50.0),
+                "rule setpoint-reachable",
+            ),
+            (
+                double("guard.setpoint_max_kmh", 43.0),
+                "rule setpoint-reachable",
+            ),
+            (double("stroke_min", 2.0), "must be in"),
+        ] {
+            let o = s.set(std::slice::from_ref(&p));
+            assert!(!o.results[0].successful, "{} accepted", p.name);
+            assert!(
+                o.results[0].reason.contains(rule),
+                "{}",
+                o.results[0].reason
+            );
+        }
+        assert_eq!(s.config().cruise.params.guard.safe_stroke, 0.0);
+        // Reverse drive set consistently, at once: accepted.
+        let o = s.set_atomically(&[
+            double("stroke_min", -1.0),
+            double("guard.setpoint_min_kmh", -10.0),
+        ]);
+        assert!(o.results[0].successful, "{:?}", o.results);
+        // What the largest request allowed costs the node's loop.
+        let many: Vec<_> = (0..MAX_NAMES_PER_REQUEST)
+            .map(|i| double("regions.low.kp_per_mps", 0.5 + 1e-3 * i as f64))
+            .collect();
+        let t = std::time::Instant::now();
+        let o = s.set(&many);
+        eprintln!(
+            "a set of {} parameters took {:.1} ms",
+            many.len(),
+            t.elapsed().as_secs_f64() * 1e3
+        );
+        assert!(o.results.iter().all(|r| r.successful));
     }
 
     #[test]

@@ -29,14 +29,14 @@ use wl_node::{convert, NodeArgs, Ros, Setup};
 struct Member {
     setup: Setup,
     ros: Ros,
-    params: ParamServer,
+    params: Option<ParamServer>,
 }
 
 impl Member {
     fn new(name: &'static str, args: &NodeArgs) -> Result<Self> {
         let setup = Setup::load(name, args)?;
         let mut ros = Ros::for_setup(&setup)?;
-        let params = ParamServer::new(&mut ros, setup.param_store())?;
+        let params = Some(ParamServer::new(&mut ros, setup.param_store())?);
         Ok(Self { setup, ros, params })
     }
 }
@@ -119,10 +119,18 @@ pub async fn run(args: NodeArgs) -> Result<()> {
         .ros
         .subscription::<ParameterEvent>(&topics::PARAMETER_EVENTS)?;
     let mut follower = GuardFollower::new(&opt.setup)?;
+    let mut served = Vec::new();
     for m in [&mut plant, &mut opt, &mut ctl, &mut pitch] {
         m.ros.spin()?;
-        m.params.announce(convert::stamp(0.0)).await;
+        if let Some(p) = m.params.take() {
+            p.announce(convert::stamp(0.0)).await;
+            served.push(p.spawn()?);
+        }
     }
+    let [mut plant_params, mut opt_params, mut ctl_params, mut pitch_params]: [wl_node::params::ParamHandle; 4] =
+        served
+            .try_into()
+            .map_err(|_| anyhow::anyhow!("four nodes, four parameter services"))?;
     log::info!(
         "up on domain {}: plant_sim, power_optimizer, cruise_controller, terrain_pitch in one process{}",
         plant.ros.domain,
@@ -160,45 +168,27 @@ pub async fn run(args: NodeArgs) -> Result<()> {
         tokio::select! {
             biased;
             r = &mut stop => { r?; break; }
+            // A parameter set before the inputs that follow it.
+            c = plant_params.next() => set.plant.on_parameters(&c),
+            c = opt_params.next() => set.optimizer.on_parameters(clock.now(), &c),
+            c = ctl_params.next() => set.controller.on_parameters(clock.now(), &c),
+            c = pitch_params.next() => set.pitch.on_parameters(&c),
             m = vel_stream.next() => match input(m) {
                 Input::Msg(tw, i) => set.cmd_vel(clock.now(), convert::twist(&tw), convert::source_stamp(&i)),
                 Input::Bad(e) => log::warn!("bad {} sample: {e}", topics::CMD_VEL.name),
                 Input::Closed => break,
             },
             m = events_stream.next() => match input(m) {
-                Input::Msg(e, i) => if follower.follows(&e) && set.optimizer.admit_guard_event(clock.rx(&i)) {
-                    if let Some(change) = follower.apply(&e) {
-                        set.optimizer.on_guard(clock.rx(&i), follower.node(), change);
-                    }
+                Input::Msg(e, i) => {
+                    follower.on_event(&mut set.optimizer, clock.rx(&i), e);
                     set.route(clock.now());
-                },
+                }
                 Input::Bad(e) => log::warn!("bad {} sample: {e}", topics::PARAMETER_EVENTS.name),
                 Input::Closed => break,
             },
-            req = plant.params.next() => {
-                if let Some(c) = plant.params.handle(req, convert::stamp(set.plant.world().time_s())).await {
-                    set.plant.on_parameters(&c);
-                }
-            }
-            req = opt.params.next() => {
-                if let Some(c) = opt.params.handle(req, convert::stamp(set.optimizer.last_stamp_s())).await {
-                    set.optimizer.on_parameters(clock.now(), &c);
-                }
-            }
-            req = ctl.params.next() => {
-                if let Some(c) = ctl.params.handle(req, convert::stamp(set.controller.last_stamp_s())).await {
-                    set.controller.on_parameters(clock.now(), &c);
-                }
-            }
-            req = pitch.params.next() => {
-                if let Some(c) = pitch.params.handle(req, convert::stamp(set.pitch.last_stamp_s())).await {
-                    set.pitch.on_parameters(&c);
-                }
-            }
             _ = diag.tick() => {
-                for w in opt.ros.graph().take_lost_writers() {
-                    set.optimizer.on_writer_lost(w);
-                }
+                let lost = opt.ros.graph().take_lost_writers();
+                follower.on_lost(&mut set.optimizer, lost, clock.now());
                 set.report(clock.now());
             }
             _ = tick.tick(), if set.plant.wants_ticks() => set.tick_plant(clock.now()),
@@ -206,6 +196,10 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             _ = std::future::ready(()), if set.busy() => set.route(clock.now()),
         }
         out.send(&mut set).await;
+        plant_params.set_stamp(set.plant.world().time_s());
+        opt_params.set_stamp(set.optimizer.last_stamp_s());
+        ctl_params.set_stamp(set.controller.last_stamp_s());
+        pitch_params.set_stamp(set.pitch.last_stamp_s());
     }
     set.plant.on_stop();
     set.optimizer.on_stop();
@@ -217,8 +211,10 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     drop((vel_stream, events_stream));
     drop((vel_sub, events_sub));
     drop(out);
+    for p in [plant_params, opt_params, ctl_params, pitch_params] {
+        p.close();
+    }
     for m in [plant, opt, ctl, pitch] {
-        m.params.close();
         m.ros.shutdown().await;
     }
     Ok(())

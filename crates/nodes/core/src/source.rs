@@ -6,9 +6,9 @@
 //! are refused (with `foreign_publishers: warn`, reported at WARN and
 //! taken).
 //!
-//! A node that restarts comes back with a new GUID, and RustDDS announces
-//! its participants with an infinite lease, so a killed writer is never
-//! reported lost. The lock is therefore handed over when the locked writer
+//! A node that restarts comes back with a new GUID, and a killed writer is
+//! reported lost only when its participant's lease runs out (RustDDS
+//! announces 50 s). The lock is therefore handed over when the locked writer
 //! has been silent for the hand-over time (the controller's
 //! `guard.state_timeout_s`, after which its loss is already reported) and
 //! a writer that was never reported as foreign speaks, or at once when the

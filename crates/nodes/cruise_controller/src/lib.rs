@@ -103,9 +103,10 @@ pub async fn run(args: NodeArgs) -> Result<()> {
         .then(|| ros.subscription::<Odometry>(&topics::ODOM));
     let odom_sub = odom_sub.transpose()?;
     let mut diag = clock::Timer::new(&mut ros, 1.0, setup.node_ros().use_sim_time)?;
-    let mut params = ParamServer::new(&mut ros, setup.param_store())?;
+    let params = ParamServer::new(&mut ros, setup.param_store())?;
     ros.spin()?;
     params.announce(convert::stamp(0.0)).await;
+    let mut params = params.spawn()?;
     log::info!(
         "up on domain {}: mode {}, period {period_s} s{}",
         ros.domain,
@@ -127,6 +128,8 @@ pub async fn run(args: NodeArgs) -> Result<()> {
         tokio::select! {
             biased;
             r = &mut stop => { r?; break; }
+            // A parameter set before the inputs that follow it.
+            c = params.next() => core.on_parameters(clock.now(), &c),
             m = vel_stream.next() => match input(m) {
                 Input::Msg(tw, i) => core.on_cmd_vel(clock.rx(&i), convert::twist(&tw), convert::source_stamp(&i)),
                 Input::Bad(e) => core.on_undecodable(clock.rx_now(), topics::CMD_VEL.name, &e),
@@ -157,11 +160,6 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                 Input::Bad(e) => core.on_undecodable(clock.rx_now(), topics::OPTIMIZER_COMMAND.name, &e),
                 Input::Closed => break,
             },
-            req = params.next() => {
-                if let Some(c) = params.handle(req, convert::stamp(core.last_stamp_s())).await {
-                    core.on_parameters(clock.now(), &c);
-                }
-            }
             _ = diag.tick() => {
                 for w in ros.graph().take_lost_writers() {
                     core.on_writer_lost(w);
@@ -171,6 +169,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             _ = watchdog.tick(), if !lockstep => core.on_tick(clock.now()),
         }
         pubs.emit(&mut core).await;
+        params.set_stamp(core.last_stamp_s());
     }
     core.on_stop();
     pubs.emit(&mut core).await;

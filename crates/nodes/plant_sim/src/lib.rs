@@ -136,9 +136,10 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let pubs = Pubs::new(&mut ros, setup.node_ros().use_sim_time, false)?;
     let cmd_sub = ros.subscription::<JointState>(&topics::CRUISE_COMMAND)?;
     let vel_sub = ros.subscription::<Twist>(&topics::CMD_VEL)?;
-    let mut params = ParamServer::new(&mut ros, setup.param_store())?;
+    let params = ParamServer::new(&mut ros, setup.param_store())?;
     ros.spin()?;
     params.announce(convert::stamp(0.0)).await;
+    let mut params = params.spawn()?;
     log::info!("up on domain {}: {}", ros.domain, describe(&setup));
     if args.app.wait_for_graph {
         wait_for_graph(&ros, &pubs, &cmd_sub, &vel_sub).await?;
@@ -159,6 +160,8 @@ pub async fn run(args: NodeArgs) -> Result<()> {
         tokio::select! {
             biased;
             r = &mut stop => { r?; break; }
+            // A parameter set before the inputs that follow it.
+            c = params.next() => core.on_parameters(&c),
             m = cmd_stream.next() => match input(m) {
                 Input::Msg(c, i) => core.on_command(clock.rx(&i), convert::drive_command(&c)),
                 Input::Bad(e) => core.on_undecodable(clock.rx_now(), topics::CRUISE_COMMAND.name, &e),
@@ -169,11 +172,6 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                 Input::Bad(e) => core.on_undecodable(clock.rx_now(), topics::CMD_VEL.name, &e),
                 Input::Closed => break,
             },
-            req = params.next() => {
-                if let Some(c) = params.handle(req, convert::stamp(core.world().time_s())).await {
-                    core.on_parameters(&c);
-                }
-            }
             _ = diag_tick.tick() => {
                 for w in ros.graph().take_lost_writers() {
                     core.on_writer_lost(w);
@@ -183,6 +181,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             _ = tick.tick(), if core.wants_ticks() => core.on_tick(clock.now()),
         }
         pubs.emit(&mut core).await;
+        params.set_stamp(core.world().time_s());
     }
     core.on_stop();
     pubs.emit(&mut core).await;

@@ -35,9 +35,10 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let events_sub = ros.subscription::<ParameterEvent>(&topics::PARAMETER_EVENTS)?;
     let mut follower = GuardFollower::new(&setup)?;
     let mut diag = clock::Timer::new(&mut ros, 1.0, setup.node_ros().use_sim_time)?;
-    let mut params = ParamServer::new(&mut ros, setup.param_store())?;
+    let params = ParamServer::new(&mut ros, setup.param_store())?;
     ros.spin()?;
     params.announce(convert::stamp(0.0)).await;
+    let mut params = params.spawn()?;
     let o = &setup.config.optimizer;
     log::info!(
         "up on domain {}: period {} s, stroke cap {}",
@@ -56,6 +57,8 @@ pub async fn run(args: NodeArgs) -> Result<()> {
         tokio::select! {
             biased;
             r = &mut stop => { r?; break; }
+            // A parameter set before the inputs that follow it.
+            c = params.next() => core.on_parameters(clock.now(), &c),
             m = vel_stream.next() => match input(m) {
                 Input::Msg(tw, i) => core.on_cmd_vel(clock.rx(&i), convert::twist(&tw), convert::source_stamp(&i)),
                 Input::Bad(e) => core.on_undecodable(clock.rx_now(), topics::CMD_VEL.name, &e),
@@ -67,27 +70,17 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                 Input::Closed => break,
             },
             m = events_stream.next() => match input(m) {
-                Input::Msg(e, i) => if follower.follows(&e) && core.admit_guard_event(clock.rx(&i)) {
-                    if let Some(change) = follower.apply(&e) {
-                        core.on_guard(clock.rx(&i), follower.node(), change);
-                    }
-                },
+                Input::Msg(e, i) => follower.on_event(&mut core, clock.rx(&i), e),
                 Input::Bad(e) => core.on_undecodable(clock.rx_now(), topics::PARAMETER_EVENTS.name, &e),
                 Input::Closed => break,
             },
-            req = params.next() => {
-                if let Some(c) = params.handle(req, convert::stamp(core.last_stamp_s())).await {
-                    core.on_parameters(clock.now(), &c);
-                }
-            }
             _ = diag.tick() => {
-                for w in ros.graph().take_lost_writers() {
-                    core.on_writer_lost(w);
-                }
+                follower.on_lost(&mut core, ros.graph().take_lost_writers(), clock.now());
                 core.on_report(clock.now());
             }
         }
         pubs.emit(&mut core).await;
+        params.set_stamp(core.last_stamp_s());
     }
     core.on_stop();
     pubs.emit(&mut core).await;

@@ -29,9 +29,10 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let pubs = Pubs::new(&mut ros)?;
     let odom_sub = ros.subscription::<Odometry>(&topics::ODOM)?;
     let mut slow = wl_node::clock::Timer::new(&mut ros, 1.0, setup.node_ros().use_sim_time)?;
-    let mut params = ParamServer::new(&mut ros, setup.param_store())?;
+    let params = ParamServer::new(&mut ros, setup.param_store())?;
     ros.spin()?;
     params.announce(convert::stamp(0.0)).await;
+    let mut params = params.spawn()?;
     let imu = &setup.config.terrain_pitch.imu;
     log::info!(
         "up on domain {}: noise {} rad, bias {} rad, delay {} s, seed {}, terrain {} m",
@@ -51,6 +52,8 @@ pub async fn run(args: NodeArgs) -> Result<()> {
         tokio::select! {
             biased;
             r = &mut stop => { r?; break; }
+            // A parameter set before the inputs that follow it.
+            c = params.next() => core.on_parameters(&c),
             m = odom_stream.next() => match input(m) {
                 Input::Msg(odom, i) => {
                     let (_, _, yaw) = odom.pose.pose.orientation.to_rpy();
@@ -60,11 +63,6 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                 Input::Bad(e) => core.on_undecodable(clock.rx_now(), topics::ODOM.name, &e),
                 Input::Closed => break,
             },
-            req = params.next() => {
-                if let Some(c) = params.handle(req, convert::stamp(core.last_stamp_s())).await {
-                    core.on_parameters(&c);
-                }
-            }
             _ = slow.tick() => {
                 for w in ros.graph().take_lost_writers() {
                     core.on_writer_lost(w);
@@ -73,6 +71,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             }
         }
         pubs.emit(&mut core).await;
+        params.set_stamp(core.last_stamp_s());
     }
     core.on_stop();
     pubs.emit(&mut core).await;
