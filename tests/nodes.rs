@@ -1504,3 +1504,108 @@ fn nodes_a_paused_and_continued_node_keeps_working_or_exits_and_is_respawned() {
     }
     assert!(st.success(), "the launch ended with {st:?}:\n{log}");
 }
+
+/// A writer GUID as the nodes print it (`SourceId`'s form).
+fn guid_text(g: ros2_client::dds::rustdds::GUID) -> String {
+    wl_node::core::SourceId(Some(ros2_client::Gid::from(g).to_bytes16())).to_string()
+}
+
+/// A second writer of `/cruise_controller/command` on the wire, another
+/// participant at 100 Hz with stroke −1: the plant refuses its samples and
+/// names its GUID at ERROR on `/rosout` and `/diagnostics`; the machine
+/// holds its speed. The lock's logic is tested on virtual time
+/// (`a_second_command_writer_is_refused_…`); this checks that the shells
+/// pass each sample's writer on. Load: the hold at 2 m/s needs the node set
+/// to keep its 100 Hz (as every `nodes_*` test).
+#[test]
+fn nodes_a_second_command_writer_is_refused_and_named() {
+    use wl_msgs::sensor_msgs::JointState;
+    const TARGET: f64 = 2.0;
+    let domain = fresh_domain();
+    let _set = NodeSet::start(domain);
+    runtime().block_on(async {
+        let mut w = Watcher::holding(domain, TARGET).await;
+        let mut rogue = wl_node::Ros::on_domain("rogue", domain).expect("node");
+        let cmd = rogue
+            .publisher::<JointState>(&topics::CRUISE_COMMAND)
+            .expect("writer");
+        let name = guid_text(cmd.guid());
+        rogue.spin().expect("spin");
+        let t0 = w.now();
+        let send = tokio::spawn(async move {
+            let mut tick = tokio::time::interval(Duration::from_millis(10));
+            loop {
+                tick.tick().await;
+                let c = wl_node::core::DriveCommand {
+                    stamp: wl_node::core::Stamp(0),
+                    stroke: -1.0,
+                    engine_speed_rad_s: 200.0,
+                };
+                wl_node::publish(&cmd, wl_node::convert::command(&c), &topics::CRUISE_COMMAND)
+                    .await;
+            }
+        });
+        w.drive(&[TARGET], Duration::from_secs(60), |_, now| now > t0 + 4.0)
+            .await;
+        send.abort();
+        let s = std::mem::take(&mut w.seen);
+        w.shutdown().await;
+        rogue.shutdown().await;
+        let worst = s
+            .odom
+            .iter()
+            .filter(|o| o.0 > t0 + 0.5)
+            .fold(0.0f64, |m, o| m.max((o.2 - TARGET).abs()));
+        eprintln!("rogue stroke -1 for 4 s: speed off {TARGET} m/s by at most {worst:.3}");
+        assert!(worst < 0.1, "the rogue drove the machine: off by {worst}");
+        let named: Vec<_> = s
+            .logs
+            .iter()
+            .filter(|l| l.1 == 40 && l.2 == nodes::PLANT_SIM && l.3.contains(&name))
+            .collect();
+        assert!(
+            !named.is_empty() && named.len() <= 6,
+            "ERRORs naming {name}: {named:?}\n{:?}",
+            s.logs
+        );
+        assert!(
+            s.status(nodes::PLANT_SIM, 2, &name, t0, f64::INFINITY),
+            "no ERROR status naming {name}"
+        );
+    });
+}
+
+/// A second node set on a domain that already has a plant: the launcher
+/// refuses it (exit 2) after listening a discovery period, and says how
+/// to pick another `ROS_DOMAIN_ID`. Before, its controllers locked onto the
+/// other plant.
+#[test]
+fn nodes_a_launch_on_a_domain_with_a_plant_is_refused() {
+    let domain = fresh_domain();
+    let mut plant = spawn_node(nodes::PLANT_SIM, domain);
+    std::thread::sleep(Duration::from_secs(1));
+    let started = Instant::now();
+    let mut child = launch(domain, &[]);
+    let st = wait_for(&mut child, Duration::from_secs(60));
+    let took = started.elapsed();
+    let mut err = String::new();
+    use std::io::Read;
+    let _ = child
+        .stderr
+        .take()
+        .expect("stderr")
+        .read_to_string(&mut err);
+    let _ = plant.kill();
+    let _ = plant.wait();
+    eprintln!("refused after {took:?}:\n{err}");
+    assert_eq!(st.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&format!("ROS_DOMAIN_ID {domain} already has a node set"))
+            && err.contains("ROS_DOMAIN_ID="),
+        "{err}"
+    );
+    assert!(
+        !err.contains("started plant_sim"),
+        "nodes were started:\n{err}"
+    );
+}

@@ -533,6 +533,10 @@ async fn launch(a: &Args) -> Result<()> {
             }
         );
     }
+    let starts_a_plant = a.composed || a.only.is_empty() || a.only.contains(&nodes::PLANT_SIM);
+    if starts_a_plant {
+        refuse_a_domain_with_a_plant(domain).await?;
+    }
     let _bridge = match a.foxglove {
         Some(addr) => Some(crate::bridge::start_background(
             addr,
@@ -585,6 +589,48 @@ async fn launch(a: &Args) -> Result<()> {
     };
     stop_all(&mut procs);
     outcome
+}
+
+/// How long the launcher listens for a node set already on the domain
+/// before it starts its own: participants announce themselves at once and
+/// their endpoints follow within a few hundred milliseconds on one host.
+const DISCOVERY_WAIT: Duration = Duration::from_secs(2);
+
+/// The domain already carries a plant's `/joint_states`: a second node set
+/// would pair with the first one (its controllers driving the other
+/// plant), so the launch is refused and says how to pick another domain.
+async fn refuse_a_domain_with_a_plant(domain: u16) -> Result<()> {
+    let ros = Ros::new("launch_check")?;
+    let topic = format!("rt{}", ros.topic_name(topics::JOINT_STATES.name));
+    let mine = ros.participant_guid().prefix;
+    let deadline = tokio::time::Instant::now() + DISCOVERY_WAIT;
+    let mut found = None;
+    while found.is_none() && tokio::time::Instant::now() < deadline {
+        tokio::time::sleep(Duration::from_millis(100)).await;
+        found = ros
+            .discovered_writers()
+            .into_iter()
+            .map(|w| {
+                (
+                    w.publication_topic_data.topic_name,
+                    w.writer_proxy.remote_writer_guid,
+                )
+            })
+            .find(|(t, g)| *t == topic && g.prefix != mine)
+            .map(|(_, g)| g);
+    }
+    ros.shutdown().await;
+    if let Some(g) = found {
+        let other = if domain >= 232 { 0 } else { domain + 1 };
+        bail!(
+            "ROS_DOMAIN_ID {domain} already has a node set: a plant_sim publishes {} (writer {:?}); \
+             a second one would pair with it and drive the other machine. Pick another domain, \
+             e.g. `ROS_DOMAIN_ID={other} wheel-loader launch ...` (0-232 on one host), or stop the other node set",
+            topics::JOINT_STATES.name,
+            g
+        );
+    }
+    Ok(())
 }
 
 /// Waits for Ctrl-C/SIGTERM (Ok) or a node dying (Err).
