@@ -1332,24 +1332,12 @@ fn nodes_a_controller_restarted_by_hand_starts_bumpless() {
 /// with a `deadman_timeout_s` set at run time long enough for it).
 #[test]
 fn nodes_a_run_time_guard_set_holds_at_once_in_both_controllers() {
-    use wl_node::params::ParamClient;
     use wl_params::ParamValue;
     const SLOW: f64 = 1.0; // m/s, 3.6 km/h
     let domain = fresh_domain();
     let set = NodeSet::start(domain);
     runtime().block_on(async {
-        let mut pros = wl_node::Ros::on_domain("guard_setter", domain).expect("node");
-        let client = ParamClient::new(
-            &mut pros,
-            "/cruise_controller",
-            ros2_client::ServiceMapping::Cyclone,
-        )
-        .expect("client");
-        pros.spin().expect("spin");
-        client
-            .wait(Duration::from_secs(60))
-            .await
-            .expect("service up");
+        let (pros, client) = controller_params("guard_setter", domain).await;
         let mut w = Watcher::holding(domain, SLOW).await;
         let max = |kmh: f64| [("guard.setpoint_max_kmh", ParamValue::Double(kmh))];
         let r = client.set_atomically(&max(5.0)).await.expect("set");
@@ -1505,6 +1493,27 @@ fn nodes_a_paused_and_continued_node_keeps_working_or_exits_and_is_respawned() {
     assert!(st.success(), "the launch ended with {st:?}:\n{log}");
 }
 
+/// A participant `name` on `domain` with a client of the controller's
+/// parameter services, once they answer.
+async fn controller_params(
+    name: &str,
+    domain: u16,
+) -> (wl_node::Ros, wl_node::params::ParamClient) {
+    let mut pros = wl_node::Ros::on_domain(name, domain).expect("node");
+    let client = wl_node::params::ParamClient::new(
+        &mut pros,
+        "/cruise_controller",
+        ros2_client::ServiceMapping::Cyclone,
+    )
+    .expect("client");
+    pros.spin().expect("spin");
+    client
+        .wait(Duration::from_secs(60))
+        .await
+        .expect("service up");
+    (pros, client)
+}
+
 /// A writer GUID as the nodes print it (`SourceId`'s form).
 fn guid_text(g: ros2_client::dds::rustdds::GUID) -> String {
     wl_node::core::SourceId(Some(ros2_client::Gid::from(g).to_bytes16())).to_string()
@@ -1608,4 +1617,84 @@ fn nodes_a_launch_on_a_domain_with_a_plant_is_refused() {
         !err.contains("started plant_sim"),
         "nodes were started:\n{err}"
     );
+}
+
+/// The parameter services under attack while the machine cruises: one
+/// `set_parameters` over the size bound, then 1000 sets a second for 3 s. The control loop never waits for them (they are served
+/// on their own thread, bounded in size and rate): the commands keep their
+/// period and the speed holds. Load: tolerates what the other `nodes_*`
+/// tests do; the bound on a gap (0.25 s) is half the watchdog's timeout.
+#[test]
+fn nodes_a_flood_of_parameter_requests_never_stops_the_commands() {
+    use wl_params::ParamValue;
+    const TARGET: f64 = 2.0;
+    let domain = fresh_domain();
+    let _set = NodeSet::start(domain);
+    // The attacker on a thread (and participant) of its own, so it cannot
+    // starve the watcher's /cmd_vel.
+    let (go_tx, go_rx) = mpsc::channel::<()>();
+    let (up_tx, up_rx) = mpsc::channel::<()>();
+    let attacker = std::thread::spawn(move || {
+        runtime().block_on(async move {
+            let (pros, client) = controller_params("param_flood", domain).await;
+            up_tx.send(()).expect("main waits");
+            go_rx.recv().expect("go");
+            // Over the size bound (RustDDS 0.15.1's own writer panics on a
+            // 7 MB request in a debug build, so the test sends 300 names).
+            let names: Vec<String> = (0..300).map(|i| format!("no_such_parameter_{i}")).collect();
+            let big: Vec<(&str, ParamValue)> = names
+                .iter()
+                .map(|n| (n.as_str(), ParamValue::Double(1.0)))
+                .collect();
+            let refused = tokio::time::timeout(Duration::from_secs(5), client.set(&big))
+                .await
+                .map(|r| r.map(|v| v.into_iter().map(|x| x.reason).collect::<Vec<_>>()));
+            let small = [("guard.deadman_timeout_s", ParamValue::Double(0.5))];
+            let mut pending = futures::stream::FuturesUnordered::new();
+            let mut tick = tokio::time::interval(Duration::from_millis(1));
+            let mut sent = 0u32;
+            let start = Instant::now();
+            while start.elapsed() < Duration::from_secs(3) {
+                tick.tick().await;
+                // Each request goes out when first polled; answers are not waited for.
+                pending.push(client.set(&small));
+                let _ = futures::poll!(pending.next());
+                sent += 1;
+            }
+            drop(pending);
+            drop(client);
+            pros.shutdown().await;
+            (format!("{refused:?}"), sent)
+        })
+    });
+    up_rx.recv().expect("the attacker is up");
+    runtime().block_on(async {
+        let mut w = Watcher::holding(domain, TARGET).await;
+        let t0 = w.now();
+        go_tx.send(()).expect("attacker waits");
+        w.drive(&[TARGET], Duration::from_secs(60), |_, now| now > t0 + 6.0)
+            .await;
+        let (refused, sent) = attacker.join().expect("attacker");
+        let s = std::mem::take(&mut w.seen);
+        w.shutdown().await;
+        let arrivals: Vec<f64> = s.cmds.iter().filter(|c| c.0 > t0).map(|c| c.0).collect();
+        let gap = arrivals.windows(2).map(|p| p[1] - p[0]).fold(0.0, f64::max);
+        let worst = s
+            .odom
+            .iter()
+            .filter(|o| o.0 > t0)
+            .fold(0.0f64, |m, o| m.max((o.2 - TARGET).abs()));
+        eprintln!(
+            "300-name set: {refused}; {sent} sets in 3 s; longest command gap {gap:.3} s over {} commands, speed off by at most {worst:.3} m/s",
+            arrivals.len()
+        );
+        assert!(
+            refused.contains("at most 256 names"),
+            "the large request was not refused by the gate: {refused}"
+        );
+        assert!(sent > 1000, "the flood sent only {sent}");
+        assert!(arrivals.len() > 300, "{} commands in 6 s", arrivals.len());
+        assert!(gap < 0.25, "the commands stopped for {gap:.3} s");
+        assert!(worst < 0.1 * TARGET, "the speed moved by {worst}");
+    });
 }

@@ -623,11 +623,11 @@ async fn refuse_a_domain_with_a_plant(domain: u16) -> Result<()> {
     if let Some(g) = found {
         let other = if domain >= 232 { 0 } else { domain + 1 };
         bail!(
-            "ROS_DOMAIN_ID {domain} already has a node set: a plant_sim publishes {} (writer {:?}); \
+            "ROS_DOMAIN_ID {domain} already has a node set: a plant_sim publishes {} (writer {}); \
              a second one would pair with it and drive the other machine. Pick another domain, \
              e.g. `ROS_DOMAIN_ID={other} wheel-loader launch ...` (0-232 on one host), or stop the other node set",
             topics::JOINT_STATES.name,
-            g
+            wl_node::core::SourceId(Some(ros2_client::Gid::from(g).to_bytes16()))
         );
     }
     Ok(())

@@ -61,7 +61,10 @@ impl Timer {
                         return;
                     }
                 }
-                Err(e) => log::warn!("bad {} sample: {e}", topics::CLOCK.name),
+                Err(e) => crate::logging::warn_limited(
+                    topics::CLOCK.name,
+                    &format!("bad {} sample: {e}", topics::CLOCK.name),
+                ),
             }
         }
     }

@@ -215,6 +215,28 @@ pub fn detach_rosout() {
     }
 }
 
+/// A WARN that may repeat at a high rate (a failing publish, a bad sample
+/// of a 100 Hz topic): at most one a second per `key`, with the count held
+/// back (the cores' `Throttle`, on the time since the first such warning).
+pub fn warn_limited(key: &str, text: &str) {
+    use std::collections::BTreeMap;
+    use std::sync::OnceLock;
+    static START: OnceLock<std::time::Instant> = OnceLock::new();
+    static THROTTLES: Mutex<BTreeMap<String, wl_node_core::Throttle>> = Mutex::new(BTreeMap::new());
+    let now = START.get_or_init(std::time::Instant::now).elapsed();
+    let line = {
+        let mut t = THROTTLES.lock().unwrap_or_else(|e| e.into_inner());
+        // Keys are a fixed few (topics, services); the map cannot grow with input.
+        let th = t
+            .entry(key.to_string())
+            .or_insert_with(wl_node_core::Throttle::per_second);
+        th.admit(now, text)
+    };
+    if let Some(l) = line {
+        log::warn!("{l}");
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -793,7 +793,10 @@ impl ParamServer {
         };
         let sent = |r: Result<(), ros2_client::WriteError<()>>| {
             if let Err(e) = r {
-                log::warn!("cannot answer a parameter request: {e}");
+                crate::logging::warn_limited(
+                    "parameter answers",
+                    &format!("cannot answer a parameter request: {e}"),
+                );
             }
         };
         let outcome = match req {
@@ -861,7 +864,7 @@ impl ParamServer {
             }
         }?;
         for r in outcome.results.iter().filter(|r| !r.successful) {
-            log::warn!("parameter set refused: {}", r.reason);
+            self.warn(&format!("parameter set refused: {}", r.reason));
         }
         if outcome.changed.is_empty() {
             return None;

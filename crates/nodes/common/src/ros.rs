@@ -43,7 +43,7 @@ pub fn domain_id() -> Result<u16, DomainIdError> {
 /// Publishes `m` on `t`; a failure (a full reliable window) is logged, not fatal.
 pub async fn publish<M: Serialize>(p: &Publisher<M>, m: M, t: &Topic) {
     if let Err(e) = p.async_publish(m).await {
-        log::warn!("cannot publish {}: {e}", t.name);
+        crate::logging::warn_limited(t.name, &format!("cannot publish {}: {e}", t.name));
     }
 }
 
@@ -58,7 +58,10 @@ impl<M: Serialize> StampedWriter<M> {
     pub async fn publish_at(&self, m: M, t_s: f64) {
         let ts = ros2_client::dds::rustdds::Timestamp::from_ticks(timestamp_ticks(t_s));
         if let Err(e) = self.w.async_write(m, Some(ts)).await {
-            log::warn!("cannot publish {}: {e}", self.topic.name);
+            crate::logging::warn_limited(
+                self.topic.name,
+                &format!("cannot publish {}: {e}", self.topic.name),
+            );
         }
     }
 }
@@ -91,7 +94,10 @@ impl<M: Serialize> Recording<M> {
             Self::Acked(w) => {
                 let now = ros2_client::dds::rustdds::Timestamp::now();
                 if let Err(e) = w.w.async_write(m, Some(now)).await {
-                    log::warn!("cannot publish {}: {e}", t.name);
+                    crate::logging::warn_limited(
+                        t.name,
+                        &format!("cannot publish {}: {e}", t.name),
+                    );
                 }
             }
         }

@@ -175,7 +175,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             c = pitch_params.next() => set.pitch.on_parameters(&c),
             m = vel_stream.next() => match input(m) {
                 Input::Msg(tw, i) => set.cmd_vel(clock.now(), convert::twist(&tw), convert::source_stamp(&i)),
-                Input::Bad(e) => log::warn!("bad {} sample: {e}", topics::CMD_VEL.name),
+                Input::Bad(e) => wl_node::logging::warn_limited(topics::CMD_VEL.name, &format!("bad {} sample: {e}", topics::CMD_VEL.name)),
                 Input::Closed => break,
             },
             m = events_stream.next() => match input(m) {
@@ -183,7 +183,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
                     follower.on_event(&mut set.optimizer, clock.rx(&i), e);
                     set.route(clock.now());
                 }
-                Input::Bad(e) => log::warn!("bad {} sample: {e}", topics::PARAMETER_EVENTS.name),
+                Input::Bad(e) => wl_node::logging::warn_limited(topics::PARAMETER_EVENTS.name, &format!("bad {} sample: {e}", topics::PARAMETER_EVENTS.name)),
                 Input::Closed => break,
             },
             _ = diag.tick() => {
