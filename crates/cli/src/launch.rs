@@ -535,7 +535,7 @@ async fn launch(a: &Args) -> Result<()> {
     }
     let starts_a_plant = a.composed || a.only.is_empty() || a.only.contains(&nodes::PLANT_SIM);
     if starts_a_plant {
-        refuse_a_domain_with_a_plant(domain).await?;
+        refuse_a_domain_with_a_plant(domain, &a.namespace).await?;
     }
     let _bridge = match a.foxglove {
         Some(addr) => Some(crate::bridge::start_background(
@@ -596,11 +596,12 @@ async fn launch(a: &Args) -> Result<()> {
 /// their endpoints follow within a few hundred milliseconds on one host.
 const DISCOVERY_WAIT: Duration = Duration::from_secs(2);
 
-/// The domain already carries a plant's `/joint_states`: a second node set
-/// would pair with the first one (its controllers driving the other
-/// plant), so the launch is refused and says how to pick another domain.
-async fn refuse_a_domain_with_a_plant(domain: u16) -> Result<()> {
-    let ros = Ros::new("launch_check")?;
+/// The domain already carries a plant's `/joint_states` in the namespace
+/// `ns`: a second node set would pair with the first one (its controllers
+/// driving the other plant), so the launch is refused and says how to pick
+/// another domain (or namespace: machines in other namespaces are a fleet).
+async fn refuse_a_domain_with_a_plant(domain: u16, ns: &str) -> Result<()> {
+    let ros = Ros::in_namespace("launch_check", ns)?;
     let topic = format!("rt{}", ros.topic_name(topics::JOINT_STATES.name));
     let mine = ros.participant_guid().prefix;
     let deadline = tokio::time::Instant::now() + DISCOVERY_WAIT;
@@ -625,8 +626,9 @@ async fn refuse_a_domain_with_a_plant(domain: u16) -> Result<()> {
         bail!(
             "ROS_DOMAIN_ID {domain} already has a node set: a plant_sim publishes {} (writer {}); \
              a second one would pair with it and drive the other machine. Pick another domain, \
-             e.g. `ROS_DOMAIN_ID={other} wheel-loader launch ...` (0-232 on one host), or stop the other node set",
-            topics::JOINT_STATES.name,
+             e.g. `ROS_DOMAIN_ID={other} wheel-loader launch ...` (0-232 on one host), or another namespace \
+             (`launch --namespace /loader2`), or stop the other node set",
+            topic.trim_start_matches("rt"),
             wl_node::core::SourceId(Some(ros2_client::Gid::from(g).to_bytes16()))
         );
     }
