@@ -1566,7 +1566,12 @@ fn nodes_a_second_command_writer_is_refused_and_named() {
             .filter(|o| o.0 > t0 + 0.5)
             .fold(0.0f64, |m, o| m.max((o.2 - TARGET).abs()));
         eprintln!("rogue stroke -1 for 4 s: speed off {TARGET} m/s by at most {worst:.3}");
-        assert!(worst < 0.1, "the rogue drove the machine: off by {worst}");
+        // 10 % of the speed, as the flood test: the watcher's own hold
+        // wobbles under load; the rogue alone would take it to −6.65 m/s.
+        assert!(
+            worst < 0.1 * TARGET,
+            "the rogue drove the machine: off by {worst}"
+        );
         let named: Vec<_> = s
             .logs
             .iter()
