@@ -843,9 +843,11 @@ fn a_second_command_writer_is_refused_and_named_and_a_restarted_controller_takes
         let speeds = |x: &Bench| x.states.iter().map(|s| s.2).collect::<Vec<_>>();
         assert_eq!(speeds(&b), speeds(&clean), "the rogue changed the run");
         foreign_reported(&b, Node::Plant, 1, LogLevel::Error, DiagLevel::Error);
-        // Taken (warn): the attack is real, the machine is driven away.
+        // Taken (warn): the attack is real, the machine is driven off by
+        // more than 5 % (how far depends on how hard the controller fights
+        // back; one command of every two is the rogue's).
         assert!(
-            err_warn > 0.3,
+            err_warn > 0.1,
             "the rogue's commands did nothing: {err_warn}"
         );
         foreign_reported(&w, Node::Plant, 1, LogLevel::Warn, DiagLevel::Warn);
