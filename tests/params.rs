@@ -184,39 +184,48 @@ fn hostile_values_name_file_line_and_key() {
 /// consistent reverse-drive values pass.
 #[test]
 fn unsafe_or_inconsistent_guard_values_are_refused_naming_the_rule() {
+    let base = shipped();
+    let set = |t: &str, from: &str, to: &str| {
+        assert!(t.contains(from), "the shipped file has no {from:?}");
+        t.replacen(from, to, 1)
+    };
+    let stroke_min = "stroke_min: -1.0 ";
+    let sp_min = "setpoint_min_kmh: -25.0 ";
+    let safe = "safe_stroke: 0.0 ";
     // A safe stroke that drives: the ramp "to the safe stroke" would go to full stroke.
-    let t = shipped().replace("safe_stroke: 0.0 ", "safe_stroke: 1.0 ");
+    let t = set(&base, safe, "safe_stroke: 1.0 ");
     let e = refused_at(&t, "safe_stroke: 1.0", "guard.safe_stroke");
     assert!(e.to_string().contains("rule safe-stroke-standstill"), "{e}");
-    let t = shipped().replace("safe_stroke: 0.0 ", "safe_stroke: -0.5 ");
+    let t = set(&base, safe, "safe_stroke: -0.5 ");
     refused_at(&t, "safe_stroke: -0.5", "guard.safe_stroke");
-    // A small braking stroke inside the limits is a safe stroke.
-    let t = shipped()
-        .replace("safe_stroke: 0.0 ", "safe_stroke: -0.02 ")
-        .replace("stroke_min: 0.0 ", "stroke_min: -1.0 ");
-    assert!(load(&t).is_ok());
-    // ... but not outside them.
-    let t = shipped().replace("safe_stroke: 0.0 ", "safe_stroke: -0.02 ");
+    // A small braking stroke inside the limits is a safe stroke ...
+    assert!(load(&set(&base, safe, "safe_stroke: -0.02 ")).is_ok());
+    // ... but not outside them (forward only: stroke_min 0, setpoints from 0).
+    let fwd = set(
+        &set(&base, stroke_min, "stroke_min: 0.0 "),
+        sp_min,
+        "setpoint_min_kmh: 0.0 ",
+    );
+    assert!(load(&fwd).is_ok(), "{:?}", load(&fwd).err());
+    let t = set(&fwd, safe, "safe_stroke: -0.02 ");
     let e = refused_at(&t, "safe_stroke: -0.02", "guard.safe_stroke");
     assert!(
         e.to_string().contains("rule safe-stroke-within-limits"),
         "{e}"
     );
     // A reverse setpoint without a reverse stroke; beyond the reverse top speed.
-    let t = shipped().replace("setpoint_min_kmh: 0.0 ", "setpoint_min_kmh: -50.0 ");
-    let e = refused_at(&t, "setpoint_min_kmh: -50.0", "guard.setpoint_min_kmh");
+    let t = set(&fwd, "setpoint_min_kmh: 0.0 ", "setpoint_min_kmh: -10.0 ");
+    let e = refused_at(&t, "setpoint_min_kmh: -10.0", "guard.setpoint_min_kmh");
     assert!(e.to_string().contains("rule setpoint-reachable"), "{e}");
-    let rev = shipped().replace("stroke_min: 0.0 ", "stroke_min: -1.0 ");
-    let t = rev.replace("setpoint_min_kmh: 0.0 ", "setpoint_min_kmh: -50.0 ");
+    let t = set(&base, sp_min, "setpoint_min_kmh: -50.0 ");
     refused_at(&t, "setpoint_min_kmh: -50.0", "guard.setpoint_min_kmh");
-    // Reverse drive, consistent: passes.
-    let t = rev.replace("setpoint_min_kmh: 0.0 ", "setpoint_min_kmh: -10.0 ");
-    assert!(load(&t).is_ok(), "{:?}", load(&t).err());
+    // Reverse drive, consistent (as shipped): passes.
+    assert!(load(&base).is_ok());
     // A top setpoint the stroke limit cannot reach.
-    let t = shipped().replace("setpoint_max_kmh: 25.0", "setpoint_max_kmh: 43.0");
+    let t = set(&base, "setpoint_max_kmh: 25.0", "setpoint_max_kmh: 43.0");
     let e = refused_at(&t, "setpoint_max_kmh: 43.0", "guard.setpoint_max_kmh");
     assert!(e.to_string().contains("rule setpoint-reachable"), "{e}");
     // Inverted stroke limits.
-    let t = shipped().replace("stroke_min: 0.0 ", "stroke_min: 1.0 ");
+    let t = set(&base, stroke_min, "stroke_min: 1.0 ");
     refused_at(&t, "stroke_max: 1.0", "stroke_max");
 }

@@ -1461,6 +1461,8 @@ mod tests {
                 double("guard.setpoint_max_kmh", 43.0),
                 "rule setpoint-reachable",
             ),
+            // Forward-only strokes under the shipped reverse setpoints.
+            (double("stroke_min", 0.0), "rule setpoint-reachable"),
             (double("stroke_min", 2.0), "must be in"),
         ] {
             let o = s.set(std::slice::from_ref(&p));
@@ -1472,10 +1474,10 @@ mod tests {
             );
         }
         assert_eq!(s.config().cruise.params.guard.safe_stroke, 0.0);
-        // Reverse drive set consistently, at once: accepted.
+        // Forward only, set consistently at once: accepted.
         let o = s.set_atomically(&[
-            double("stroke_min", -1.0),
-            double("guard.setpoint_min_kmh", -10.0),
+            double("stroke_min", 0.0),
+            double("guard.setpoint_min_kmh", 0.0),
         ]);
         assert!(o.results[0].successful, "{:?}", o.results);
         // What the largest request allowed costs the node's loop.
