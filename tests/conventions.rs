@@ -107,10 +107,10 @@ fn conventions_bad_ros_arguments_exit_with_2_and_say_why() {
 /// The cruise_controller section of the shipped file under another node key.
 fn cruise_section_as(key: &str, kp_low: f64) -> String {
     let text = std::fs::read_to_string(root().join("config/iha_machine.yaml")).unwrap();
-    let start = text.find("\ncruise_controller:\n").unwrap() + 1;
-    let end = text[start..].find("\nterrain_pitch:").unwrap() + start;
+    let start = text.find("\n/**/cruise_controller:\n").unwrap() + 1;
+    let end = text[start..].find("\n/**/terrain_pitch:").unwrap() + start;
     text[start..end]
-        .replacen("cruise_controller:", &format!("{key}:"), 1)
+        .replacen("/**/cruise_controller:", &format!("{key}:"), 1)
         .replacen("kp_per_mps: 0.7267", &format!("kp_per_mps: {kp_low}"), 1)
 }
 
@@ -236,7 +236,11 @@ fn conventions_a_topic_remap_moves_the_topic_and_log_level_quiets_the_node() {
 fn state(k: u64) -> (f64, JointState, Odometry, JointState) {
     let t = k as f64 * 0.01;
     let c = config();
-    let n = 1.35 / c.cruise.params.wheel_radius_m;
+    // About flat_steps' first setpoint (5 km/h), swaying ±1 cm/s once a
+    // second: an error the thesis's gains (on km/h) follow without
+    // saturating the feedback's authority, so a retune shows in the stroke.
+    let v = 5.0 / 3.6 + 0.01 * (std::f64::consts::TAU * t).sin();
+    let n = v / c.cruise.params.wheel_radius_m;
     let mut js = JointState {
         header: wl_msgs::std_msgs::Header::new(convert::stamp(t), "base_link"),
         ..JointState::default()
