@@ -193,3 +193,158 @@ fn soak_scenario_writes_the_soak_schedule_and_simulate_traces_and_shades_its_fau
     assert_eq!(st.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// `security generate-artifacts` with the shipped policy makes SROS2's
+/// layout: the CA linked as identity and permissions CA, each enclave with
+/// its identity (CN = the enclave, UTF8String) and its documents signed
+/// (S/MIME, detached, text) by the permissions CA; the permissions grant
+/// what the policy says. A second CA's signature does not verify.
+#[test]
+fn security_keystore_has_sros2s_layout_and_documents_signed_by_its_ca() {
+    use openssl::pkcs7::{Pkcs7, Pkcs7Flags};
+    use openssl::stack::Stack;
+    use openssl::x509::store::X509StoreBuilder;
+    use openssl::x509::X509;
+    let ks = scratch("keystore");
+    let st = wheel_loader()
+        .args(["security", "generate-artifacts"])
+        .arg(&ks)
+        .arg("config/security/policy.xml")
+        .env("ROS_DOMAIN_ID", "17")
+        .status()
+        .expect("runs");
+    assert!(st.success());
+    let link = |p: &str| std::fs::read_link(ks.join(p)).expect(p);
+    assert_eq!(
+        link("public/identity_ca.cert.pem"),
+        std::path::Path::new("ca.cert.pem")
+    );
+    assert_eq!(
+        link("private/permissions_ca.key.pem"),
+        std::path::Path::new("ca.key.pem")
+    );
+    assert_eq!(
+        link("enclaves/operator/permissions_ca.cert.pem"),
+        std::path::Path::new("../../public/permissions_ca.cert.pem")
+    );
+    assert_eq!(
+        link("enclaves/operator/governance.p7s"),
+        std::path::Path::new("../governance.p7s")
+    );
+    let ca =
+        X509::from_pem(&std::fs::read(ks.join("public/ca.cert.pem")).expect("ca")).expect("pem");
+    let mut store = X509StoreBuilder::new().expect("store");
+    store.add_cert(ca).expect("add");
+    let store = store.build();
+    let verify = |p: &str| -> Vec<u8> {
+        let text = std::fs::read(ks.join(p)).expect(p);
+        assert!(
+            String::from_utf8_lossy(&text).contains("Content-Type: text/plain"),
+            "{p}: -text"
+        );
+        let (p7, content) = Pkcs7::from_smime(&text).expect("S/MIME");
+        let content = content.expect("detached: the document is in clear");
+        let mut out = Vec::new();
+        p7.verify(
+            &Stack::new().expect("stack"),
+            &store,
+            Some(&content),
+            Some(&mut out),
+            Pkcs7Flags::TEXT,
+        )
+        .unwrap_or_else(|e| panic!("{p}: {e}"));
+        out
+    };
+    let gov = String::from_utf8(verify("enclaves/governance.p7s")).expect("utf-8");
+    assert!(gov.contains("<id>17</id>") && gov.contains("<data_protection_kind>ENCRYPT"));
+    for enclave in [
+        "plant_sim",
+        "cruise_controller",
+        "operator",
+        "recorder",
+        "launch",
+        "node_container",
+    ] {
+        let dir = ks.join("enclaves").join(enclave);
+        for f in wl_node::security::ENCLAVE_FILES {
+            assert!(dir.join(f).is_file(), "{enclave}: {f}");
+        }
+        let cert =
+            X509::from_pem(&std::fs::read(dir.join("cert.pem")).expect("cert")).expect("pem");
+        let cn = cert.subject_name().entries().next().expect("CN");
+        assert_eq!(cn.data().as_slice(), format!("/{enclave}").as_bytes());
+        assert_eq!(
+            cn.data().as_utf8().map(|s| s.to_string()).ok().as_deref(),
+            Some(&*format!("/{enclave}"))
+        );
+        let key = std::fs::read_to_string(dir.join("key.pem")).expect("key");
+        assert!(
+            key.starts_with("-----BEGIN PRIVATE KEY-----"),
+            "{enclave}: PKCS#8"
+        );
+        let perms = String::from_utf8(verify(&format!("enclaves/{enclave}/permissions.p7s")))
+            .expect("utf-8");
+        assert!(perms.contains(&format!("<subject_name>CN=/{enclave}</subject_name>")));
+    }
+    let op = std::fs::read_to_string(ks.join("enclaves/operator/permissions.xml")).expect("xml");
+    let rec = std::fs::read_to_string(ks.join("enclaves/recorder/permissions.xml")).expect("xml");
+    let publish = |x: &str| {
+        x[x.find("<publish>").expect("publish")..x.find("</publish>").expect("end")].to_string()
+    };
+    assert!(publish(&op).contains("<topic>rt/cmd_vel</topic>"));
+    assert!(!publish(&rec).contains("rt/cmd_vel") && !publish(&rec).contains("/command"));
+    // A document signed by another CA does not verify against this one.
+    let other = scratch("keystore2");
+    assert!(wheel_loader()
+        .args(["security", "create-keystore"])
+        .arg(&other)
+        .status()
+        .expect("runs")
+        .success());
+    let (p7, content) =
+        Pkcs7::from_smime(&std::fs::read(other.join("enclaves/governance.p7s")).expect("p7s"))
+            .expect("S/MIME");
+    assert!(p7
+        .verify(
+            &Stack::new().expect("stack"),
+            &store,
+            content.as_deref(),
+            None,
+            Pkcs7Flags::TEXT
+        )
+        .is_err());
+    // SROS2's refusals: an existing keystore, an enclave outside the policy, a relative name.
+    let out = wheel_loader()
+        .args(["security", "create-keystore"])
+        .arg(&ks)
+        .output()
+        .expect("runs");
+    assert!(
+        !out.status.success()
+            && String::from_utf8_lossy(&out.stderr).contains("a keystore already")
+    );
+    let out = wheel_loader()
+        .args(["security", "create-permission"])
+        .arg(&ks)
+        .args(["/nobody", "config/security/policy.xml"])
+        .output()
+        .expect("runs");
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("create-enclave"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = wheel_loader()
+        .args(["security", "create-enclave"])
+        .arg(&ks)
+        .arg("operator")
+        .output()
+        .expect("runs");
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("not an absolute name"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let _ = std::fs::remove_dir_all(&ks);
+    let _ = std::fs::remove_dir_all(&other);
+}

@@ -13,6 +13,7 @@ mod first_run;
 mod fleet;
 mod hosts;
 mod nodes;
+mod security;
 mod soak_nodes;
 // Shared with the `system` target; each uses a part.
 #[allow(dead_code)]

@@ -51,6 +51,24 @@ fn docs_reference_parameters_lists_every_parameter() {
     generated_block("docs/reference/parameters.md", &table);
 }
 
+/// config/security/policy.xml is the policy the topic table makes
+/// (`wl_node::policy::node_set_policy`): regenerated, never edited.
+#[test]
+fn docs_reference_security_policy_is_generated_from_the_topic_table() {
+    let path = root().join("config/security/policy.xml");
+    let generated = wl_node::policy::node_set_policy_xml();
+    if std::env::var_os("WL_REGENERATE_DOCS").is_some() {
+        std::fs::create_dir_all(path.parent().expect("dir")).expect("config/security");
+        std::fs::write(&path, &generated).expect("policy.xml");
+        return;
+    }
+    let text = std::fs::read_to_string(&path).expect("config/security/policy.xml");
+    assert!(
+        text == generated,
+        "config/security/policy.xml is not what the topic table generates; run scripts/reference-docs.sh"
+    );
+}
+
 #[test]
 fn docs_the_readme_stays_under_10_kb() {
     let n = std::fs::metadata(root().join("README.md"))

@@ -340,7 +340,7 @@ pub const CLOCK: Topic = Topic {
     type_name: "Clock",
     qos: Qos::user_input(10),
     publisher: PLANT_SIM,
-    subscribers: &["nodes with use_sim_time"],
+    subscribers: &["nodes with use_sim_time", RECORDER],
     rate: "100 Hz (lockstep: once per step)",
     what: "the world's time: the stamp of the state published next",
 };

@@ -22,6 +22,12 @@
 //! stopped, the nodes controlling at 100 Hz on the wall clock and obeying
 //! `/cmd_vel`.
 //!
+//! `--secure KEYSTORE` runs every participant under DDS Security, Enforce,
+//! each node in the enclave of its name (`/plant_sim`, …; `--composed`:
+//! `/node_container`) and the launcher's own in `/launch`, as the shipped
+//! policy (config/security/policy.xml) grants them; the keystore is made by
+//! `wheel-loader security generate-artifacts KEYSTORE config/security/policy.xml`.
+//!
 //! `--isolated` re-runs the launch inside a private network namespace
 //! (`scripts/in-netns`: loopback only, multicast on), so no DDS traffic can
 //! reach the network.
@@ -41,6 +47,7 @@ use wl_msgs::rosgraph_msgs::Clock;
 use wl_msgs::std_msgs::Float64MultiArray;
 use wl_msgs::topics::{self, nodes};
 use wl_node::next_or_pending;
+use wl_node::security::SecurityEnv;
 use wl_node::{publish, Ros};
 use wl_sim::record::{decode_sample, decode_terms, Recorder};
 
@@ -121,6 +128,10 @@ pub struct Args {
     /// machines can then share a domain (docs/nodes.md, "Fleets").
     #[arg(long, value_name = "NS", default_value = "/", value_parser = parse_namespace)]
     pub namespace: String,
+    /// DDS Security (Enforce) with this SROS2 keystore: each node in its
+    /// own enclave, the launcher in `/launch` (docs/safety.md "DDS Security").
+    #[arg(long, value_name = "KEYSTORE")]
+    pub secure: Option<PathBuf>,
 }
 
 /// An absolute ROS namespace (`/`, `/a`, `/a/b`).
@@ -275,6 +286,8 @@ struct Proc {
     bin_dir: PathBuf,
     args: Vec<String>,
     realtime: Option<u8>,
+    /// Environment set for it (DDS Security).
+    env: Vec<(&'static str, String)>,
     /// Restarted when it dies (`--respawn`, and not exempt).
     respawn: Option<Respawn>,
     restarts: u32,
@@ -306,6 +319,7 @@ fn spawn(
     bin_dir: &Path,
     args: &[String],
     realtime: Option<u8>,
+    env: &[(&'static str, String)],
 ) -> Result<Proc> {
     let bin = bin_dir.join(name);
     if !bin.is_file() {
@@ -331,6 +345,11 @@ fn spawn(
         cmd.env("ROS_DISTRO", "jazzy");
     }
     cmd.env(wl_node::LAUNCHER_PID_ENV, std::process::id().to_string());
+    if !env.is_empty() {
+        // Each node in its own enclave, not one the launcher's caller named.
+        cmd.env_remove("ROS_SECURITY_ENCLAVE_OVERRIDE");
+        cmd.envs(env.iter().map(|(k, v)| (k, v)));
+    }
     let mut child = cmd
         .spawn()
         .with_context(|| format!("cannot start {}", bin.display()))?;
@@ -349,6 +368,7 @@ fn spawn(
         bin_dir: bin_dir.to_path_buf(),
         args: args.to_vec(),
         realtime,
+        env: env.to_vec(),
         respawn: None,
         restarts: 0,
         restart_at: None,
@@ -358,7 +378,13 @@ fn spawn(
 impl Proc {
     /// Starts the node again with the same arguments.
     fn restart(&mut self) -> Result<()> {
-        let new = spawn(self.name, &self.bin_dir, &self.args, self.realtime)?;
+        let new = spawn(
+            self.name,
+            &self.bin_dir,
+            &self.args,
+            self.realtime,
+            &self.env,
+        )?;
         self.child = new.child;
         self.tail = new.tail;
         self.restarts += 1;
@@ -472,6 +498,10 @@ async fn launch(a: &Args) -> Result<()> {
         _ => None,
     };
     let domain = wl_node::domain_id()?;
+    let security = match &a.secure {
+        Some(ks) => Some(secure_keystore(ks, a.composed)?),
+        None => None,
+    };
     let bin_dir = std::env::current_exe()
         .context("cannot find the wheel-loader executable")?
         .parent()
@@ -534,8 +564,12 @@ async fn launch(a: &Args) -> Result<()> {
         );
     }
     let starts_a_plant = a.composed || a.only.is_empty() || a.only.contains(&nodes::PLANT_SIM);
+    // The launcher's own security (`--secure`, else the environment's).
+    let own_security = security
+        .as_ref()
+        .map_or_else(SecurityEnv::from_env, |(s, _)| s.clone());
     if starts_a_plant {
-        refuse_a_domain_with_a_plant(domain, &a.namespace).await?;
+        refuse_a_domain_with_a_plant(domain, &a.namespace, &own_security).await?;
     }
     let _bridge = match a.foxglove {
         Some(addr) => Some(crate::bridge::start_background(
@@ -546,7 +580,11 @@ async fn launch(a: &Args) -> Result<()> {
     };
     // The recorder joins first, so the plant's wait for the graph sees it.
     let recorder = match &setup {
-        Some(_) => Some(RecorderNode::new(replay.is_some(), &a.namespace)?),
+        Some(_) => Some(RecorderNode::new(
+            replay.is_some(),
+            &a.namespace,
+            &own_security,
+        )?),
         None => None,
     };
     let respawn = a.respawn.then(|| Respawn {
@@ -568,7 +606,11 @@ async fn launch(a: &Args) -> Result<()> {
             args.push("--wait-for-graph".into());
         }
         args.extend(ros_args.iter().cloned());
-        match spawn(name, &bin_dir, &args, a.realtime) {
+        if security.is_some() {
+            args.extend(["--enclave".into(), enclave_of(name)]);
+        }
+        let env = security.as_ref().map_or(&[][..], |(_, e)| &e[..]);
+        match spawn(name, &bin_dir, &args, a.realtime, env) {
             Ok(mut p) => {
                 // The scenario's world lives in plant_sim: a new one would start it over.
                 if !(holds_world && setup.is_some()) {
@@ -600,8 +642,15 @@ const DISCOVERY_WAIT: Duration = Duration::from_secs(2);
 /// `ns`: a second node set would pair with the first one (its controllers
 /// driving the other plant), so the launch is refused and says how to pick
 /// another domain (or namespace: machines in other namespaces are a fleet).
-async fn refuse_a_domain_with_a_plant(domain: u16, ns: &str) -> Result<()> {
-    let ros = Ros::in_namespace("launch_check", ns)?;
+/// Under DDS Security it looks as `/launch` (an unsecured participant sees
+/// no secured writer), for as long: a handshake that is not done by then
+/// hides the other set.
+async fn refuse_a_domain_with_a_plant(domain: u16, ns: &str, security: &SecurityEnv) -> Result<()> {
+    let args = wl_node::RosArgs {
+        enclave: Some(wl_node::policy::LAUNCH.into()),
+        ..wl_node::RosArgs::default()
+    };
+    let ros = Ros::open_with("launch_check", ns, domain, &args, security)?;
     let topic = format!("rt{}", ros.topic_name(topics::JOINT_STATES.name));
     let mine = ros.participant_guid().prefix;
     let deadline = tokio::time::Instant::now() + DISCOVERY_WAIT;
@@ -633,6 +682,52 @@ async fn refuse_a_domain_with_a_plant(domain: u16, ns: &str) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// The enclave a node of the set runs in under `--secure`.
+fn enclave_of(name: &str) -> String {
+    if name == CONTAINER {
+        wl_node::policy::CONTAINER.into()
+    } else {
+        format!("/{name}")
+    }
+}
+
+/// `--secure KEYSTORE`: the launcher's settings and the nodes' environment,
+/// once every enclave the launch needs is there (Enforce: a missing one is
+/// an error here, not a dead node).
+fn secure_keystore(
+    ks: &Path,
+    composed: bool,
+) -> Result<(SecurityEnv, Vec<(&'static str, String)>)> {
+    let ks = std::path::absolute(ks).with_context(|| format!("bad path {}", ks.display()))?;
+    let sec = SecurityEnv::enforce(&ks);
+    let mut enclaves: Vec<String> = if composed {
+        vec![enclave_of(CONTAINER)]
+    } else {
+        nodes::ALL.iter().map(|n| enclave_of(n)).collect()
+    };
+    enclaves.push(wl_node::policy::LAUNCH.into());
+    for e in &enclaves {
+        sec.plan(Some(e)).with_context(|| {
+            format!(
+                "launch --secure {}: make the node set's enclaves with `wheel-loader security generate-artifacts {} config/security/policy.xml`",
+                ks.display(),
+                ks.display()
+            )
+        })?;
+    }
+    eprintln!(
+        "launch: DDS Security (Enforce) with keystore {}: enclaves {}",
+        ks.display(),
+        enclaves.join(", ")
+    );
+    let env = vec![
+        ("ROS_SECURITY_ENABLE", "true".to_string()),
+        ("ROS_SECURITY_STRATEGY", "Enforce".to_string()),
+        ("ROS_SECURITY_KEYSTORE", ks.display().to_string()),
+    ];
+    Ok((sec, env))
 }
 
 /// Waits for Ctrl-C/SIGTERM (Ok) or a node dying (Err).
@@ -668,8 +763,12 @@ struct RecorderNode {
 const REPLAY_AHEAD: u64 = 4;
 
 impl RecorderNode {
-    fn new(replay: bool, namespace: &str) -> Result<Self> {
-        let mut ros = Ros::in_namespace("launch", namespace)?;
+    fn new(replay: bool, namespace: &str, security: &SecurityEnv) -> Result<Self> {
+        let args = wl_node::RosArgs {
+            enclave: Some(wl_node::policy::LAUNCH.into()),
+            ..wl_node::RosArgs::default()
+        };
+        let mut ros = Ros::open_with("launch", namespace, wl_node::domain_id()?, &args, security)?;
         let vel = ros.publisher::<Twist>(&topics::CMD_VEL)?;
         let replay_vel = if replay {
             Some(ros.stamped_writer::<Twist>(&topics::CMD_VEL)?)

@@ -13,6 +13,7 @@ mod launch;
 mod plots;
 mod record;
 mod replay;
+mod security;
 mod simulate;
 mod soak;
 mod sweep;
@@ -47,6 +48,8 @@ enum Cmd {
     BagPlot(bag_plot::Args),
     /// Write the soak's seeded random scenario (setpoints, terrain, fault windows) for simulate or launch --lockstep.
     SoakScenario(soak::Args),
+    /// DDS Security keystores as SROS2 makes them (create-keystore, create-enclave, create-permission), without a ROS install.
+    Security(security::Args),
     /// Many batch runs over a grid or random sample of parameters and scenario fields, on every core; one summary row per run (CSV, Arrow IPC) and plots; `--shard K/N` and `sweep merge`.
     Sweep(sweep::Args),
 }
@@ -64,6 +67,7 @@ fn main() -> ExitCode {
         Cmd::BagPlot(a) => bag_plot::run(&a),
         Cmd::SoakScenario(a) => soak::run(&a),
         Cmd::Sweep(a) => sweep::run(&a),
+        Cmd::Security(a) => security::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -31,6 +31,11 @@ pub struct Args {
     /// `--topics` names them as the table does (`/odom`).
     #[arg(long, value_name = "NS", default_value = "/", value_parser = crate::launch::parse_namespace)]
     pub namespace: String,
+    /// The DDS Security enclave when `ROS_SECURITY_ENABLE=true`
+    /// (`ROS_SECURITY_ENCLAVE_OVERRIDE` wins); the shipped policy's
+    /// `/recorder` may only read.
+    #[arg(long, default_value = wl_node::policy::RECORDER)]
+    pub enclave: String,
 }
 
 /// The node set's topics named in `names` (all if empty), in table order.
@@ -74,7 +79,9 @@ pub fn run(a: &Args) -> Result<()> {
 
 async fn record(a: &Args, selected: &[Topic]) -> Result<()> {
     let mut writer = BagWriter::create(&a.out, selected, &a.namespace)?;
-    let mut ros = Ros::in_namespace("wheel_loader_record", &a.namespace)?;
+    // No /rosout (its lines go to stderr): under DDS Security the
+    // recorder's enclave may only read.
+    let mut ros = Ros::tool("wheel_loader_record", &a.namespace, &a.enclave, false)?;
     let subs = selected
         .iter()
         .map(|t| tap::subscribe(&mut ros, t))

@@ -8,7 +8,8 @@
 //!   `node:from:=to` rule applies only to that node), also `--remap`,
 //! - `--log-level LEVEL` or `--log-level logger:=LEVEL`,
 //! - `--enable-rosout-logs` / `--disable-rosout-logs`,
-//!   `--enable-stdout-logs` / `--disable-stdout-logs`.
+//!   `--enable-stdout-logs` / `--disable-stdout-logs`,
+//! - `-e /name` / `--enclave /name`: the DDS Security enclave ([`crate::security`]).
 //!
 //! Anything else inside `--ros-args` is an error (exit code 2), as rcl
 //! refuses unknown ROS arguments.
@@ -23,7 +24,7 @@ pub const DEFAULT_PARAMS_FILE: &str = "config/iha_machine.yaml";
 /// The project's own options (before `--ros-args`).
 #[derive(Debug, Clone, PartialEq, clap::Parser)]
 #[command(
-    after_help = "ROS arguments (rcl form) follow --ros-args: --params-file F, -p name:=value, -r __node:=N, -r __ns:=/NS, -r from:=to, --log-level [logger:=]LEVEL, --enable-/--disable-rosout-logs, --enable-/--disable-stdout-logs"
+    after_help = "ROS arguments (rcl form) follow --ros-args: --params-file F, -p name:=value, -r __node:=N, -r __ns:=/NS, -r from:=to, --log-level [logger:=]LEVEL, --enable-/--disable-rosout-logs, --enable-/--disable-stdout-logs, -e/--enclave /NAME"
 )]
 pub struct AppArgs {
     /// Scenario YAML: its terrain is the world (plant_sim, terrain_pitch);
@@ -63,6 +64,8 @@ pub struct RosArgs {
     pub rosout: Option<bool>,
     /// `--disable-stdout-logs` (last one wins).
     pub stdout: Option<bool>,
+    /// `--enclave /name`: the security enclave (ROS_SECURITY_ENCLAVE_OVERRIDE wins).
+    pub enclave: Option<String>,
 }
 
 /// The whole command line of a node.
@@ -202,10 +205,20 @@ impl RosArgs {
                 "--disable-rosout-logs" => self.rosout = Some(false),
                 "--enable-stdout-logs" => self.stdout = Some(true),
                 "--disable-stdout-logs" => self.stdout = Some(false),
+                "-e" | "--enclave" => {
+                    let v = value("an enclave name")?;
+                    if !valid_namespace(&v) {
+                        return Err(ros_err(
+                            a,
+                            format!("{v:?} is not an enclave (absolute: /a/b, tokens [A-Za-z_][A-Za-z0-9_]*)"),
+                        ));
+                    }
+                    self.enclave = Some(v);
+                }
                 other => {
                     return Err(ros_err(
                         other,
-                        "unknown (supported: --params-file, -p/--param, -r/--remap, --log-level, --enable-/--disable-rosout-logs, --enable-/--disable-stdout-logs)",
+                        "unknown (supported: --params-file, -p/--param, -r/--remap, --log-level, --enable-/--disable-rosout-logs, --enable-/--disable-stdout-logs, -e/--enclave)",
                     ))
                 }
             }
@@ -344,7 +357,7 @@ mod tests {
         let a = parse(
             "--mode feedback --ros-args -p lockstep:=true -p regions.low.kp_per_mps:=0.5 --param seed:=3 -p names:=[a,b] \
              -r __node:=plant2 -r __ns:=/fleet -r /cmd_vel:=/op/cmd_vel --remap odom:=odom2 \
-             --log-level debug --log-level rustdds:=warn --disable-rosout-logs -- --latency-out l.txt",
+             --log-level debug --log-level rustdds:=warn --disable-rosout-logs --enclave /fleet/plant -- --latency-out l.txt",
         )
         .unwrap();
         assert_eq!(a.app.mode, "feedback");
@@ -367,6 +380,7 @@ mod tests {
         assert_eq!(r.log_level, Some(LevelFilter::Debug));
         assert_eq!(r.logger_levels, vec![("rustdds".into(), LevelFilter::Warn)]);
         assert_eq!(r.rosout, Some(false));
+        assert_eq!(r.enclave.as_deref(), Some("/fleet/plant"));
         assert_eq!(r.remapped("/cmd_vel", "/fleet"), "/op/cmd_vel");
         assert_eq!(r.remapped("odom", "/fleet"), "/fleet/odom2");
         assert_eq!(
@@ -397,6 +411,8 @@ mod tests {
             ("--ros-args -r a-b:=c", "topic remap"),
             ("--ros-args --log-level loud", "log level"),
             ("--ros-args --params-file /no/such.yaml", "no such file"),
+            ("--ros-args --enclave plant", "not an enclave"),
+            ("--ros-args -e", "needs"),
         ] {
             let e = parse(args).unwrap_err().to_string();
             assert!(e.contains(needle), "{args}: {e}");

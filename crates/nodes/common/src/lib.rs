@@ -18,7 +18,9 @@ pub mod graph;
 pub mod guard;
 pub mod logging;
 pub mod params;
+pub mod policy;
 mod ros;
+pub mod security;
 pub mod shell;
 
 pub use args::{AppArgs, ArgsError, NodeArgs, RosArgs};

@@ -13,6 +13,7 @@ use wl_msgs::RosType;
 
 use crate::dds_watch::DdsWatch;
 use crate::graph::Graph;
+use crate::security::{Plan, SecurityEnv, SecurityError, Strategy};
 use crate::RosArgs;
 
 /// A `ROS_DOMAIN_ID` that is not a domain id.
@@ -133,6 +134,55 @@ fn timestamp_ticks(t_s: f64) -> u64 {
     ((secs as u64) << 32) + ((t - secs) * 4_294_967_296.0).round() as u64
 }
 
+/// The participant `plan` asks for; Permissive falls back to an unsecured
+/// one (WARN) when the files are missing or DDS refuses them.
+fn context(domain: u16, plan: &Plan, who: &str) -> Result<Context> {
+    let plain = || {
+        Context::with_options(ContextOptions::new().domain_id(domain))
+            .map_err(|e| anyhow!("cannot open a DDS participant on domain {domain}: {e}"))
+    };
+    let unsecured = |why: &SecurityError| {
+        log::warn!(
+            "{who}: ROS_SECURITY_ENABLE=true, ROS_SECURITY_STRATEGY not Enforce: running UNSECURED, as \
+             rcl's Permissive strategy does: {why}"
+        );
+        plain()
+    };
+    match plan {
+        Plan::Off => plain(),
+        Plan::Fallback(why) => unsecured(why),
+        Plan::Secured {
+            enclave,
+            dir,
+            strategy,
+        } => {
+            let opts = ContextOptions::new()
+                .domain_id(domain)
+                .enable_security(dir, String::new());
+            match Context::with_options(opts) {
+                Ok(c) => {
+                    log::info!(
+                        "{who}: DDS Security on ({strategy:?}): enclave {enclave} ({})",
+                        dir.display()
+                    );
+                    Ok(c)
+                }
+                Err(e) => {
+                    let why = SecurityError::Refused {
+                        enclave: enclave.clone(),
+                        dir: dir.clone(),
+                        reason: e.to_string(),
+                    };
+                    match strategy {
+                        Strategy::Enforce => Err(why.into()),
+                        Strategy::Permissive => unsecured(&why),
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// A node on its own context, with its graph watcher.
 pub struct Ros {
     /// First, so that it is dropped (the watch ended) before the participant.
@@ -161,6 +211,18 @@ impl Ros {
         Self::open(name, ns, domain_id()?, &RosArgs::default())
     }
 
+    /// A tool's node `ns/name` on `ROS_DOMAIN_ID` in the security enclave
+    /// `enclave` (unless `ROS_SECURITY_ENCLAVE_OVERRIDE` names another),
+    /// with rosout as `rosout` says (a reader-only enclave may not write it).
+    pub fn tool(name: &str, ns: &str, enclave: &str, rosout: bool) -> Result<Self> {
+        let args = RosArgs {
+            enclave: Some(enclave.into()),
+            rosout: Some(rosout),
+            ..RosArgs::default()
+        };
+        Self::open(name, ns, domain_id()?, &args)
+    }
+
     /// Like [`Self::new`] on an explicit domain (checked like `ROS_DOMAIN_ID`).
     pub fn on_domain(name: &str, domain: u16) -> Result<Self> {
         Self::open(name, "/", domain, &RosArgs::default())
@@ -173,22 +235,35 @@ impl Ros {
         Self::open(&setup.name, &setup.namespace, domain_id()?, &setup.ros)
     }
 
-    /// The node `ns/name` on `domain`, its topics remapped by `args`.
+    /// The node `ns/name` on `domain`, its topics remapped by `args`, with
+    /// DDS Security as ROS 2's variables of this process say ([`crate::security`]).
     /// ros2-client's own parameter services are off: they use the Enhanced
     /// service mapping only (docs/dev/ros2-client-notes.md, "Parameters"); [`crate::params`] serves them.
     pub fn open(name: &str, ns: &str, domain: u16, args: &RosArgs) -> Result<Self> {
+        Self::open_with(name, ns, domain, args, &SecurityEnv::from_env())
+    }
+
+    /// [`Self::open`] with the security settings `sec` in place of the
+    /// environment's (a test's participants of several identities).
+    pub fn open_with(
+        name: &str,
+        ns: &str,
+        domain: u16,
+        args: &RosArgs,
+        sec: &SecurityEnv,
+    ) -> Result<Self> {
         let domain = parse_domain_id(Some(&domain.to_string()))?;
         if !crate::args::valid_token(name) || !crate::args::valid_namespace(ns) {
             bail!("bad node name {ns:?} / {name:?}");
         }
+        let plan = sec.plan(args.enclave.as_deref())?;
         // One participant made at a time in this process, so that the threads
         // that appear are this one's (tests open several side by side).
         static OPENING: std::sync::Mutex<()> = std::sync::Mutex::new(());
         let opening = OPENING.lock().unwrap_or_else(|e| e.into_inner());
         let before = crate::dds_watch::rustdds_threads();
-        let ctx = Context::with_options(ContextOptions::new().domain_id(domain))
-            .map_err(|e| anyhow!("cannot open a DDS participant on domain {domain}: {e}"))?;
         let fq_name = crate::RosArgs::expand(name, ns);
+        let ctx = context(domain, &plan, &fq_name)?;
         let watch = DdsWatch::start(&fq_name, before, crate::dds_watch::exit_on_lost);
         drop(opening);
         let node_name =
@@ -201,7 +276,14 @@ impl Ros {
                     .enable_rosout(rosout)
                     .start_parameter_services(false),
             )
-            .map_err(|e| anyhow!("cannot create node {name}: {e}"))?;
+            .map_err(|e| match plan {
+                Plan::Secured { ref enclave, .. } => anyhow!(
+                    "cannot create node {name} in enclave {enclave}: {e} (its permissions must allow \
+                     publishing rt/parameter_events and ros_discovery_info, and rt/rosout unless \
+                     --disable-rosout-logs, which every ros2-client node creates)"
+                ),
+                _ => anyhow!("cannot create node {name}: {e}"),
+            })?;
         if rosout {
             crate::logging::attach_rosout(
                 node.logging_handle(),
