@@ -273,9 +273,14 @@ fn security_keystore_has_sros2s_layout_and_documents_signed_by_its_ca() {
             X509::from_pem(&std::fs::read(dir.join("cert.pem")).expect("cert")).expect("pem");
         let cn = cert.subject_name().entries().next().expect("CN");
         assert_eq!(cn.data().as_slice(), format!("/{enclave}").as_bytes());
-        assert_eq!(
-            cn.data().as_utf8().map(|s| s.to_string()).ok().as_deref(),
-            Some(&*format!("/{enclave}"))
+        // UTF8String (tag 12), which RustDDS compares by DER with the permissions.
+        let name = format!("/{enclave}");
+        let mut utf8 = vec![12u8, name.len() as u8];
+        utf8.extend(name.as_bytes());
+        let der = cert.subject_name().to_der().expect("der");
+        assert!(
+            der.windows(utf8.len()).any(|w| w == utf8),
+            "{enclave}: CN not UTF8String"
         );
         let key = std::fs::read_to_string(dir.join("key.pem")).expect("key");
         assert!(

@@ -600,7 +600,7 @@ pub fn node_set_policy() -> Vec<Enclave> {
 pub fn policy_xml(policy: &[Enclave], comment: &str) -> String {
     let mut s = format!(
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<!-- {} -->\n<policy version=\"0.2.0\">\n  <enclaves>\n",
-        escape(comment)
+        comment.replace("--", "- -")
     );
     for e in policy {
         s.push_str(&format!(
@@ -650,7 +650,7 @@ pub fn policy_xml(policy: &[Enclave], comment: &str) -> String {
 pub fn node_set_policy_xml() -> String {
     policy_xml(
         &node_set_policy(),
-        "The node set's DDS Security policy, generated from the topic table (wl_msgs::topics) by scripts/reference-docs.sh: do not edit by hand. docs/safety.md \"DDS Security\".",
+        "The node set's DDS Security policy, generated from the topic table (wl_msgs::topics) by scripts/reference-docs.sh: do not edit by hand. Read docs/safety.md, DDS Security.",
     )
 }
 
