@@ -11,7 +11,7 @@
 // Test helpers panic on failure, as the tests they serve.
 #![allow(clippy::unwrap_used)]
 
-use crate::util::{lockstep::fresh_domain, root};
+use crate::util::{fresh_domain, root};
 use futures::StreamExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -102,10 +102,12 @@ fn runtime() -> tokio::runtime::Runtime {
         .unwrap()
 }
 
-/// A test participant: `sec` (None: unsecured) in `enclave`.
+/// A test participant: `sec` (None: unsecured) in `enclave`, without
+/// `/rosout` (the `/recorder` may not write it).
 fn participant(name: &str, domain: u16, sec: Option<&SecurityEnv>, enclave: &str) -> Ros {
     let args = RosArgs {
         enclave: Some(enclave.into()),
+        rosout: Some(false),
         ..RosArgs::default()
     };
     Ros::open_with(
@@ -125,49 +127,70 @@ fn twist(v: f64) -> Twist {
     }
 }
 
-/// The operator: drives `/cmd_vel` at `speed` (None: publishes nothing)
-/// and records `/odom` (stamp, speed) until `done` or `limit`; a
-/// participant that has seen no `/odom` after 20 s is made again (a
-/// stalled handshake), at most 4 times.
-async fn operate(
-    domain: u16,
-    sec: &SecurityEnv,
-    speed: Option<f64>,
-    limit: Duration,
-    mut done: impl FnMut(&[(f64, f64)]) -> bool,
-) -> Vec<(f64, f64)> {
-    let mut odom_seen = Vec::new();
-    for attempt in 0..5 {
-        let mut ros = participant("operator", domain, Some(sec), policy::OPERATOR);
-        let vel = ros.publisher::<Twist>(&topics::CMD_VEL).unwrap();
-        let odom = ros.subscription::<Odometry>(&topics::ODOM).unwrap();
-        ros.spin().unwrap();
+/// The operator's participant: drives `/cmd_vel` and records `/odom`.
+struct Operator {
+    ros: Ros,
+    vel: ros2_client::Publisher<Twist>,
+    odom: ros2_client::Subscription<Odometry>,
+    /// `/odom` seen: (stamp, speed m/s).
+    seen: Vec<(f64, f64)>,
+}
+
+impl Operator {
+    /// Joins as `/operator` and waits for the first `/odom`; a participant
+    /// that has seen none after 30 s is made again (a stalled handshake),
+    /// at most 4 times.
+    async fn join(domain: u16, sec: &SecurityEnv) -> Option<Self> {
+        for attempt in 0..5 {
+            let mut ros = participant("operator", domain, Some(sec), policy::OPERATOR);
+            let vel = ros.publisher::<Twist>(&topics::CMD_VEL).unwrap();
+            let odom = ros.subscription::<Odometry>(&topics::ODOM).unwrap();
+            ros.spin().unwrap();
+            let mut op = Self {
+                ros,
+                vel,
+                odom,
+                seen: Vec::new(),
+            };
+            op.run(None, Duration::from_secs(30), |o| !o.is_empty())
+                .await;
+            if !op.seen.is_empty() {
+                return Some(op);
+            }
+            eprintln!("operator: no /odom (attempt {attempt}): a stalled handshake; joining again");
+            op.shutdown().await;
+        }
+        None
+    }
+
+    /// Drives `speed` (None: publishes nothing) every 50 ms and records
+    /// `/odom` until `done` or `limit`.
+    async fn run(
+        &mut self,
+        speed: Option<f64>,
+        limit: Duration,
+        mut done: impl FnMut(&[(f64, f64)]) -> bool,
+    ) {
         let began = Instant::now();
-        {
-            let mut stream = Box::pin(odom.async_stream());
-            let mut tick = tokio::time::interval(Duration::from_millis(50));
-            while began.elapsed() < limit && !done(&odom_seen) {
-                if odom_seen.is_empty() && began.elapsed() > Duration::from_secs(20) {
-                    break;
-                }
-                tokio::select! {
-                    m = stream.next() => if let Some(Ok((o, _))) = m {
-                        odom_seen.push((wl_node::convert::secs(&o.header), o.twist.twist.linear.x));
-                    },
-                    _ = tick.tick() => if let Some(v) = speed {
-                        wl_node::publish(&vel, twist(v), &topics::CMD_VEL).await;
-                    },
-                }
+        let mut stream = Box::pin(self.odom.async_stream());
+        let mut tick = tokio::time::interval(Duration::from_millis(50));
+        let n0 = self.seen.len();
+        while began.elapsed() < limit && !done(&self.seen[n0..]) {
+            tokio::select! {
+                m = stream.next() => if let Some(Ok((o, _))) = m {
+                    self.seen.push((wl_node::convert::secs(&o.header), o.twist.twist.linear.x));
+                },
+                _ = tick.tick() => if let Some(v) = speed {
+                    wl_node::publish(&self.vel, twist(v), &topics::CMD_VEL).await;
+                },
             }
         }
-        drop((vel, odom));
-        ros.shutdown().await;
-        if !odom_seen.is_empty() {
-            return odom_seen;
-        }
-        eprintln!("operator: no /odom (attempt {attempt}): a stalled handshake; joining again");
     }
-    odom_seen
+
+    async fn shutdown(self) {
+        drop((self.vel, self.odom));
+        self.ros.shutdown().await;
+    }
 }
 
 /// With the node set secured: an unsecured peer neither reads a sample nor
@@ -182,6 +205,28 @@ fn security_only_the_authorised_enclaves_read_and_drive_the_secured_node_set() {
     let sec = SecurityEnv::enforce(&ks);
     let _set = SecuredSet::start(&ks, domain);
     let rt = runtime();
+    // record as /recorder, for the whole test.
+    let bag = std::env::temp_dir().join(format!("wl-sec-{}-bag", std::process::id()));
+    let _ = std::fs::remove_dir_all(&bag);
+    let mut record = Command::new(wheel_loader());
+    record
+        .current_dir(root())
+        .args([
+            "record",
+            "--duration",
+            "60",
+            "--topics",
+            "/odom,/joint_states",
+            "--out",
+        ])
+        .arg(&bag)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+    secured(&mut record, &ks, domain);
+    let record = record.spawn().unwrap();
+    let mut op = rt
+        .block_on(Operator::join(domain, &sec))
+        .expect("the /operator never saw /odom of the secured node set");
 
     // 1. A rogue without credentials: subscribes to the state, commands
     // full reverse stroke and 5 m/s for 8 s, while the operator watches.
@@ -222,14 +267,18 @@ fn security_only_the_authorised_enclaves_read_and_drive_the_secured_node_set() {
             })
         })
     };
-    let still = rt.block_on(operate(domain, &sec, None, Duration::from_secs(120), |o| {
-        o.len() > 500
-    }));
+    let from = op.seen.len();
+    rt.block_on(op.run(None, Duration::from_secs(10), |_| false));
     rogue.join().unwrap();
     let rogue_seen = rogue_seen.load(std::sync::atomic::Ordering::Relaxed);
-    assert!(!still.is_empty(), "the operator never saw /odom");
     assert_eq!(rogue_seen, 0, "the unsecured peer read state samples");
-    let fastest = still.iter().map(|o| o.1.abs()).fold(0.0, f64::max);
+    let watched = &op.seen[from..];
+    assert!(
+        watched.len() > 100,
+        "the operator saw {} /odom while the rogue ran",
+        watched.len()
+    );
+    let fastest = watched.iter().map(|o| o.1.abs()).fold(0.0, f64::max);
     assert!(
         fastest < 0.05,
         "the machine moved under the rogue's commands: {fastest} m/s"
@@ -253,37 +302,19 @@ fn security_only_the_authorised_enclaves_read_and_drive_the_secured_node_set() {
     }
     rt.block_on(rec.shutdown());
 
-    // 3. The operator drives; record as /recorder records meanwhile.
-    let bag = std::env::temp_dir().join(format!("wl-sec-{}-bag", std::process::id()));
-    let _ = std::fs::remove_dir_all(&bag);
-    let mut record = Command::new(wheel_loader());
-    record
-        .current_dir(root())
-        .args([
-            "record",
-            "--duration",
-            "25",
-            "--topics",
-            "/odom,/joint_states",
-            "--out",
-        ])
-        .arg(&bag)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped());
-    secured(&mut record, &ks, domain);
-    let record = record.spawn().unwrap();
-    let driven = rt.block_on(operate(
-        domain,
-        &sec,
-        Some(2.0),
-        Duration::from_secs(120),
-        |o| o.last().is_some_and(|l| l.1 > 1.5),
-    ));
-    let top = driven.iter().map(|o| o.1).fold(0.0, f64::max);
+    // 3. The operator drives.
+    let from = op.seen.len();
+    rt.block_on(op.run(Some(2.0), Duration::from_secs(90), |o| {
+        o.last().is_some_and(|l| l.1 > 1.5)
+    }));
+    let top = op.seen[from..].iter().map(|o| o.1).fold(0.0, f64::max);
     assert!(
         top > 1.5,
         "the operator's 2 m/s did not drive the machine: {top} m/s"
     );
+    rt.block_on(op.shutdown());
+
+    // 4. record as /recorder recorded the run.
     let out = record.wait_with_output().unwrap();
     let log = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "record: {log}");

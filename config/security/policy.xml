@@ -6,17 +6,17 @@
       <profiles>
         <profile ns="/" node="plant_sim">
           <topics publish="ALLOW">
-            <topic>/joint_states</topic>
-            <topic>/odom</topic>
-            <topic>/plant_sim/sample</topic>
-            <topic>/diagnostics</topic>
+            <topic>joint_states</topic>
+            <topic>odom</topic>
+            <topic>plant_sim/sample</topic>
+            <topic>diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/clock</topic>
             <topic>/parameter_events</topic>
           </topics>
           <topics subscribe="ALLOW">
-            <topic>/cmd_vel</topic>
-            <topic>/cruise_controller/command</topic>
+            <topic>cmd_vel</topic>
+            <topic>cruise_controller/command</topic>
             <topic>/clock</topic>
           </topics>
           <services reply="ALLOW">
@@ -34,14 +34,14 @@
       <profiles>
         <profile ns="/" node="terrain_pitch">
           <topics publish="ALLOW">
-            <topic>/imu</topic>
-            <topic>/terrain_ahead</topic>
-            <topic>/diagnostics</topic>
+            <topic>imu</topic>
+            <topic>terrain_ahead</topic>
+            <topic>diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
           </topics>
           <topics subscribe="ALLOW">
-            <topic>/odom</topic>
+            <topic>odom</topic>
             <topic>/clock</topic>
           </topics>
           <services reply="ALLOW">
@@ -59,14 +59,14 @@
       <profiles>
         <profile ns="/" node="power_optimizer">
           <topics publish="ALLOW">
-            <topic>/power_optimizer/command</topic>
-            <topic>/diagnostics</topic>
+            <topic>power_optimizer/command</topic>
+            <topic>diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
           </topics>
           <topics subscribe="ALLOW">
-            <topic>/cmd_vel</topic>
-            <topic>/joint_states</topic>
+            <topic>cmd_vel</topic>
+            <topic>joint_states</topic>
             <topic>/clock</topic>
             <topic>/parameter_events</topic>
           </topics>
@@ -85,19 +85,19 @@
       <profiles>
         <profile ns="/" node="cruise_controller">
           <topics publish="ALLOW">
-            <topic>/cruise_controller/command</topic>
-            <topic>/cruise_controller/terms</topic>
-            <topic>/diagnostics</topic>
+            <topic>cruise_controller/command</topic>
+            <topic>cruise_controller/terms</topic>
+            <topic>diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
           </topics>
           <topics subscribe="ALLOW">
-            <topic>/cmd_vel</topic>
-            <topic>/joint_states</topic>
-            <topic>/odom</topic>
-            <topic>/imu</topic>
-            <topic>/terrain_ahead</topic>
-            <topic>/power_optimizer/command</topic>
+            <topic>cmd_vel</topic>
+            <topic>joint_states</topic>
+            <topic>odom</topic>
+            <topic>imu</topic>
+            <topic>terrain_ahead</topic>
+            <topic>power_optimizer/command</topic>
             <topic>/clock</topic>
           </topics>
           <services reply="ALLOW">
@@ -115,17 +115,17 @@
       <profiles>
         <profile ns="/" node="plant_sim">
           <topics publish="ALLOW">
-            <topic>/joint_states</topic>
-            <topic>/odom</topic>
-            <topic>/plant_sim/sample</topic>
-            <topic>/diagnostics</topic>
+            <topic>joint_states</topic>
+            <topic>odom</topic>
+            <topic>plant_sim/sample</topic>
+            <topic>diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/clock</topic>
             <topic>/parameter_events</topic>
           </topics>
           <topics subscribe="ALLOW">
-            <topic>/cmd_vel</topic>
-            <topic>/cruise_controller/command</topic>
+            <topic>cmd_vel</topic>
+            <topic>cruise_controller/command</topic>
             <topic>/clock</topic>
           </topics>
           <services reply="ALLOW">
@@ -139,14 +139,14 @@
         </profile>
         <profile ns="/" node="terrain_pitch">
           <topics publish="ALLOW">
-            <topic>/imu</topic>
-            <topic>/terrain_ahead</topic>
-            <topic>/diagnostics</topic>
+            <topic>imu</topic>
+            <topic>terrain_ahead</topic>
+            <topic>diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
           </topics>
           <topics subscribe="ALLOW">
-            <topic>/odom</topic>
+            <topic>odom</topic>
             <topic>/clock</topic>
           </topics>
           <services reply="ALLOW">
@@ -160,14 +160,14 @@
         </profile>
         <profile ns="/" node="power_optimizer">
           <topics publish="ALLOW">
-            <topic>/power_optimizer/command</topic>
-            <topic>/diagnostics</topic>
+            <topic>power_optimizer/command</topic>
+            <topic>diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
           </topics>
           <topics subscribe="ALLOW">
-            <topic>/cmd_vel</topic>
-            <topic>/joint_states</topic>
+            <topic>cmd_vel</topic>
+            <topic>joint_states</topic>
             <topic>/clock</topic>
             <topic>/parameter_events</topic>
           </topics>
@@ -182,19 +182,19 @@
         </profile>
         <profile ns="/" node="cruise_controller">
           <topics publish="ALLOW">
-            <topic>/cruise_controller/command</topic>
-            <topic>/cruise_controller/terms</topic>
-            <topic>/diagnostics</topic>
+            <topic>cruise_controller/command</topic>
+            <topic>cruise_controller/terms</topic>
+            <topic>diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
           </topics>
           <topics subscribe="ALLOW">
-            <topic>/cmd_vel</topic>
-            <topic>/joint_states</topic>
-            <topic>/odom</topic>
-            <topic>/imu</topic>
-            <topic>/terrain_ahead</topic>
-            <topic>/power_optimizer/command</topic>
+            <topic>cmd_vel</topic>
+            <topic>joint_states</topic>
+            <topic>odom</topic>
+            <topic>imu</topic>
+            <topic>terrain_ahead</topic>
+            <topic>power_optimizer/command</topic>
             <topic>/clock</topic>
           </topics>
           <services reply="ALLOW">
@@ -212,13 +212,13 @@
       <profiles>
         <profile ns="/" node="launch">
           <topics publish="ALLOW">
-            <topic>/cmd_vel</topic>
+            <topic>cmd_vel</topic>
             <topic>/parameter_events</topic>
             <topic>/rosout</topic>
           </topics>
           <topics subscribe="ALLOW">
-            <topic>/cruise_controller/terms</topic>
-            <topic>/plant_sim/sample</topic>
+            <topic>cruise_controller/terms</topic>
+            <topic>plant_sim/sample</topic>
             <topic>/clock</topic>
           </topics>
         </profile>
@@ -228,21 +228,21 @@
       <profiles>
         <profile ns="/" node="operator">
           <topics publish="ALLOW">
-            <topic>/cmd_vel</topic>
+            <topic>cmd_vel</topic>
             <topic>/parameter_events</topic>
             <topic>/rosout</topic>
           </topics>
           <topics subscribe="ALLOW">
-            <topic>/cmd_vel</topic>
-            <topic>/joint_states</topic>
-            <topic>/odom</topic>
-            <topic>/imu</topic>
-            <topic>/terrain_ahead</topic>
-            <topic>/power_optimizer/command</topic>
-            <topic>/cruise_controller/command</topic>
-            <topic>/cruise_controller/terms</topic>
-            <topic>/plant_sim/sample</topic>
-            <topic>/diagnostics</topic>
+            <topic>cmd_vel</topic>
+            <topic>joint_states</topic>
+            <topic>odom</topic>
+            <topic>imu</topic>
+            <topic>terrain_ahead</topic>
+            <topic>power_optimizer/command</topic>
+            <topic>cruise_controller/command</topic>
+            <topic>cruise_controller/terms</topic>
+            <topic>plant_sim/sample</topic>
+            <topic>diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/clock</topic>
             <topic>/parameter_events</topic>
@@ -257,16 +257,16 @@
             <topic>/parameter_events</topic>
           </topics>
           <topics subscribe="ALLOW">
-            <topic>/cmd_vel</topic>
-            <topic>/joint_states</topic>
-            <topic>/odom</topic>
-            <topic>/imu</topic>
-            <topic>/terrain_ahead</topic>
-            <topic>/power_optimizer/command</topic>
-            <topic>/cruise_controller/command</topic>
-            <topic>/cruise_controller/terms</topic>
-            <topic>/plant_sim/sample</topic>
-            <topic>/diagnostics</topic>
+            <topic>cmd_vel</topic>
+            <topic>joint_states</topic>
+            <topic>odom</topic>
+            <topic>imu</topic>
+            <topic>terrain_ahead</topic>
+            <topic>power_optimizer/command</topic>
+            <topic>cruise_controller/command</topic>
+            <topic>cruise_controller/terms</topic>
+            <topic>plant_sim/sample</topic>
+            <topic>diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/clock</topic>
             <topic>/parameter_events</topic>

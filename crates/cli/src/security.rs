@@ -71,7 +71,11 @@ enum Verb {
         policy: PathBuf,
     },
     /// Print the node set's policy, generated from the topic table (what `config/security/policy.xml` holds).
-    Policy,
+    Policy {
+        /// The machine's namespace (`launch --namespace`).
+        #[arg(long, value_name = "NS", default_value = "/", value_parser = crate::launch::parse_namespace)]
+        namespace: String,
+    },
 }
 
 /// `wheel-loader security`.
@@ -105,7 +109,7 @@ pub fn run(a: &Args) -> Result<()> {
                 made.join(", ")
             );
         }
-        Verb::Policy => print!("{}", policy::node_set_policy_xml()),
+        Verb::Policy { namespace } => print!("{}", policy::node_set_policy_xml_in(namespace)),
     }
     Ok(())
 }

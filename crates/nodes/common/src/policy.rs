@@ -507,7 +507,7 @@ fn table_topics(node: &str) -> (Vec<Topic>, Vec<Topic>) {
 /// create a node (docs/safety.md "DDS Security").
 const EVERY_NODE_WRITES: [&str; 2] = ["/parameter_events", "/rosout"];
 
-fn profile(node: &str, publish: &[&str], subscribe: &[&str], services: bool) -> Profile {
+fn profile(ns: &str, node: &str, publish: &[&str], subscribe: &[&str], services: bool) -> Profile {
     let topics = |attr: &str, names: &[&str]| Rule {
         kind: Kind::Topics,
         access: vec![(attr.into(), Verdict::Allow)],
@@ -531,24 +531,28 @@ fn profile(node: &str, publish: &[&str], subscribe: &[&str], services: bool) -> 
         });
     }
     Profile {
-        ns: "/".into(),
+        ns: ns.into(),
         node: node.into(),
         rules,
     }
 }
 
-/// The profile of the node set's `node`: exactly the table's topics, its
-/// parameter services.
-fn node_profile(node: &str) -> Profile {
+/// Topic names as the nodes declare them: relative unless global, so that
+/// the profile's namespace places them.
+fn declared(t: &[Topic]) -> Vec<&'static str> {
+    t.iter().map(|t| t.declared_name()).collect()
+}
+
+/// The profile of the node set's `node` in `ns`: exactly the table's
+/// topics, its parameter services.
+fn node_profile(ns: &str, node: &str) -> Profile {
     let (publish, subscribe) = table_topics(node);
-    let publish: Vec<&str> = publish.iter().map(|t| t.name).collect();
-    let subscribe: Vec<&str> = subscribe.iter().map(|t| t.name).collect();
-    profile(node, &publish, &subscribe, true)
+    profile(ns, node, &declared(&publish), &declared(&subscribe), true)
 }
 
 /// Every topic of the table: what a reader of the whole graph may read.
 fn all_topics() -> Vec<&'static str> {
-    topics::TOPICS.iter().map(|t| t.name).collect()
+    declared(&topics::TOPICS)
 }
 
 /// The node set's policy, from the topic table: an enclave per node
@@ -558,35 +562,48 @@ fn all_topics() -> Vec<&'static str> {
 /// drive `/cmd_vel` and read every topic; `/recorder`, which may read
 /// every topic and write only what ros2-client's node itself writes.
 pub fn node_set_policy() -> Vec<Enclave> {
+    node_set_policy_in("/")
+}
+
+/// [`node_set_policy`] for a machine in the namespace `ns` (`launch
+/// --namespace /loader1`): its topics and services there, the global ones
+/// where they are.
+pub fn node_set_policy_in(ns: &str) -> Vec<Enclave> {
     let mut out: Vec<Enclave> = nodes::ALL
         .iter()
         .map(|n| Enclave {
             path: format!("/{n}"),
-            profiles: vec![node_profile(n)],
+            profiles: vec![node_profile(ns, n)],
         })
         .collect();
     out.push(Enclave {
         path: CONTAINER.into(),
-        profiles: nodes::ALL.iter().map(|n| node_profile(n)).collect(),
+        profiles: nodes::ALL.iter().map(|n| node_profile(ns, n)).collect(),
     });
     let (publish, subscribe) = table_topics("launch");
-    let mut publish: Vec<&str> = publish.iter().map(|t| t.name).collect();
+    let mut publish = declared(&publish);
     publish.extend(EVERY_NODE_WRITES);
-    let subscribe: Vec<&str> = subscribe.iter().map(|t| t.name).collect();
     out.push(Enclave {
         path: LAUNCH.into(),
-        profiles: vec![profile("launch", &publish, &subscribe, false)],
+        profiles: vec![profile(
+            ns,
+            "launch",
+            &publish,
+            &declared(&subscribe),
+            false,
+        )],
     });
     let (publish, _) = table_topics("operator");
-    let mut publish: Vec<&str> = publish.iter().map(|t| t.name).collect();
+    let mut publish = declared(&publish);
     publish.extend(EVERY_NODE_WRITES);
     out.push(Enclave {
         path: OPERATOR.into(),
-        profiles: vec![profile("operator", &publish, &all_topics(), false)],
+        profiles: vec![profile(ns, "operator", &publish, &all_topics(), false)],
     });
     out.push(Enclave {
         path: RECORDER.into(),
         profiles: vec![profile(
+            ns,
             "wheel_loader_record",
             &EVERY_NODE_WRITES[..1],
             &all_topics(),
@@ -648,8 +665,13 @@ pub fn policy_xml(policy: &[Enclave], comment: &str) -> String {
 
 /// `config/security/policy.xml`: [`node_set_policy`] as a file.
 pub fn node_set_policy_xml() -> String {
+    node_set_policy_xml_in("/")
+}
+
+/// [`node_set_policy_in`] as a file.
+pub fn node_set_policy_xml_in(ns: &str) -> String {
     policy_xml(
-        &node_set_policy(),
+        &node_set_policy_in(ns),
         "The node set's DDS Security policy, generated from the topic table (wl_msgs::topics) by scripts/reference-docs.sh: do not edit by hand. Read docs/safety.md, DDS Security.",
     )
 }
@@ -729,6 +751,18 @@ mod tests {
         assert!(launch.publish.contains("rt/cmd_vel"));
         assert!(launch.subscribe.contains("rt/plant_sim/sample"));
         assert!(!launch.publish.iter().any(|t| t.ends_with("/command")));
+    }
+
+    #[test]
+    fn a_namespaced_machine_gets_its_topics_there_and_the_global_ones_as_they_are() {
+        let p = node_set_policy_in("/loader1");
+        let (allow, _) = enclave(&p, "/plant_sim").criteria();
+        assert!(allow.publish.contains("rt/loader1/joint_states"));
+        assert!(allow.publish.contains("rt/parameter_events"));
+        assert!(allow
+            .publish
+            .contains("rr/loader1/plant_sim/set_parametersReply"));
+        assert!(!allow.publish.contains("rt/joint_states"));
     }
 
     #[test]
