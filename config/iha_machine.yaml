@@ -115,7 +115,7 @@
                            3.8250e-11, 3.0347e-11, 2.5235e-11, 2.3426e-11]
           outside_m3_s_pa: 2.1730e-11
       limits:                          # what a state can physically hold: beyond it a /joint_states sample is refused as a broken sensor or a forgery (docs/safety.md)
-        engine_speed_max_rpm: 3000.0   # assumed: mechanical limit of a 100 kW diesel of this class (high idle near 2400 rpm, engine braking took it to 2585 rpm unguarded)
+        engine_speed_max_rpm: 4500.0   # assumed: no running diesel of this class gets there (it destroys itself well below: valve float, rods); the simulated engine, driven by the motors, reached 3000.8 rpm in the seeded soak, and such a real overspeed must reach the controllers
         motor_speed_max_rpm: 400.0     # assumed: 4x the wheel-motor speed at the top speed (about 100 rpm at 25 km/h, thesis range 0-100 rpm), beyond any downhill overrun
         dp_max_bar: 500.0              # assumed: peak-pressure rating class of the pump and hoses, above machine.circuit.relief_bar (350) and its override
       vehicle:
