@@ -453,7 +453,7 @@ def p_terms(session, t_from_ns=0, t_to_ns=None):
     times the wheel radius) in the state the step answers, the error in the
     controller's error_unit (kmh: m/s times 3.6)."""
     cfg = machine_config()
-    per_mps = {"kmh": 3.6, "mps": 1.0}[cfg["cruise_controller"]["ros__parameters"]["error_unit"]]
+    per_mps = {"kmh": 3.6, "mps": 1.0}[cfg["/**/cruise_controller"]["ros__parameters"]["error_unit"]]
     radius = cfg["/**"]["ros__parameters"]["machine"]["vehicle"]["wheel_radius_m"]
     speed = {round(stamp_s(m.header), 6): sum(m.velocity[:4]) / 4 * radius
              for _, m in decoded(session, "/joint_states")}
