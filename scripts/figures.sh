@@ -58,6 +58,7 @@ for f in analysis.md analysis.json step.svg bode_low.svg bode_intermediate.svg b
   cp "$work/analyze/$f" "$dest/analyze-$f"
   cp "$work/analyze-tuned/$f" "$dest/analyze-tuned-$f"
 done
-# docs/control.md's thesis-vs-project table, from the figures above.
+# docs/model.md's joint plant fit; docs/control.md's thesis-vs-project table, from the figures above.
+"$wl" plant-fit --update docs/model.md > /dev/null
 "$wl" thesis-table --figures "$dest" --update docs/control.md > /dev/null
 echo "figures written to $dest/"

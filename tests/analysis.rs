@@ -174,3 +174,152 @@ fn analyze_the_thesis_vs_project_table_is_in_step_with_the_figures() {
     );
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// The fit's steady states and two-state plant are the plant's: a settled
+/// run of `wl_model::step` (simplified model) at the part-load point and on
+/// the 10° ramp gives the speed and Δp the fit computes, and the linearised
+/// full plant's hydraulic mode has the fit's natural frequency.
+#[test]
+fn plant_fit_figures_are_the_plant_steps_settled() {
+    use wl_analysis::plant_fit::{self, Quantity};
+    use wl_model::units::{deg_to_rad, kmh_to_mps, mps_to_kmh, pa_to_bar};
+    let mut c = config();
+    c.plant.plant.model = VehicleModel::Simplified;
+    let p = &c.plant.plant;
+    let dt = c.plant.step_s;
+    let settle = |stroke: f64, rpm: f64, pitch_deg: f64| {
+        let mut input = PlantInput::new(rpm_to_rad_s(rpm), stroke);
+        input.pitch_rad = deg_to_rad(pitch_deg);
+        let mut x = wl_model::PlantState::at_rest(p);
+        x.engine_speed_rad_s = rpm_to_rad_s(rpm);
+        x.governor_ref_rad_s = rpm_to_rad_s(rpm);
+        x.governor_lagged_rad_s = rpm_to_rad_s(rpm);
+        let mut u = input.clone();
+        for k in 0..40_000 {
+            u.stroke_cmd = stroke * (k as f64 * dt / 10.0).min(1.0);
+            x = wl_model::step(p, &x, &u, dt).0;
+        }
+        x
+    };
+    // Part load on level ground: the speed and the pressure.
+    let x = settle(0.8, 1000.0, 0.0);
+    let run_kmh = mps_to_kmh(x.speed_mps);
+    let fit_kmh = plant_fit::evaluate(
+        p,
+        &Quantity::SpeedKmh {
+            stroke: 0.8,
+            engine_rpm: 1000.0,
+            half_displacement: false,
+        },
+    );
+    assert!(
+        (run_kmh - fit_kmh).abs() < 0.05,
+        "0.8 / 1000 rpm: run {run_kmh:.3} km/h, fit {fit_kmh:.3} km/h"
+    );
+    let level = |kmh: f64, deg: f64| {
+        plant_fit::evaluate(
+            p,
+            &Quantity::DpBar {
+                speed_kmh: kmh,
+                grade_deg: deg,
+            },
+        )
+    };
+    let (run_bar, fit_bar) = (pa_to_bar(x.dp_pa()), level(run_kmh, 0.0));
+    assert!(
+        (run_bar - fit_bar).abs() < 0.3,
+        "level Δp at {run_kmh:.2} km/h: run {run_bar:.2} bar, fit {fit_bar:.2} bar"
+    );
+    // The 10° ramp at about 13 km/h: the stroke the fit says holds it.
+    let s = plant_fit::steady_at_speed(p, kmh_to_mps(13.0), rpm_to_rad_s(2000.0), deg_to_rad(10.0));
+    let x = settle(s.stroke, 2000.0, 10.0);
+    let (run_kmh, run_bar) = (mps_to_kmh(x.speed_mps), pa_to_bar(x.dp_pa()));
+    assert!(
+        (run_kmh - 13.0).abs() < 0.1,
+        "ramp at stroke {:.4}: run {run_kmh:.3} km/h, fit 13 km/h",
+        s.stroke
+    );
+    let fit_bar = level(run_kmh, 10.0);
+    assert!(
+        (run_bar - fit_bar).abs() < 1.0,
+        "ramp Δp: run {run_bar:.1} bar, fit {fit_bar:.1} bar"
+    );
+    // The hydraulic mode of the full linearised plant at 9.2 km/h: its two
+    // slowest poles but the swash plate's (−1/τ), pressure and motor speed
+    // (real at this point: the thesis's intermediate plant has ζ 1.17 too).
+    let v = kmh_to_mps(9.2);
+    let e = plant_fit::engine_for_speed(p, v, 0.8);
+    let op = linear::equilibrium(p, v, e, dt).expect("reachable");
+    let swash = -1.0 / p.pump.swash_time_constant_s;
+    let mut poles: Vec<_> = linear::linearize(p, &op, dt)
+        .poles()
+        .into_iter()
+        .filter(|s| (s.re - swash).abs() > 1e-3 || s.im.abs() > 1e-3)
+        .collect();
+    poles.sort_by(|a, b| a.norm().total_cmp(&b.norm()));
+    assert!(poles.len() >= 2, "{poles:?}");
+    let mode = (poles[0] * poles[1]).norm().sqrt();
+    let wn = plant_fit::evaluate(
+        p,
+        &Quantity::NaturalFrequency {
+            speed_kmh: 9.2,
+            stroke_max: 0.8,
+        },
+    );
+    assert!(
+        (mode / wn - 1.0).abs() < 0.05,
+        "hydraulic mode: linearised plant {mode:.3} rad/s, fit {wn:.3} rad/s"
+    );
+}
+
+/// The fit finds sizes it is given: targets made from a plant with other
+/// displacements, line volume and rolling resistance are fitted back from
+/// the shipped plant's values.
+#[test]
+fn plant_fit_recovers_the_sizes_of_a_known_plant() {
+    use wl_analysis::plant_fit::{self, Free};
+    let c = config();
+    let p = &c.plant.plant;
+    let free = [
+        Free::MotorDisplacement,
+        Free::PumpDisplacement,
+        Free::LineVolume,
+        Free::RollingResistance,
+    ];
+    let mut known = p.clone();
+    for (f, v) in free.iter().zip([420.0, 80.0, 3.0, 0.03]) {
+        f.set(&mut known, v);
+    }
+    let mut targets = plant_fit::thesis_targets(&[("intermediate".into(), 9.2, 3.3)]);
+    for t in &mut targets {
+        t.value = plant_fit::evaluate(&known, &t.quantity);
+    }
+    let fit = plant_fit::fit(p, &targets, &free);
+    for (f, before, after) in &fit.parameters {
+        let want = f.get(&known);
+        assert!(
+            (after / want - 1.0).abs() < 1e-3,
+            "{}: fitted {after} from {before}, the plant has {want}",
+            f.key()
+        );
+    }
+    assert!(fit.outcomes.iter().all(|o| o.met()), "{:?}", fit.outcomes);
+    assert!(fit.cost < 1e-6, "cost {}", fit.cost);
+}
+
+/// docs/model.md's fit table is what `wheel-loader plant-fit` gives today.
+#[test]
+fn plant_fit_table_in_docs_model_is_in_step() {
+    let o = Command::new(env!("CARGO_BIN_EXE_wheel-loader"))
+        .current_dir(root())
+        .args(["plant-fit"])
+        .output()
+        .expect("runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let table = String::from_utf8_lossy(&o.stdout);
+    let doc = std::fs::read_to_string(root().join("docs/model.md")).expect("readable");
+    assert!(
+        doc.contains(&*table),
+        "docs/model.md must contain `wheel-loader plant-fit` (scripts/figures.sh):\n{table}"
+    );
+}

@@ -6,7 +6,8 @@
 //! margins), and [`linear`], which linearises the drive about steady points
 //! and analyses the closed loop (margins, poles, step metrics), and
 //! [`thesis_plant`], which recovers the thesis's own linear plant from its
-//! published closed-loop poles.
+//! published closed-loop poles, and [`plant_fit`], which fits the plant's
+//! sizes to the thesis's facts jointly.
 //!
 //! The crate has no ROS dependency and does no I/O beyond writing the files
 //! it is asked to write, so it can be used from the CLI, tests and notebooks.
@@ -14,5 +15,6 @@
 #![deny(missing_docs)]
 
 pub mod linear;
+pub mod plant_fit;
 pub mod plot;
 pub mod thesis_plant;

@@ -45,17 +45,17 @@ pub struct Args {
 }
 
 #[derive(Debug, Deserialize)]
-struct ThesisStep {
-    region: String,
+pub(crate) struct ThesisStep {
+    pub(crate) region: String,
     overshoot_percent: f64,
     settling_time_2pct_s: f64,
-    poles: Vec<String>,
+    pub(crate) poles: Vec<String>,
     zeros: Vec<String>,
 }
 
 #[derive(Debug, Deserialize)]
-struct Reference {
-    closed_loop_step: Vec<ThesisStep>,
+pub(crate) struct Reference {
+    pub(crate) closed_loop_step: Vec<ThesisStep>,
 }
 
 /// A complex number as `re ± im i`, the thesis's notation.
@@ -88,7 +88,7 @@ fn parse_c(s: &str) -> Result<Complex<f64>> {
     ))
 }
 
-fn parse_all(v: &[String]) -> Result<Vec<Complex<f64>>> {
+pub(crate) fn parse_all(v: &[String]) -> Result<Vec<Complex<f64>>> {
     v.iter().map(|s| parse_c(s)).collect()
 }
 

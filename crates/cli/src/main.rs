@@ -10,6 +10,7 @@ mod bag_plot;
 mod bridge;
 mod compare;
 mod launch;
+mod plant_fit;
 mod plots;
 mod record;
 mod replay;
@@ -36,6 +37,8 @@ enum Cmd {
     Analyze(analyze::Args),
     /// docs/control.md's thesis-vs-project table from the figures of scripts/figures.sh.
     ThesisTable(thesis_table::Args),
+    /// Fit the motor and pump displacements and the line volume jointly to the thesis's facts (docs/model.md's table).
+    PlantFit(plant_fit::Args),
     /// Run one scenario in several modes; one table (markdown, JSON) and overlaid plots.
     Compare(compare::Args),
     /// Start the four ROS 2 nodes (plant_sim, terrain_pitch, power_optimizer, cruise_controller) over DDS; with a scenario, drive and record it.
@@ -61,6 +64,7 @@ fn main() -> ExitCode {
         Cmd::Analyze(a) => analyze::run(&a),
         Cmd::Compare(a) => compare::run(&a),
         Cmd::ThesisTable(a) => thesis_table::run(&a),
+        Cmd::PlantFit(a) => plant_fit::run(&a),
         Cmd::Launch(a) => launch::run(&a),
         Cmd::Record(a) => record::run(&a),
         Cmd::Bridge(a) => bridge::run(&a),

@@ -199,13 +199,18 @@ pub fn table(dir: &Path, reference: &Value) -> Result<String> {
 
 /// `text` with the block between [`BEGIN`] and [`END`] replaced by `table`.
 pub fn splice(text: &str, table: &str) -> Result<String> {
-    let (Some(b), Some(e)) = (text.find(BEGIN), text.find(END)) else {
-        bail!("the markers {BEGIN:?} and {END:?} are missing");
+    splice_between(text, BEGIN, END, table)
+}
+
+/// `text` with the block between the lines `begin` and `end` replaced by `table`.
+pub fn splice_between(text: &str, begin: &str, end: &str, table: &str) -> Result<String> {
+    let (Some(b), Some(e)) = (text.find(begin), text.find(end)) else {
+        bail!("the markers {begin:?} and {end:?} are missing");
     };
     if e < b {
-        bail!("{END:?} comes before {BEGIN:?}");
+        bail!("{end:?} comes before {begin:?}");
     }
-    Ok(format!("{}{BEGIN}\n{table}{}", &text[..b], &text[e..]))
+    Ok(format!("{}{begin}\n{table}{}", &text[..b], &text[e..]))
 }
 
 /// `wheel-loader thesis-table`.
