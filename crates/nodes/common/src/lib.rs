@@ -11,6 +11,7 @@
 #![deny(missing_docs)]
 
 pub mod args;
+pub mod discovery;
 pub mod clock;
 pub mod convert;
 pub mod dds_watch;
