@@ -6,6 +6,11 @@
 //! runs plant_sim and terrain_pitch under `launch --only` (which drives and
 //! records the scenario), host B the optimiser and the controller, started
 //! by hand with the same scenario and parameters.
+//!
+//! The second test turns multicast off on the link, as on a VPN tunnel, and
+//! gives each host `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` with
+//! `ROS_STATIC_PEERS` naming the other, ROS 2's recipe for such links:
+//! discovery and data between the hosts are then unicast only.
 
 // Helpers below panic on failure, as the tests they serve.
 #![allow(clippy::unwrap_used)]
@@ -74,8 +79,9 @@ impl Drop for Host {
     }
 }
 
-/// Two hosts joined by a veth pair, multicast routed on it.
-fn two_hosts() -> (Host, Host) {
+/// Two hosts joined by a veth pair, multicast routed on it, or with
+/// `multicast` false, off on it and routed on each loopback only.
+fn two_hosts(multicast: bool) -> (Host, Host) {
     crate::util::require_private_network();
     let (a, b) = (Host::new(), Host::new());
     let st = Command::new("ip")
@@ -85,10 +91,15 @@ fn two_hosts() -> (Host, Host) {
         .expect("ip (iproute2) runs");
     assert!(st.success(), "cannot make a veth pair");
     for (h, dev, addr) in [(&a, "wla", "10.0.0.1/24"), (&b, "wlb", "10.0.0.2/24")] {
-        h.ip("link set lo up");
+        h.ip("link set lo up multicast on");
         h.ip(&format!("addr add {addr} dev {dev}"));
-        h.ip(&format!("link set {dev} up multicast on"));
-        h.ip(&format!("route add 224.0.0.0/4 dev {dev}"));
+        if multicast {
+            h.ip(&format!("link set {dev} up multicast on"));
+            h.ip(&format!("route add 224.0.0.0/4 dev {dev}"));
+        } else {
+            h.ip(&format!("link set {dev} up multicast off"));
+            h.ip("route add 224.0.0.0/4 dev lo");
+        }
     }
     (a, b)
 }
@@ -113,7 +124,30 @@ impl Drop for Procs {
 /// twice (state to host B, commands back).
 #[test]
 fn hosts_the_node_set_split_across_two_hosts_in_lockstep_is_the_batch_simulator() {
-    let (a, b) = two_hosts();
+    split_across_hosts(true);
+}
+
+/// The same with multicast off between the hosts and each naming the other
+/// in `ROS_STATIC_PEERS` (unicast discovery).
+#[test]
+fn hosts_split_across_two_hosts_without_multicast_finds_its_half_through_static_peers() {
+    split_across_hosts(false);
+}
+
+/// The discovery variables of a host that reaches `peer` without multicast.
+fn unicast_discovery(multicast: bool, peer: &str) -> Vec<(&'static str, String)> {
+    if multicast {
+        Vec::new()
+    } else {
+        vec![
+            ("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST".into()),
+            ("ROS_STATIC_PEERS", peer.into()),
+        ]
+    }
+}
+
+fn split_across_hosts(multicast: bool) {
+    let (a, b) = two_hosts(multicast);
     let name = "ramp_10deg";
     let scn = root().join(format!("config/scenarios/{name}.yaml"));
     let params = root().join("config/iha_machine.yaml");
@@ -130,6 +164,7 @@ fn hosts_the_node_set_split_across_two_hosts_in_lockstep_is_the_batch_simulator(
             .arg(&params)
             .args(["-p", "lockstep:=true"])
             .env("ROS_DOMAIN_ID", &domain)
+            .envs(unicast_discovery(multicast, "10.0.0.1"))
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::null())
@@ -149,6 +184,7 @@ fn hosts_the_node_set_split_across_two_hosts_in_lockstep_is_the_batch_simulator(
         .arg("--out")
         .arg(&out)
         .env("ROS_DOMAIN_ID", &domain)
+        .envs(unicast_discovery(multicast, "10.0.0.2"))
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -178,7 +214,7 @@ fn hosts_the_node_set_split_across_two_hosts_in_lockstep_is_the_batch_simulator(
     }
     let periods = ls.rows.len() as f64;
     eprintln!(
-        "{err}\n{name} across two hosts: lockstep run {wall_s:.1} s, {:.2} ms per control period \
+        "{err}\n{name} across two hosts (multicast {multicast}): lockstep run {wall_s:.1} s, {:.2} ms per control period \
          (two crossings each, with start-up); differs from the batch in {diff:?}",
         1e3 * wall_s / periods
     );

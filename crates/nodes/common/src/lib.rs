@@ -11,10 +11,10 @@
 #![deny(missing_docs)]
 
 pub mod args;
-pub mod discovery;
 pub mod clock;
 pub mod convert;
 pub mod dds_watch;
+pub mod discovery;
 pub mod graph;
 pub mod guard;
 pub mod logging;

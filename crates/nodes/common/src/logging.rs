@@ -21,8 +21,10 @@ use std::sync::atomic::{AtomicBool, AtomicI64, Ordering};
 use std::sync::Mutex;
 
 /// Targets whose warnings are known noise (docs/dev/ros2-client-notes.md, "Surprises and pitfalls").
-const NOISY: [&str; 4] = [
+const NOISY: [&str; 5] = [
     "rustdds::network::udp_sender",
+    // "No multicast joins succeeded": expected where a link has none.
+    "rustdds::network::udp_listener",
     "ros2_client::service::wrappers",
     "ros2_client::distributions",
     "rustdds::discovery",
@@ -70,10 +72,19 @@ fn tracing_echo(r: &Record) -> bool {
 /// only when it exits, all at once, as the participant goes, so under load
 /// the exit of every node logged a dozen. Shown from `debug` on only
 /// (docs/dev/ros2-client-notes.md, "Surprises and pitfalls").
+///
+/// Without any multicast interface (static peers over a link without
+/// multicast, docs/machines.md) every listener also logs an ERROR
+/// `leave_multicast_group` as it closes, for a group it never joined
+/// (`network/udp_listener.rs`, unconditional in its `Drop`): also exit noise.
 fn removal_at_exit(r: &Record) -> bool {
-    r.target() == "rustdds::dds::pubsub"
-        && r.level() == Level::Error
-        && r.args().to_string().starts_with("Cannot remove ")
+    let msg = || r.args().to_string();
+    r.level() == Level::Error
+        && match r.target() {
+            "rustdds::dds::pubsub" => msg().starts_with("Cannot remove "),
+            "rustdds::network::udp_listener" => msg().starts_with("leave_multicast_group"),
+            _ => false,
+        }
 }
 
 static LOGGER: std::sync::OnceLock<NodeLogger> = std::sync::OnceLock::new();

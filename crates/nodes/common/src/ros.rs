@@ -2,9 +2,7 @@
 //! subscriptions made from the topic table.
 
 use anyhow::{anyhow, bail, Context as _, Result};
-use ros2_client::{
-    Context, ContextOptions, Name, Node, NodeName, NodeOptions, Publisher, Subscription,
-};
+use ros2_client::{Context, Name, Node, NodeName, NodeOptions, Publisher, Subscription};
 use serde::{de::DeserializeOwned, Serialize};
 use std::time::Duration;
 use tokio::task::JoinHandle;
@@ -134,11 +132,29 @@ fn timestamp_ticks(t_s: f64) -> u64 {
     ((secs as u64) << 32) + ((t - secs) * 4_294_967_296.0).round() as u64
 }
 
-/// The participant `plan` asks for; Permissive falls back to an unsecured
-/// one (WARN) when the files are missing or DDS refuses them.
-fn context(domain: u16, plan: &Plan, who: &str) -> Result<Context> {
+/// The participant `plan` asks for, within `discovery`'s range; Permissive
+/// falls back to an unsecured one (WARN) when the files are missing or DDS
+/// refuses them. Built here rather than by `Context::with_options`, which
+/// has no discovery settings.
+fn context(
+    domain: u16,
+    plan: &Plan,
+    who: &str,
+    discovery: &crate::discovery::Discovery,
+    peers: &[std::net::Ipv4Addr],
+) -> Result<Context> {
+    use ros2_client::dds::rustdds::{
+        DomainParticipantBuilder, DomainParticipantSecurityConfigFiles,
+    };
+    let build = |dpb: DomainParticipantBuilder| {
+        let dp = discovery
+            .apply(dpb, peers)
+            .build()
+            .map_err(|e| e.to_string())?;
+        Context::from_domain_participant(dp).map_err(|e| e.to_string())
+    };
     let plain = || {
-        Context::with_options(ContextOptions::new().domain_id(domain))
+        build(DomainParticipantBuilder::new(domain))
             .map_err(|e| anyhow!("cannot open a DDS participant on domain {domain}: {e}"))
     };
     let unsecured = |why: &SecurityError| {
@@ -156,10 +172,9 @@ fn context(domain: u16, plan: &Plan, who: &str) -> Result<Context> {
             dir,
             strategy,
         } => {
-            let opts = ContextOptions::new()
-                .domain_id(domain)
-                .enable_security(dir, String::new());
-            match Context::with_options(opts) {
+            let files =
+                DomainParticipantSecurityConfigFiles::with_ros_default_names(dir, String::new());
+            match build(DomainParticipantBuilder::new(domain).builtin_security(files)) {
                 Ok(c) => {
                     log::info!(
                         "{who}: DDS Security on ({strategy:?}): enclave {enclave} ({})",
@@ -188,6 +203,8 @@ pub struct Ros {
     /// First, so that it is dropped (the watch ended) before the participant.
     watch: DdsWatch,
     ctx: Context,
+    /// After `ctx`: forwards its announcements to `ROS_STATIC_PEERS`.
+    _relay: Option<crate::discovery::Relay>,
     node: Option<Node>,
     graph: Graph,
     watcher: Option<JoinHandle<()>>,
@@ -257,13 +274,23 @@ impl Ros {
             bail!("bad node name {ns:?} / {name:?}");
         }
         let plan = sec.plan(args.enclave.as_deref())?;
+        let discovery = crate::discovery::Discovery::from_env()?;
+        if let Some(w) = discovery.warning() {
+            log::warn!("{w}");
+        }
+        let peers = discovery.peers()?;
+        let relay = if peers.is_empty() {
+            None
+        } else {
+            Some(crate::discovery::Relay::start(domain, peers.clone())?)
+        };
         // One participant made at a time in this process, so that the threads
         // that appear are this one's (tests open several side by side).
         static OPENING: std::sync::Mutex<()> = std::sync::Mutex::new(());
         let opening = OPENING.lock().unwrap_or_else(|e| e.into_inner());
         let before = crate::dds_watch::rustdds_threads();
         let fq_name = crate::RosArgs::expand(name, ns);
-        let ctx = context(domain, &plan, &fq_name)?;
+        let ctx = context(domain, &plan, &fq_name, &discovery, &peers)?;
         let watch = DdsWatch::start(&fq_name, before, crate::dds_watch::exit_on_lost);
         drop(opening);
         let node_name =
@@ -293,6 +320,7 @@ impl Ros {
         Ok(Self {
             watch,
             ctx,
+            _relay: relay,
             node: Some(node),
             graph: Graph::default(),
             watcher: None,
