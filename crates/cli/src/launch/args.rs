@@ -80,6 +80,11 @@ pub struct Args {
     /// machines can then share a domain (docs/nodes.md, "Fleets").
     #[arg(long, value_name = "NS", default_value = "/", value_parser = parse_namespace)]
     pub namespace: String,
+    /// Run N machines on the domain, each a launch of its own in the
+    /// namespace `NS/loaderK` (K = 1…N; NS from --namespace) with the same
+    /// options; with --scenario each writes to `OUT/loaderK` (docs/machines.md).
+    #[arg(long, value_name = "N", conflicts_with = "cmd_vel_bag")]
+    pub fleet: Option<u16>,
     /// DDS Security (Enforce) with this SROS2 keystore: each node in its
     /// own enclave, the launcher in `/launch` (docs/safety.md "DDS Security").
     #[arg(long, value_name = "KEYSTORE")]

@@ -28,6 +28,9 @@
 //! policy (config/security/policy.xml) grants them; the keystore is made by
 //! `wheel-loader security generate-artifacts KEYSTORE config/security/policy.xml`.
 //!
+//! `--fleet N` runs N such launches, one machine each, in namespaces of
+//! their own (`fleet.rs`).
+//!
 //! `--isolated` re-runs the launch inside a private network namespace
 //! (`scripts/in-netns`: loopback only, multicast on), so no DDS traffic can
 //! reach the network.
@@ -35,6 +38,7 @@
 mod args;
 mod domain_check;
 mod drive;
+mod fleet;
 mod isolated;
 mod recorder;
 mod replay_driver;
@@ -63,10 +67,17 @@ pub fn run(a: &Args) -> Result<()> {
     if a.isolated && std::env::var_os(INSIDE_ENV).is_none() {
         return run_isolated(a.foxglove);
     }
+    // A machine of a fleet ends with the fleet's launcher.
+    wl_node::end_with_the_launcher("launch").map_err(anyhow::Error::msg)?;
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
         .context("cannot start the runtime")?;
+    if let Some(n) = a.fleet {
+        fleet::check(a, n)?;
+        let argv: Vec<std::ffi::OsString> = std::env::args_os().skip(1).collect();
+        return rt.block_on(fleet::run_fleet(a, n, &argv));
+    }
     rt.block_on(launch(a))
 }
 

@@ -252,10 +252,10 @@ pub async fn shutdown_signal() -> Result<()> {
 /// Set by `wheel-loader launch` in each node's environment: its own PID.
 pub const LAUNCHER_PID_ENV: &str = "WL_LAUNCHER_PID";
 
-/// A node the launcher started ends with it, even when the launcher is
+/// A node (or a fleet's machine) the launcher started ends with it, even when the launcher is
 /// killed and cannot stop it (SIGTERM from the kernel on the parent's
 /// death): no orphan keeps the graph, its DDS ports and the CPU.
-fn end_with_the_launcher(name: &str) -> Result<(), String> {
+pub fn end_with_the_launcher(name: &str) -> Result<(), String> {
     let Some(pid) = std::env::var(LAUNCHER_PID_ENV)
         .ok()
         .and_then(|p| p.parse::<i32>().ok())
