@@ -565,9 +565,10 @@ fn conventions_the_terms_topic_names_the_codec_layout() {
 
 /// A rosbag2 bag in sqlite3 storage (the tables `ros2 bag record -s
 /// sqlite3` makes, as far as a reader needs them) with `/clock` every 10 ms
-/// of simulated time, logged 1 ms apart, and `/cmd_vel` at 10 Hz of the
-/// given (from_s, speed) steps, logged just after the clock passed.
-fn cmd_vel_bag(dir: &std::path::Path, steps: &[(f64, f64)], until_s: f64) {
+/// of simulated time, logged 1 ms apart, and `cmd_vel` (the topic
+/// `cmd_vel_topic`) at 10 Hz of the given (from_s, speed) steps, logged just
+/// after the clock passed.
+fn cmd_vel_bag(dir: &std::path::Path, cmd_vel_topic: &str, steps: &[(f64, f64)], until_s: f64) {
     use wl_msgs::geometry_msgs::{Twist, Vector3};
     let _ = std::fs::remove_dir_all(dir);
     std::fs::create_dir_all(dir).unwrap();
@@ -577,8 +578,12 @@ fn cmd_vel_bag(dir: &std::path::Path, steps: &[(f64, f64)], until_s: f64) {
          serialization_format TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL);
          CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL, \
          timestamp INTEGER NOT NULL, data BLOB NOT NULL);
-         INSERT INTO topics VALUES (1, '/clock', 'rosgraph_msgs/msg/Clock', 'cdr', '');
-         INSERT INTO topics VALUES (2, '/cmd_vel', 'geometry_msgs/msg/Twist', 'cdr', '');",
+         INSERT INTO topics VALUES (1, '/clock', 'rosgraph_msgs/msg/Clock', 'cdr', '');",
+    )
+    .unwrap();
+    db.execute(
+        "INSERT INTO topics VALUES (2, ?1, 'geometry_msgs/msg/Twist', 'cdr', '')",
+        [cmd_vel_topic],
     )
     .unwrap();
     fn cdr<M: serde::Serialize>(m: &M) -> Vec<u8> {
@@ -620,34 +625,46 @@ fn cmd_vel_bag(dir: &std::path::Path, steps: &[(f64, f64)], until_s: f64) {
 /// `simulate --cmd-vel-bag` of the same bag (as the scenario's lockstep
 /// equals its batch run: ff_term and stroke_cmd to 1e-12, all else exact),
 /// an invalid recorded setpoint included, and the setpoint column is the
-/// bag's.
+/// bag's. The bag is a fleet's: its `/loader1/cmd_vel` is replayed into a
+/// machine in `/loader1` (`--namespace`); without it the batch run refuses
+/// the bag, saying so.
 #[test]
 fn conventions_a_recorded_cmd_vel_replayed_in_lockstep_reproduces_the_batch_replay() {
     let base = std::env::temp_dir().join(format!("wl-conv-replay-{}", std::process::id()));
     let bag = base.join("bag");
     // 2.5 m/s, a NaN (refused: the last valid setpoint stands), 4 m/s, 1 m/s.
     let steps = [(0.5, 2.5), (6.0, f64::NAN), (7.0, 4.0), (14.0, 1.0)];
-    cmd_vel_bag(&bag, &steps, 20.0);
+    cmd_vel_bag(&bag, "/loader1/cmd_vel", &steps, 20.0);
     let scn = base.join("ramp.yaml");
     std::fs::write(
         &scn,
         "name: replay_ramp\nduration_s: 20\nmode: feedback_ff\nterrain:\n  segments:\n    - {length_m: 15, slope_deg: 0}\n    - {length_m: 60, slope_deg: 6}\nsetpoint:\n  - {t_s: 0, speed_kmh: 20}\n",
     )
     .unwrap();
-    let run = |args: &[&str], out: &str| {
-        let out = base.join(out);
-        let o = Command::new(env!("CARGO_BIN_EXE_wheel-loader"))
+    let replay = |args: &[&str], ns: &str, out: &std::path::Path| {
+        Command::new(env!("CARGO_BIN_EXE_wheel-loader"))
             .current_dir(root())
             .args(args)
             .arg(&scn)
             .arg("--cmd-vel-bag")
             .arg(&bag)
+            .args(["--namespace", ns])
             .arg("--out")
-            .arg(&out)
+            .arg(out)
             .env("ROS_DOMAIN_ID", fresh_domain().to_string())
             .stdin(Stdio::null())
             .output()
-            .expect("wheel-loader runs");
+            .expect("wheel-loader runs")
+    };
+    let root_ns = replay(&["simulate", "--quiet"], "/", &base.join("root"));
+    let err = String::from_utf8_lossy(&root_ns.stderr);
+    assert!(
+        !root_ns.status.success() && err.contains("no /cmd_vel") && err.contains("--namespace"),
+        "the root namespace's replay of a fleet's bag:\n{err}"
+    );
+    let run = |args: &[&str], out: &str| {
+        let out = base.join(out);
+        let o = replay(args, "/loader1", &out);
         let err = String::from_utf8_lossy(&o.stderr).to_string();
         assert!(o.status.success(), "{args:?} failed:\n{err}");
         (

@@ -76,13 +76,16 @@ impl Replay {
         }
     }
 
-    /// Reads `/cmd_vel` and `/clock` from a rosbag2 bag (MCAP or sqlite3).
-    pub fn from_bag(path: &Path, step_s: f64, period_s: f64) -> Result<Self> {
-        let contents = bag::read(path, &[topics::CMD_VEL.name, topics::CLOCK.name])
+    /// Reads the `cmd_vel` of namespace `ns` (`/cmd_vel` for `/`,
+    /// `/loader1/cmd_vel` for `/loader1`) and `/clock` from a rosbag2 bag
+    /// (MCAP or sqlite3).
+    pub fn from_bag(path: &Path, ns: &str, step_s: f64, period_s: f64) -> Result<Self> {
+        let cmd_vel = topics::CMD_VEL.in_namespace(ns);
+        let contents = bag::read(path, &[cmd_vel.as_str(), topics::CLOCK.name])
             .with_context(|| format!("cannot read the bag {}", path.display()))?;
         let (mut cmd, mut clock) = (Vec::new(), Vec::new());
         for m in &contents.messages {
-            if m.topic == topics::CMD_VEL.name {
+            if m.topic == cmd_vel {
                 let tw: Twist = bag::decode(&m.data)
                     .with_context(|| format!("{}: a {} message", path.display(), m.topic))?;
                 cmd.push((m.time_ns, tw));
@@ -94,9 +97,8 @@ impl Replay {
         }
         if cmd.is_empty() {
             bail!(
-                "{}: the bag holds no {}",
-                path.display(),
-                topics::CMD_VEL.name
+                "{}: the bag holds no {cmd_vel} (a fleet's bag: pick the machine with --namespace)",
+                path.display()
             );
         }
         // Storage order is not always log order (several files, sqlite rows).

@@ -41,6 +41,10 @@ pub struct Args {
     /// `launch --cmd-vel-bag`, which replays it through the node set).
     #[arg(long, value_name = "BAG")]
     pub cmd_vel_bag: Option<PathBuf>,
+    /// The machine of the bag whose `cmd_vel` is replayed: `NS/cmd_vel`
+    /// (a fleet's bag, docs/machines.md); `/` reads `/cmd_vel`.
+    #[arg(long, value_name = "NS", default_value = "/", requires = "cmd_vel_bag", value_parser = crate::launch::parse_namespace)]
+    pub namespace: String,
 }
 
 /// Everything a run needs, resolved from files and overrides.
@@ -114,18 +118,20 @@ pub fn setup_from(
 
 impl Setup {
     /// Replaces the scenario's setpoint profile by a bag's `/cmd_vel`.
-    pub fn replay_cmd_vel(&mut self, bag: &Path) -> Result<crate::replay::Replay> {
+    /// The operator's speed from `bag`'s `cmd_vel` of the machine in
+    /// namespace `ns` (`/`: `/cmd_vel`).
+    pub fn replay_cmd_vel(&mut self, bag: &Path, ns: &str) -> Result<crate::replay::Replay> {
         if self.mode == Mode::Fixed {
             bail!("--cmd-vel-bag needs a controller mode, not `fixed`");
         }
         let c = &self.config;
-        let r = crate::replay::Replay::from_bag(bag, c.plant.step_s, c.cruise.period_s)?;
+        let r = crate::replay::Replay::from_bag(bag, ns, c.plant.step_s, c.cruise.period_s)?;
         self.scenario.setpoint_mps = r.speed_profile();
         eprintln!(
             "{}: {} {} messages from {}, placed by {}; {} setpoint changes",
             self.scenario.name,
             r.messages,
-            wl_msgs::topics::CMD_VEL.name,
+            wl_msgs::topics::CMD_VEL.in_namespace(ns),
             bag.display(),
             if r.clocked {
                 "its /clock"
@@ -270,7 +276,7 @@ pub fn run(a: &Args) -> Result<()> {
         a.mode.as_deref(),
     )?;
     if let Some(bag) = &a.cmd_vel_bag {
-        if s.replay_cmd_vel(bag)?.steers() {
+        if s.replay_cmd_vel(bag, &a.namespace)?.steers() {
             eprintln!(
                 "note: the bag steers (angular.z); the batch simulator replays the speed only"
             );

@@ -93,7 +93,7 @@ async fn launch(a: &Args) -> Result<()> {
         }
     };
     let replay = match (&mut setup, &a.cmd_vel_bag) {
-        (Some(s), Some(bag)) => Some(s.replay_cmd_vel(bag)?),
+        (Some(s), Some(bag)) => Some(s.replay_cmd_vel(bag, &a.namespace)?),
         _ => None,
     };
     let domain = wl_node::domain_id()?;
