@@ -49,10 +49,11 @@ def now_ns() -> int:
 class NodeSet:
     """The four node executables, each its own process, stopped with SIGINT by PID."""
 
-    def __init__(self, extra_args: list[str] | None = None, log_dir: Path | None = None):
+    def __init__(self, extra_args: list[str] | None = None, log_dir: Path | None = None,
+                 domain: int = DOMAIN):
         self.procs: list[subprocess.Popen] = []
         self.logs: dict[str, Path] = {}
-        env = dict(os.environ, ROS_DISTRO="jazzy", ROS_DOMAIN_ID=str(DOMAIN))
+        env = dict(os.environ, ROS_DISTRO="jazzy", ROS_DOMAIN_ID=str(domain))
         for n in NODES:
             exe = BIN / n
             if not exe.is_file():
