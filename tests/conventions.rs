@@ -21,7 +21,7 @@ use wl_msgs::rosgraph_msgs::Clock;
 use wl_msgs::sensor_msgs::JointState;
 use wl_msgs::topics::{self, nodes, Topic};
 use wl_node::convert;
-use wl_node::params::ParamClient;
+use wl_node::param_services::ParamClient;
 use wl_params::ParamValue;
 use wl_sim::{CruiseHalf, StackInput};
 
@@ -555,7 +555,7 @@ fn conventions_lockstep_composed_in_one_process_is_the_batch_simulator_bit_for_b
 
 #[test]
 fn conventions_the_terms_topic_names_the_codec_layout() {
-    let layout = format!("[{}]", wl_sim::record::TERMS_FIELDS.join(", "));
+    let layout = format!("[{}]", wl_sim::sample_codec::TERMS_FIELDS.join(", "));
     assert!(
         topics::CRUISE_TERMS.what.starts_with(&layout),
         "{} must start with {layout}",

@@ -47,7 +47,7 @@ fn docs_reference_topics_is_the_topic_table() {
 fn docs_reference_parameters_lists_every_parameter() {
     let f = wl_params::ParamFile::load(&root().join("config/iha_machine.yaml"))
         .expect("shipped file loads");
-    let table = wl_node::params::markdown_table(&[f]).expect("table");
+    let table = wl_node::param_services::markdown_table(&[f]).expect("table");
     generated_block("docs/reference/parameters.md", &table);
 }
 
@@ -194,9 +194,9 @@ fn docs_the_foxglove_layout_plots_speed_setpoint_pressure_stroke_and_engine() {
                     cmd.get(index(field)?)?
                 )
             }
-            "/cruise_controller/terms" => {
-                wl_sim::record::TERMS_FIELDS.get(index(field)?)?.to_string()
-            }
+            "/cruise_controller/terms" => wl_sim::sample_codec::TERMS_FIELDS
+                .get(index(field)?)?
+                .to_string(),
             _ => path.to_string(),
         })
     };

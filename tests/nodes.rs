@@ -1522,9 +1522,9 @@ fn nodes_a_paused_and_continued_node_keeps_working_or_exits_and_is_respawned() {
 async fn controller_params(
     name: &str,
     domain: u16,
-) -> (wl_node::Ros, wl_node::params::ParamClient) {
+) -> (wl_node::Ros, wl_node::param_services::ParamClient) {
     let mut pros = wl_node::Ros::on_domain(name, domain).expect("node");
-    let client = wl_node::params::ParamClient::new(
+    let client = wl_node::param_services::ParamClient::new(
         &mut pros,
         "/cruise_controller",
         ros2_client::ServiceMapping::Cyclone,

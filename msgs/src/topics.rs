@@ -306,7 +306,7 @@ pub const CRUISE_TERMS: Topic = Topic {
     publisher: CRUISE_CONTROLLER,
     subscribers: &[RECORDER],
     rate: "100 Hz",
-    what: "[stamp_s, reference_mps, open_loop_stroke, p, i, d, ff, region, faults] (wl_sim::record::TERMS_FIELDS; faults: the guards' report, bits as in trace.csv's faults_reported)",
+    what: "[stamp_s, reference_mps, open_loop_stroke, p, i, d, ff, region, faults] (wl_sim::sample_codec::TERMS_FIELDS; faults: the guards' report, bits as in trace.csv's faults_reported)",
 };
 
 /// Every value of the plant at each output sample (a trace.csv row).
@@ -318,7 +318,7 @@ pub const PLANT_SAMPLE: Topic = Topic {
     publisher: PLANT_SIM,
     subscribers: &[RECORDER],
     rate: "100 Hz (the scenario's output period)",
-    what: "every value of a trace sample, in wl_sim::record::sample_fields() order (state, flows, torques, powers, energies, inputs, injected fault bits, command stamp)",
+    what: "every value of a trace sample, in wl_sim::sample_codec::sample_fields() order (state, flows, torques, powers, energies, inputs, injected fault bits, command stamp)",
 };
 
 /// Health of each node.

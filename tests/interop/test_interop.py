@@ -386,7 +386,7 @@ def test_bag_plot_draws_the_run_from_a_bag(session, which):
     # trace.csv holds exactly the bag's plant samples: compare the speed column.
     with Reader(bag) as reader:
         samples = sorted(
-            (float(m.data[0]), float(m.data[12]))  # t_s, speed_mps (wl_sim::record::sample_fields)
+            (float(m.data[0]), float(m.data[12]))  # t_s, speed_mps (wl_sim::sample_codec::sample_fields)
             for conn, _, raw in reader.messages()
             if conn.topic == "/plant_sim/sample"
             for m in [TS.deserialize_cdr(raw, conn.msgtype)]

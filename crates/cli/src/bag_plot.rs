@@ -9,7 +9,7 @@ use anyhow::{bail, Context as _, Result};
 use std::path::PathBuf;
 use wl_msgs::std_msgs::Float64MultiArray;
 use wl_msgs::topics;
-use wl_sim::record::{decode_sample, decode_terms, Recorder};
+use wl_sim::sample_codec::{decode_sample, decode_terms, TraceJoiner};
 use wl_sim::{Mode, Scenario};
 
 /// Arguments of `bag-plot`.
@@ -41,7 +41,7 @@ pub fn run(a: &Args) -> Result<()> {
     if let Some(why) = &contents.truncated {
         eprintln!("bag-plot: the bag ends early ({why}); using the messages before that");
     }
-    let mut rec = Recorder::new();
+    let mut rec = TraceJoiner::new();
     let mut bad = 0usize;
     for m in &contents.messages {
         let Ok(v) = bag::decode::<Float64MultiArray>(&m.data) else {
@@ -78,7 +78,7 @@ pub fn run(a: &Args) -> Result<()> {
                 .to_string();
             let mut scenario = Scenario::flat(&name, end_s);
             scenario.description = format!("recorded in {}", a.bag.display());
-            crate::simulate::Setup {
+            crate::simulate::ScenarioSetup {
                 scenario,
                 config: wl_params::MachineConfig::load(&a.params)?,
                 mode: Mode::FeedbackFf,

@@ -48,7 +48,7 @@ pub struct Args {
 }
 
 /// Everything a run needs, resolved from files and overrides.
-pub struct Setup {
+pub struct ScenarioSetup {
     /// The scenario.
     pub scenario: Scenario,
     /// All parameters.
@@ -63,7 +63,7 @@ pub fn setup(
     params: &Path,
     model: Option<&str>,
     mode: Option<&str>,
-) -> Result<Setup> {
+) -> Result<ScenarioSetup> {
     setup_with(scenario, params, &[], model, mode)
 }
 
@@ -74,7 +74,7 @@ pub fn setup_with(
     overlays: &[PathBuf],
     model: Option<&str>,
     mode: Option<&str>,
-) -> Result<Setup> {
+) -> Result<ScenarioSetup> {
     let text = fs::read_to_string(scenario)
         .with_context(|| format!("cannot read scenario {}", scenario.display()))?;
     let scenario_v = Scenario::parse(&text, &scenario.display().to_string())?;
@@ -82,7 +82,7 @@ pub fn setup_with(
     setup_from(scenario_v, config, model, mode, params)
 }
 
-/// A [`Setup`] from a parsed scenario and parameters, with the overrides
+/// A [`ScenarioSetup`] from a parsed scenario and parameters, with the overrides
 /// (`params` names the parameter file in errors).
 pub fn setup_from(
     scenario: Scenario,
@@ -90,7 +90,7 @@ pub fn setup_from(
     model: Option<&str>,
     mode: Option<&str>,
     params: &Path,
-) -> Result<Setup> {
+) -> Result<ScenarioSetup> {
     let model = match model {
         Some("simplified") => Some(VehicleModel::Simplified),
         Some(_) => Some(VehicleModel::Elaborated),
@@ -109,14 +109,14 @@ pub fn setup_from(
             params.display()
         );
     }
-    Ok(Setup {
+    Ok(ScenarioSetup {
         scenario,
         config,
         mode,
     })
 }
 
-impl Setup {
+impl ScenarioSetup {
     /// Replaces the scenario's setpoint profile by a bag's `/cmd_vel`.
     /// The operator's speed from `bag`'s `cmd_vel` of the machine in
     /// namespace `ns` (`/`: `/cmd_vel`).
@@ -145,7 +145,7 @@ impl Setup {
 }
 
 /// Runs a resolved setup; `progress` sees the finished fraction.
-pub fn execute(s: &Setup, progress: &mut dyn FnMut(f64)) -> Result<Trace> {
+pub fn execute(s: &ScenarioSetup, progress: &mut dyn FnMut(f64)) -> Result<Trace> {
     let c = &s.config;
     let stack = Stack {
         plant: &c.plant.plant,
@@ -160,14 +160,19 @@ pub fn execute(s: &Setup, progress: &mut dyn FnMut(f64)) -> Result<Trace> {
 }
 
 /// The summary of a run of `s`.
-pub fn summary(s: &Setup, trace: &Trace) -> Summary {
+pub fn summary(s: &ScenarioSetup, trace: &Trace) -> Summary {
     wl_sim::summarize(&s.scenario, trace, s.mode.name(), model_name(s))
 }
 
 /// Writes trace.csv, summary.json and the plots of a whole trace into
 /// `out` (the launcher's and bag-plot's recordings), through the same
 /// sinks a streamed run uses.
-pub fn write_outputs(s: &Setup, trace: &Trace, summary: &Summary, out: &Path) -> Result<()> {
+pub fn write_outputs(
+    s: &ScenarioSetup,
+    trace: &Trace,
+    summary: &Summary,
+    out: &Path,
+) -> Result<()> {
     let mut sinks = Outputs::create(&s.scenario, out)?;
     for x in &trace.samples {
         sinks.csv.write(x);
@@ -220,7 +225,7 @@ impl SampleSink for Outputs {
 }
 
 /// The model's name as summaries give it.
-pub fn model_name(s: &Setup) -> &'static str {
+pub fn model_name(s: &ScenarioSetup) -> &'static str {
     match s.config.plant.plant.model {
         VehicleModel::Simplified => "simplified",
         VehicleModel::Elaborated => "elaborated",
@@ -231,7 +236,7 @@ pub fn model_name(s: &Setup) -> &'static str {
 /// returns (unfinished, so callers can also read its grade metrics); no
 /// sample is kept.
 pub fn execute_into(
-    s: &Setup,
+    s: &ScenarioSetup,
     sink: &mut dyn SampleSink,
     progress: &mut dyn FnMut(f64),
 ) -> Result<(SummaryBuilder, RunInfo)> {
@@ -257,7 +262,7 @@ pub fn execute_into(
 }
 
 /// The summary.json of a run [`execute_into`] made.
-pub fn finish_summary(s: &Setup, b: &SummaryBuilder, info: &RunInfo) -> Summary {
+pub fn finish_summary(s: &ScenarioSetup, b: &SummaryBuilder, info: &RunInfo) -> Summary {
     b.finish(
         s.mode.name(),
         model_name(s),

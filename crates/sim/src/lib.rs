@@ -13,23 +13,22 @@
 //! ```
 #![deny(missing_docs)]
 
-pub mod control;
 pub mod faults;
 pub mod imu;
 pub mod injector;
 pub mod metrics;
-pub mod record;
 pub mod rng;
 pub mod runner;
+pub mod sample_codec;
 pub mod scenario;
 pub mod signals;
 pub mod soak;
 pub mod split;
+pub mod stack;
 pub mod terrain;
 pub mod trace;
 pub mod world;
 
-pub use control::{guarded_input, simulate, simulate_into, ControlStack, Stack};
 pub use faults::{FaultKind, FaultWindow, Injected};
 pub use injector::FaultInjector;
 pub use metrics::{summarize, Summary, SummaryBuilder};
@@ -37,5 +36,6 @@ pub use runner::{run, run_into, Driver, FixedDriver, RunInfo, SampleSink, Timing
 pub use scenario::{Mode, Profile, Scenario, ScenarioError};
 pub use signals::{Command, ControlTerms, Observation, Sample};
 pub use split::{CruiseHalf, OptimizerHalf, StackInput};
+pub use stack::{guarded_input, simulate, simulate_into, ControlStack, Stack};
 pub use terrain::Terrain;
 pub use world::World;

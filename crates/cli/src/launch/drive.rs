@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 use wl_msgs::geometry_msgs::{Twist, Vector3};
 use wl_msgs::topics;
 use wl_node::{next_or_pending, publish};
-use wl_sim::record::{decode_sample, decode_terms, Recorder};
+use wl_sim::sample_codec::{decode_sample, decode_terms, TraceJoiner};
 
 /// Why a scenario run was given up: no simulated progress for `timeout_s`.
 fn stall_message(
@@ -108,7 +108,7 @@ impl RecorderNode {
     /// writes the outputs; a node's death or a stall ends it with an error.
     pub(super) async fn drive(
         self,
-        s: &crate::simulate::Setup,
+        s: &crate::simulate::ScenarioSetup,
         replay: Option<&crate::replay::Replay>,
         procs: &mut [Proc],
         a: &Args,
@@ -119,7 +119,7 @@ impl RecorderNode {
             linear: Vector3::new(scn.setpoint_mps.at(t), 0.0, 0.0),
             angular: Vector3::default(),
         };
-        let mut rec = Recorder::new();
+        let mut rec = TraceJoiner::new();
         let (mut bad, mut last_t) = (0u64, 0.0f64);
         let mut done = false;
         let mut interrupted = false;

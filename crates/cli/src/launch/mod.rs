@@ -192,7 +192,7 @@ impl CommandLine {
 }
 
 /// Says on stderr what is launched where.
-fn announce(a: &Args, domain: u16, setup: Option<&crate::simulate::Setup>) {
+fn announce(a: &Args, domain: u16, setup: Option<&crate::simulate::ScenarioSetup>) {
     eprintln!(
         "launch: ROS_DOMAIN_ID {domain}{}; {}",
         if a.namespace == "/" {

@@ -12,7 +12,7 @@ use wl_msgs::std_msgs::Float64MultiArray;
 use wl_msgs::topics;
 use wl_node::security::SecurityEnv;
 use wl_node::Ros;
-use wl_sim::record::{decode_sample, decode_terms, Recorder};
+use wl_sim::sample_codec::{decode_sample, decode_terms, TraceJoiner};
 
 /// The launcher's own DDS node: drives /cmd_vel and records the run.
 pub(super) struct RecorderNode {
@@ -28,7 +28,7 @@ pub(super) struct RecorderNode {
 
 /// What the recorder has taken of the run so far.
 pub(super) struct Recorded {
-    pub(super) rec: Recorder,
+    pub(super) rec: TraceJoiner,
     /// Messages that were not a sample or terms record.
     pub(super) bad: u64,
     /// Stopped by Ctrl-C/SIGTERM before the scenario's end.
@@ -72,7 +72,7 @@ impl RecorderNode {
     /// and the plots from what was recorded.
     pub(super) async fn finish(
         self,
-        s: &crate::simulate::Setup,
+        s: &crate::simulate::ScenarioSetup,
         got: Recorded,
         a: &Args,
     ) -> Result<()> {

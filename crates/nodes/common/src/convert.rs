@@ -1,6 +1,7 @@
 //! Standard messages ↔ the cores' types. Plain mapping of fields (names,
 //! units, the REP 103 sign of pitch); nothing is computed here that the
-//! cores do not already give.
+//! cores do not already give, beside the one check the cores cannot make
+//! (an orientation must be a unit quaternion: [`grade_checked`]).
 //!
 //! Pitch: the cores use the *grade*, nose-up positive. ROS (REP 103, x
 //! forward, z up) rotates nose-up by a *negative* angle about y, so the
@@ -106,6 +107,29 @@ pub fn orientation(grade_rad: f64, yaw_rad: f64) -> Quaternion {
 /// The grade (nose-up positive) of an orientation.
 pub fn grade(q: &Quaternion) -> f64 {
     -q.pitch()
+}
+
+/// A quaternion further than this from unit length is refused.
+pub const QUATERNION_NORM_TOLERANCE: f64 = 0.01;
+
+/// The grade of an orientation, or why it is refused (not finite, or not a
+/// unit quaternion: a rotation cannot be read from it).
+pub fn grade_checked(q: &Quaternion) -> Result<f64, String> {
+    let n = (q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w).sqrt();
+    if !n.is_finite() {
+        return Err("orientation is not finite".into());
+    }
+    if (n - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
+        return Err(format!(
+            "orientation is not a unit quaternion (norm {n:.4})"
+        ));
+    }
+    let g = grade(q);
+    if g.is_finite() {
+        Ok(g)
+    } else {
+        Err("orientation gives no pitch".into())
+    }
 }
 
 /// `/joint_states` of a state of the world, stamped with its time.
@@ -327,6 +351,28 @@ pub fn diagnostics(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn non_unit_and_non_finite_quaternions_are_refused() {
+        let q = orientation(0.1, 0.3);
+        assert!((grade_checked(&q).expect("unit") - 0.1).abs() < 1e-12);
+        let scaled = Quaternion {
+            x: 2.0 * q.x,
+            y: 2.0 * q.y,
+            z: 2.0 * q.z,
+            w: 2.0 * q.w,
+        };
+        assert!(grade_checked(&scaled).expect_err("norm 2").contains("unit"));
+        assert!(grade_checked(&Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 0.0
+        })
+        .is_err());
+        let nan = Quaternion { w: f64::NAN, ..q };
+        assert!(grade_checked(&nan).is_err());
+    }
 
     #[test]
     fn frames_carry_the_machine_s_namespace() {

@@ -9,7 +9,7 @@
 //! `Inconsistent topic update` wherever the right type meets it
 //! (docs/dev/ros2-client-notes.md, "Simulated time"). So the nodes run this
 //! watcher instead of the spinner; nothing else of the spinner is used
-//! (parameter services are served by [`crate::params`], `/clock` by
+//! (parameter services are served by [`crate::param_services`], `/clock` by
 //! [`crate::clock`]).
 
 use futures::StreamExt;

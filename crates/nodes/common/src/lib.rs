@@ -2,7 +2,7 @@
 //! its own wiring: the command line ([`NodeArgs`]), the domain id
 //! ([`domain_id`]), the DDS context, node and entities made from the topic
 //! table in `wl_msgs::topics` ([`Ros`]), logging to stderr and `/rosout`
-//! ([`logging`]), the loaded parameters and scenario ([`Setup`]), and the
+//! ([`logging`]), the loaded parameters and scenario ([`NodeSetup`]), and the
 //! conversions between standard messages and the cores' types
 //! ([`convert`]), and what every shell does with a core's output
 //! ([`shell`]). No physics, no gains and no node logic live here: that is
@@ -16,9 +16,8 @@ pub mod convert;
 pub mod dds_watch;
 pub mod discovery;
 pub mod graph;
-pub mod guard;
 pub mod logging;
-pub mod params;
+pub mod param_services;
 pub mod policy;
 mod ros;
 pub mod security;
@@ -39,7 +38,7 @@ use wl_sim::{Mode, Scenario};
 
 /// Parameters and world, loaded and checked.
 #[derive(Debug, Clone)]
-pub struct Setup {
+pub struct NodeSetup {
     /// Every node's parameters.
     pub config: MachineConfig,
     /// The scenario, or level ground driven by `/cmd_vel`.
@@ -62,7 +61,7 @@ pub struct Setup {
     pub ros: RosArgs,
 }
 
-impl Setup {
+impl NodeSetup {
     /// Loads the parameter files (sections matched against the node's fully
     /// qualified name, `-p` overrides on top) and the scenario of `args`
     /// for the node `default_name`.
@@ -179,8 +178,8 @@ impl Setup {
     }
 
     /// The node's parameters for its parameter services.
-    pub fn param_store(&self) -> params::ParamStore {
-        params::ParamStore::new(self.index(), &self.params, &self.config, &self.files)
+    pub fn param_store(&self) -> param_services::ParamStore {
+        param_services::ParamStore::new(self.index(), &self.params, &self.config, &self.files)
     }
 
     /// What the node cores know of the run (`wl_node_core::RunConfig`).

@@ -463,7 +463,7 @@ pub const RECORDER: &str = "/recorder";
 /// The enclave of `launch --composed` (the four nodes in one process).
 pub const CONTAINER: &str = "/node_container";
 
-/// The parameter services every node of the set serves (`crate::params`,
+/// The parameter services every node of the set serves (`crate::param_services`,
 /// rcl_interfaces' six), relative to the node (`~/`).
 pub const PARAMETER_SERVICES: [&str; 6] = [
     "get_parameters",

@@ -245,17 +245,17 @@ impl Ros {
         Self::open(name, "/", domain, &RosArgs::default())
     }
 
-    /// The node of a loaded [`crate::Setup`]: its name and namespace after
+    /// The node of a loaded [`crate::NodeSetup`]: its name and namespace after
     /// `-r __node:=` / `-r __ns:=`, its topic remaps, rosout as the ROS
     /// arguments say, on `ROS_DOMAIN_ID`.
-    pub fn for_setup(setup: &crate::Setup) -> Result<Self> {
+    pub fn for_setup(setup: &crate::NodeSetup) -> Result<Self> {
         Self::open(&setup.name, &setup.namespace, domain_id()?, &setup.ros)
     }
 
     /// The node `ns/name` on `domain`, its topics remapped by `args`, with
     /// DDS Security as ROS 2's variables of this process say ([`crate::security`]).
     /// ros2-client's own parameter services are off: they use the Enhanced
-    /// service mapping only (docs/dev/ros2-client-notes.md, "Parameters"); [`crate::params`] serves them.
+    /// service mapping only (docs/dev/ros2-client-notes.md, "Parameters"); [`crate::param_services`] serves them.
     pub fn open(name: &str, ns: &str, domain: u16, args: &RosArgs) -> Result<Self> {
         Self::open_with(name, ns, domain, args, &SecurityEnv::from_env())
     }

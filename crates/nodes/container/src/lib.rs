@@ -21,20 +21,20 @@ use wl_node::clock::{self, Monotonic};
 use wl_node::core::composed::{NodeSet, Said};
 use wl_node::core::plant::PlantMsg;
 use wl_node::core::report::Out;
-use wl_node::params::{GuardFollower, ParamServer};
+use wl_node::param_services::{GuardFollower, ParamServer};
 use wl_node::shell::{input, Input};
-use wl_node::{convert, NodeArgs, Ros, Setup};
+use wl_node::{convert, NodeArgs, NodeSetup, Ros};
 
 /// One node of the container: its setup, DDS node and parameter services.
 struct Member {
-    setup: Setup,
+    setup: NodeSetup,
     ros: Ros,
     params: Option<ParamServer>,
 }
 
 impl Member {
     fn new(name: &'static str, args: &NodeArgs) -> Result<Self> {
-        let setup = Setup::load(name, args)?;
+        let setup = NodeSetup::load(name, args)?;
         let mut ros = Ros::for_setup(&setup)?;
         let params = Some(ParamServer::new(&mut ros, setup.param_store())?);
         Ok(Self { setup, ros, params })
@@ -127,7 +127,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
             served.push(p.spawn()?);
         }
     }
-    let [mut plant_params, mut opt_params, mut ctl_params, mut pitch_params]: [wl_node::params::ParamHandle; 4] =
+    let [mut plant_params, mut opt_params, mut ctl_params, mut pitch_params]: [wl_node::param_services::ParamHandle; 4] =
         served
             .try_into()
             .map_err(|_| anyhow::anyhow!("four nodes, four parameter services"))?;

@@ -21,7 +21,7 @@ use crate::{
 use std::time::Duration;
 use wl_control::{ElevationProfile, Fault, Faults};
 use wl_sim::imu::Odometer;
-use wl_sim::record::encode_terms;
+use wl_sim::sample_codec::encode_terms;
 use wl_sim::{Command, CruiseHalf, Mode};
 
 /// How many recent states (and pending commands) are kept to find the one
@@ -38,7 +38,7 @@ pub const WATCHDOG_PERIODS: f64 = 5.0;
 pub enum ControllerMsg {
     /// `/cruise_controller/command`.
     Command(DriveCommand),
-    /// `/cruise_controller/terms` (the `wl_sim::record` terms layout).
+    /// `/cruise_controller/terms` (the `wl_sim::sample_codec` terms layout).
     Terms(Vec<f64>),
 }
 

@@ -233,7 +233,7 @@ fn lockstep_in_memory_is_the_batch_simulator_bit_for_bit() {
             set.plant.finished(),
             "{name}: lockstep did not run to the end"
         );
-        let mut rec = wl_sim::record::Recorder::new();
+        let mut rec = wl_sim::sample_codec::TraceJoiner::new();
         for s in set.drain() {
             match s {
                 Said::Plant(Out::Publish(PlantMsg::State { recorded, .. })) => {
@@ -242,7 +242,7 @@ fn lockstep_in_memory_is_the_batch_simulator_bit_for_bit() {
                     }
                 }
                 Said::Controller(Out::Publish(ControllerMsg::Terms(v))) => {
-                    let (stamp, t) = wl_sim::record::decode_terms(&v).expect("terms decode");
+                    let (stamp, t) = wl_sim::sample_codec::decode_terms(&v).expect("terms decode");
                     rec.add_terms(stamp, t);
                 }
                 _ => {}

@@ -25,12 +25,12 @@ use wl_msgs::sensor_msgs::{Imu, JointState};
 use wl_msgs::std_msgs::Float64MultiArray;
 use wl_msgs::topics::{self, nodes};
 use wl_node::clock::{self, Monotonic};
+use wl_node::convert::grade_checked;
 use wl_node::core::controller::{ControllerCore, ControllerMsg};
 use wl_node::core::report::Out;
-use wl_node::guard::grade_checked;
-use wl_node::params::ParamServer;
+use wl_node::param_services::ParamServer;
 use wl_node::shell::{input, Input, Reporter};
-use wl_node::{convert, next_or_pending, publish, NodeArgs, Ros, Setup};
+use wl_node::{convert, next_or_pending, publish, NodeArgs, NodeSetup, Ros};
 
 /// The controller's writers (also the node container's).
 pub struct Pubs {
@@ -85,7 +85,7 @@ impl Pubs {
 
 /// Runs the node until SIGINT/SIGTERM.
 pub async fn run(args: NodeArgs) -> Result<()> {
-    let setup = Setup::load(nodes::CRUISE_CONTROLLER, &args)?;
+    let setup = NodeSetup::load(nodes::CRUISE_CONTROLLER, &args)?;
     let mut core = ControllerCore::new(setup.run_config());
     let (period_s, lockstep) = (setup.period_s(), setup.node_ros().lockstep);
     let mut ros = Ros::for_setup(&setup)?;

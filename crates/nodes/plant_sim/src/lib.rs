@@ -41,10 +41,10 @@ use wl_msgs::topics::{self, nodes};
 use wl_node::clock::{self, Monotonic};
 use wl_node::core::plant::{PlantCore, PlantMsg, PlantSnapshot};
 use wl_node::core::report::Out;
-use wl_node::params::ParamServer;
+use wl_node::param_services::ParamServer;
 use wl_node::shell::{input, Input, Reporter};
-use wl_node::{convert, publish, NodeArgs, Ros, Setup};
-use wl_sim::record::encode_sample;
+use wl_node::{convert, publish, NodeArgs, NodeSetup, Ros};
+use wl_sim::sample_codec::encode_sample;
 
 /// The plant's writers (also the node container's).
 pub struct Pubs {
@@ -130,7 +130,7 @@ impl Pubs {
 
 /// Runs the node until SIGINT/SIGTERM.
 pub async fn run(args: NodeArgs) -> Result<()> {
-    let setup = Setup::load(nodes::PLANT_SIM, &args)?;
+    let setup = NodeSetup::load(nodes::PLANT_SIM, &args)?;
     let mut core = PlantCore::new(setup.run_config());
     let mut ros = Ros::for_setup(&setup)?;
     let pubs = Pubs::new(&mut ros, setup.node_ros().use_sim_time, false)?;
@@ -203,7 +203,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
 }
 
 /// The start-up line's account of the run.
-fn describe(setup: &Setup) -> String {
+fn describe(setup: &NodeSetup) -> String {
     let pc = &setup.config.plant;
     format!(
         "{} model, step {} s, {} Hz{}, {}",

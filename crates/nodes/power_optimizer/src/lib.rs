@@ -20,13 +20,13 @@ use wl_node::clock::{self, Monotonic};
 use wl_node::core::optimizer::OptimizerCore;
 use wl_node::core::report::Out;
 use wl_node::core::DriveCommand;
-use wl_node::params::{GuardFollower, ParamServer};
+use wl_node::param_services::{GuardFollower, ParamServer};
 use wl_node::shell::{input, Input, Reporter};
-use wl_node::{convert, publish, NodeArgs, Ros, Setup};
+use wl_node::{convert, publish, NodeArgs, NodeSetup, Ros};
 
 /// Runs the node until SIGINT/SIGTERM.
 pub async fn run(args: NodeArgs) -> Result<()> {
-    let setup = Setup::load(nodes::POWER_OPTIMIZER, &args)?;
+    let setup = NodeSetup::load(nodes::POWER_OPTIMIZER, &args)?;
     let mut core = OptimizerCore::new(setup.run_config());
     let mut ros = Ros::for_setup(&setup)?;
     let pubs = Pubs::new(&mut ros)?;

@@ -17,13 +17,13 @@ use wl_msgs::sensor_msgs::Imu;
 use wl_msgs::topics::{self, nodes};
 use wl_node::core::pitch::{PitchCore, PitchMsg};
 use wl_node::core::report::Out;
-use wl_node::params::ParamServer;
+use wl_node::param_services::ParamServer;
 use wl_node::shell::{input, Input, Reporter};
-use wl_node::{convert, publish, NodeArgs, Ros, Setup};
+use wl_node::{convert, publish, NodeArgs, NodeSetup, Ros};
 
 /// Runs the node until SIGINT/SIGTERM.
 pub async fn run(args: NodeArgs) -> Result<()> {
-    let setup = Setup::load(nodes::TERRAIN_PITCH, &args)?;
+    let setup = NodeSetup::load(nodes::TERRAIN_PITCH, &args)?;
     let mut core = PitchCore::new(setup.run_config());
     let mut ros = Ros::for_setup(&setup)?;
     let pubs = Pubs::new(&mut ros)?;

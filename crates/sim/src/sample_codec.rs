@@ -1,6 +1,6 @@
-//! Recording a run of the node set: every value of a [`Sample`] as a flat
+//! The node set's run on the wire (the sample codec): every value of a [`Sample`] as a flat
 //! list of numbers (published by `plant_sim` as a `std_msgs/Float64MultiArray`),
-//! the controller's terms the same way, and the [`Recorder`] that joins
+//! the controller's terms the same way, and the [`TraceJoiner`] that joins
 //! the two by stamp into the [`Trace`] the batch simulator would have made,
 //! so `trace.csv`, `summary.json` and the plots come from the same code.
 //!
@@ -336,12 +336,12 @@ fn key(stamp_s: f64) -> i64 {
 
 /// Joins the plant's samples with the controller's terms into a trace.
 #[derive(Debug, Default, Clone)]
-pub struct Recorder {
+pub struct TraceJoiner {
     samples: BTreeMap<i64, (Sample, f64)>,
     terms: BTreeMap<i64, ControlTerms>,
 }
 
-impl Recorder {
+impl TraceJoiner {
     /// An empty recording.
     pub fn new() -> Self {
         Self::default()
@@ -476,7 +476,7 @@ mod tests {
         let mut not_bits = encoded.clone();
         not_bits[8] = 0.5;
         assert_eq!(decode_terms(&not_bits), None);
-        let mut r = Recorder::new();
+        let mut r = TraceJoiner::new();
         let mut late = sample();
         late.state.t_s = 1.26;
         r.add_sample(late, f64::NAN);
