@@ -323,3 +323,42 @@ fn plant_fit_table_in_docs_model_is_in_step() {
         "docs/model.md must contain `wheel-loader plant-fit` (scripts/figures.sh):\n{table}"
     );
 }
+
+/// config/fitted/plant.yaml holds the joint fit's values (sizes and
+/// rolling resistance, from the shipped plant) to three significant figures.
+#[test]
+fn plant_fit_overlay_holds_the_fitted_values() {
+    let o = Command::new(env!("CARGO_BIN_EXE_wheel-loader"))
+        .current_dir(root())
+        .args(["plant-fit"])
+        .output()
+        .expect("runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let fitted = wl_params::MachineConfig::load_with(
+        &root().join("config/iha_machine.yaml"),
+        &[root().join("config/fitted/plant.yaml")],
+    )
+    .expect("the overlay loads");
+    let table = String::from_utf8_lossy(&o.stdout);
+    use wl_analysis::plant_fit::Free;
+    for f in [
+        Free::MotorDisplacement,
+        Free::PumpDisplacement,
+        Free::LineVolume,
+        Free::RollingResistance,
+    ] {
+        // The fit's value is the table row's last bold cell.
+        let row = table
+            .lines()
+            .find(|l| l.starts_with(&format!("| `{}`", f.key())))
+            .unwrap_or_else(|| panic!("no row for {}:\n{table}", f.key()));
+        let cell = row.rsplit("**").nth(1).expect("a bold cell");
+        let want: f64 = cell.parse().expect("a number");
+        let have = f.get(&fitted.plant.plant);
+        assert!(
+            (have / want - 1.0).abs() < 5e-3,
+            "{}: config/fitted/plant.yaml has {have}, the fit {want}",
+            f.key()
+        );
+    }
+}

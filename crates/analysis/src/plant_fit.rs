@@ -499,12 +499,12 @@ pub fn thesis_targets(region: &[(String, f64, f64)]) -> Vec<Target> {
 }
 
 /// The fits as one markdown table: each target, the thesis's value, the
-/// plant before, and per fit its value and residual; then the parameters.
-pub fn markdown(fits: &[(&str, &Fit)]) -> String {
+/// plant `shipped`, and per fit its value and residual; then the parameters.
+pub fn markdown(shipped: &PlantParams, fits: &[(&str, &Fit)]) -> String {
     let Some((_, first)) = fits.first() else {
         return String::new();
     };
-    let mut s = String::from("| target | thesis (tolerance) | before |");
+    let mut s = String::from("| target | thesis (tolerance) | shipped |");
     let mut rule = String::from("| --- | --- | --- |");
     for (name, _) in fits {
         s.push_str(&format!(" {name} | residual |"));
@@ -519,7 +519,7 @@ pub fn markdown(fits: &[(&str, &Fit)]) -> String {
             o.target.name,
             fmt_g(o.target.value),
             fmt_g(o.target.tolerance),
-            o.before
+            evaluate(shipped, &o.target.quantity)
         ));
         for (_, f) in fits {
             let o = &f.outcomes[i];
@@ -540,7 +540,7 @@ pub fn markdown(fits: &[(&str, &Fit)]) -> String {
         s.push_str(&format!(
             "| `{}` (fitted) | – | {} |",
             k.key(),
-            fmt_g(k.get(&first.plant_before()))
+            fmt_g(k.get(shipped))
         ));
         for (_, f) in fits {
             match f.parameters.iter().find(|(q, _, _)| *q == k) {
@@ -550,33 +550,21 @@ pub fn markdown(fits: &[(&str, &Fit)]) -> String {
         }
         s.push('\n');
     }
+    let shipped_cost: f64 = first
+        .outcomes
+        .iter()
+        .map(|o| {
+            ((evaluate(shipped, &o.target.quantity) - o.target.value) / o.target.tolerance).powi(2)
+        })
+        .sum();
     s.push_str(&format!(
-        "| weighted cost Σ(residual/tolerance)² | – | {:.2} |",
-        first.cost_before()
+        "| weighted cost Σ(residual/tolerance)² | – | {shipped_cost:.2} |"
     ));
     for (_, f) in fits {
         s.push_str(&format!(" {:.2} | |", f.cost));
     }
     s.push('\n');
     s
-}
-
-impl Fit {
-    /// The plant before the fit (the fitted one with the old values back).
-    pub fn plant_before(&self) -> PlantParams {
-        let mut p = self.plant.clone();
-        for (k, before, _) in &self.parameters {
-            k.set(&mut p, *before);
-        }
-        p
-    }
-    /// The weighted cost before the fit.
-    pub fn cost_before(&self) -> f64 {
-        self.outcomes
-            .iter()
-            .map(|o| ((o.before - o.target.value) / o.target.tolerance).powi(2))
-            .sum()
-    }
 }
 
 /// Three significant figures, no trailing zeros beyond them.

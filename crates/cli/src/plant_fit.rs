@@ -42,8 +42,14 @@ pub const SIZES: [Free; 3] = [
     Free::LineVolume,
 ];
 
-/// The two fits: the sizes alone, and the sizes with the rolling resistance.
-pub fn fits(a: &Args) -> Result<(Fit, Fit)> {
+/// The rolling resistance the sizes-only fit holds: the value shipped
+/// before the joint fit, mid-range of the thesis's 0.01-0.04 for gravel.
+pub const HELD_ROLLING_RESISTANCE: f64 = 0.02;
+
+/// The shipped plant and the two fits from it: the sizes alone (rolling
+/// resistance held at [`HELD_ROLLING_RESISTANCE`]), and the sizes with the
+/// rolling resistance.
+pub fn fits(a: &Args) -> Result<(wl_model::PlantParams, Fit, Fit)> {
     let c = MachineConfig::load(&a.params)?;
     let text = fs::read_to_string(&a.reference)
         .with_context(|| format!("cannot read {}", a.reference.display()))?;
@@ -73,20 +79,25 @@ pub fn fits(a: &Args) -> Result<(Fit, Fit)> {
         ));
     }
     let targets = plant_fit::thesis_targets(&regions);
-    let sizes = plant_fit::fit(p, &targets, &SIZES);
+    let mut held = p.clone();
+    Free::RollingResistance.set(&mut held, HELD_ROLLING_RESISTANCE);
+    let sizes = plant_fit::fit(&held, &targets, &SIZES);
     let mut all = SIZES.to_vec();
     all.push(Free::RollingResistance);
     let with_rolling = plant_fit::fit(p, &targets, &all);
-    Ok((sizes, with_rolling))
+    Ok((p.clone(), sizes, with_rolling))
 }
 
 /// `wheel-loader plant-fit`.
 pub fn run(a: &Args) -> Result<()> {
-    let (sizes, rolling) = fits(a)?;
-    let t = plant_fit::markdown(&[
-        ("fit: sizes", &sizes),
-        ("fit: sizes and rolling resistance", &rolling),
-    ]);
+    let (shipped, sizes, rolling) = fits(a)?;
+    let t = plant_fit::markdown(
+        &shipped,
+        &[
+            ("fit: sizes, rolling resistance 0.02", &sizes),
+            ("fit: sizes and rolling resistance", &rolling),
+        ],
+    );
     if let Some(doc) = &a.update {
         let old =
             fs::read_to_string(doc).with_context(|| format!("cannot read {}", doc.display()))?;
