@@ -279,3 +279,67 @@ fn a_new_gain_acts_without_a_stroke_jump() {
         rise(&old)
     );
 }
+
+/// Thesis 3.4 (figs. 32-35) as it ran it: feedback only, the engine near
+/// 1000 rpm at the ramp's foot, the pressure rising from the level-ground
+/// value to about 250 bar in about 2 s. The rise is set by the grade
+/// transition (terrain.transition_m): with a sharp joint, felt over one
+/// wheelbase, it takes 0.8 s.
+#[test]
+fn the_thesis_ramp_entry_starts_near_1000_rpm_and_the_pressure_rises_in_about_2_s() {
+    let scn = scenario("ramp_entry_thesis");
+    let entry = |scn: &wl_sim::Scenario| {
+        let trace = run_with(scn, &config(), Mode::Feedback);
+        let s = &trace.samples;
+        let i0 = s
+            .iter()
+            .position(|x| x.input.pitch_rad > 1e-4)
+            .expect("reaches the ramp");
+        let bar = |x: &wl_sim::Sample| x.state.dp_pa() / 1e5;
+        let level = bar(&s[i0]);
+        let t0 = s[i0].state.t_s;
+        let on: Vec<f64> = s
+            .iter()
+            .filter(|x| x.state.t_s > t0 + 15.0 && x.state.t_s < t0 + 20.0)
+            .map(bar)
+            .collect();
+        let ramp = on.iter().sum::<f64>() / on.len() as f64;
+        let t = |f: &dyn Fn(f64) -> bool| {
+            s[i0..]
+                .iter()
+                .find(|x| f(bar(x)))
+                .map(|x| x.state.t_s)
+                .expect("crosses")
+        };
+        let rise = t(&|p| p > 0.98 * ramp) - t(&|p| p > level + 3.0);
+        let dip = s[i0..]
+            .iter()
+            .filter(|x| x.state.t_s < t0 + 10.0)
+            .map(|x| mps_to_kmh(x.setpoint_mps - x.state.speed_mps))
+            .fold(0.0, f64::max);
+        let rpm = s[i0].state.engine_speed_rad_s * 30.0 / std::f64::consts::PI;
+        (t0, rpm, level, ramp, rise, dip)
+    };
+    let (t0, rpm, level, ramp, rise, dip) = entry(&scn);
+    eprintln!(
+        "ramp entry at {t0:.2} s, engine {rpm:.0} rpm, Δp {level:.1} -> {ramp:.1} bar in {rise:.2} s, dip {dip:.3} km/h"
+    );
+    assert!((22.0..25.0).contains(&t0), "entry at {t0} s (thesis: 23 s)");
+    assert!((950.0..1050.0).contains(&rpm), "engine {rpm} rpm at entry");
+    assert!(
+        level < 35.0 && (225.0..275.0).contains(&ramp),
+        "{level} -> {ramp} bar"
+    );
+    assert!(
+        (1.5..2.5).contains(&rise),
+        "pressure rise {rise} s (thesis: about 2 s)"
+    );
+    let mut sharp = scn.clone();
+    sharp.terrain = sharp.terrain.clone().with_transition(0.0);
+    let (_, _, _, _, sharp_rise, _) = entry(&sharp);
+    eprintln!("sharp joint: the pressure rises in {sharp_rise:.2} s");
+    assert!(
+        sharp_rise < 0.7 * rise,
+        "sharp joint: rise {sharp_rise} s against {rise} s with the curve"
+    );
+}

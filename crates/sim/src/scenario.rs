@@ -88,6 +88,8 @@ struct RawSegment {
 #[serde(deny_unknown_fields)]
 struct RawTerrain {
     friction: Option<f64>,
+    /// Grade transition length at each joint, m (0: sharp).
+    transition_m: Option<f64>,
     #[serde(default)]
     segments: Vec<RawSegment>,
 }
@@ -417,7 +419,19 @@ impl Scenario {
                         map_parts(&parts, err, shift)
                     }
                 };
-                (friction, Terrain::new(&parts), Terrain::new(&map))
+                // A curve longer than a segment would overlap its neighbour's.
+                let shortest = parts.iter().map(|p| p.1).fold(1e3, f64::min);
+                let transition = ctx.num(
+                    "terrain.transition_m",
+                    t.transition_m.unwrap_or(0.0),
+                    0.0,
+                    shortest,
+                )?;
+                (
+                    friction,
+                    Terrain::new(&parts).with_transition(transition),
+                    Terrain::new(&map).with_transition(transition),
+                )
             }
         };
 
@@ -683,5 +697,18 @@ mod tests {
         assert_eq!(s.friction_at(5.0, 1.0, 1.0), [0.8; 4]);
         let e = Scenario::parse(&text.replace("front_left", "nose"), "p.yaml").unwrap_err();
         assert_eq!(e.key, "friction_patches[0].wheel");
+    }
+
+    #[test]
+    fn a_grade_transition_longer_than_a_segment_is_refused() {
+        let with =
+            |l: &str| GOOD.replace("terrain:\n", &format!("terrain:\n  transition_m: {l}\n"));
+        let s = Scenario::parse(&with("4"), "t.yaml").expect("4 m fits the 5 m segment");
+        assert_eq!(s.terrain.transition_m(), 4.0);
+        assert_eq!(s.map_terrain.transition_m(), 4.0);
+        let e = Scenario::parse(&with("6"), "t.yaml").unwrap_err();
+        assert_eq!(e.key, "terrain.transition_m");
+        let e = Scenario::parse(&with("-1"), "t.yaml").unwrap_err();
+        assert_eq!(e.key, "terrain.transition_m");
     }
 }

@@ -1,7 +1,10 @@
 //! Terrain along the machine's path: segments of constant slope joined into
 //! an elevation profile. The machine's pitch is that of the line through the
 //! ground under its two axles, so a change of grade is felt over one
-//! wheelbase, not as a step.
+//! wheelbase, not as a step. A grade transition length rounds each joint
+//! into a vertical curve (the grade changes linearly along it), as a real
+//! ramp's foot is: the thesis's machine takes about 2 s to go from level
+//! to the full 10° (its fig. 35 pressure rise), longer than its wheelbase.
 
 use serde::{Deserialize, Serialize};
 
@@ -25,6 +28,10 @@ pub struct Terrain {
     pub segments: Vec<Segment>,
     /// Elevation at each segment start (one more entry: the end of the last).
     elevation_m: Vec<f64>,
+    /// Length along the path over which the grade changes at each joint
+    /// (centred on it); 0 is a sharp joint.
+    #[serde(default)]
+    transition_m: f64,
 }
 
 impl Terrain {
@@ -48,7 +55,42 @@ impl Terrain {
         Self {
             segments,
             elevation_m,
+            transition_m: 0.0,
         }
+    }
+
+    /// The same terrain with each change of grade spread over
+    /// `transition_m` of path, centred on the joint: the grade's sine
+    /// changes linearly there (a parabolic vertical curve), and beyond the
+    /// curve the elevation is the sharp profile's. The caller keeps it at
+    /// most the shortest segment (the scenario file is checked so).
+    pub fn with_transition(mut self, transition_m: f64) -> Self {
+        self.transition_m = transition_m.max(0.0);
+        self
+    }
+
+    /// The grade transition length.
+    pub fn transition_m(&self) -> f64 {
+        self.transition_m
+    }
+
+    /// Joints as (path position, sine of the grade before, after), the end
+    /// of the last segment included (level ground after it).
+    fn joints(&self) -> impl Iterator<Item = (f64, f64, f64)> + '_ {
+        let n = self.segments.len();
+        (0..=n).map(move |i| {
+            let before = if i == 0 {
+                0.0
+            } else {
+                self.segments[i - 1].slope_rad.sin()
+            };
+            let after = self.segments.get(i).map_or(0.0, |g| g.slope_rad.sin());
+            let at = self
+                .segments
+                .get(i)
+                .map_or_else(|| self.length_m(), |g| g.start_m);
+            (at, before, after)
+        })
     }
 
     /// Flat ground everywhere.
@@ -63,6 +105,23 @@ impl Terrain {
 
     /// Elevation at path position `s_m` (flat before 0 and after the end).
     pub fn elevation_m(&self, s_m: f64) -> f64 {
+        let l = self.transition_m;
+        let mut z = self.sharp_elevation_m(s_m);
+        if l > 0.0 {
+            // Inside a joint's curve: the parabola less the sharp corner.
+            for (at, before, after) in self.joints() {
+                let u = s_m - (at - 0.5 * l);
+                if u > 0.0 && u < l {
+                    let d = after - before;
+                    z += d * u * u / (2.0 * l) - d * (u - 0.5 * l).max(0.0);
+                }
+            }
+        }
+        z
+    }
+
+    /// Elevation of the profile with sharp joints.
+    fn sharp_elevation_m(&self, s_m: f64) -> f64 {
         if self.segments.is_empty() || s_m <= 0.0 {
             return 0.0;
         }
@@ -74,10 +133,22 @@ impl Terrain {
         self.elevation_m[self.segments.len()]
     }
 
-    /// Grade of the segment under the point `s_m`.
+    /// Grade of the ground at the point `s_m` (the segment's, or on a
+    /// grade transition the curve's there).
     pub fn slope_at(&self, s_m: f64) -> f64 {
-        self.segment_index(s_m)
-            .map_or(0.0, |i| self.segments[i].slope_rad)
+        let l = self.transition_m;
+        let mut sine = self
+            .segment_index(s_m)
+            .map_or(0.0, |i| self.segments[i].slope_rad.sin());
+        if l > 0.0 {
+            for (at, before, after) in self.joints() {
+                let u = s_m - (at - 0.5 * l);
+                if u > 0.0 && u < l {
+                    sine = before + (after - before) * u / l;
+                }
+            }
+        }
+        sine.clamp(-1.0, 1.0).asin()
     }
 
     /// Which segment holds the point `s_m`.
@@ -95,11 +166,23 @@ impl Terrain {
         pts.extend(
             self.segments
                 .iter()
-                .zip(&self.elevation_m)
-                .map(|(s, &z)| (s.start_m, z)),
+                .map(|s| (s.start_m, self.elevation_m(s.start_m))),
         );
-        pts.push((end, self.elevation_m(end)));
-        pts.push((end + 1000.0, self.elevation_m(end)));
+        // A grade transition as chords 0.5 m apart or less.
+        let l = self.transition_m;
+        if l > 0.0 {
+            let k = (l / 0.5).ceil().max(2.0) as usize;
+            let curves: Vec<f64> = self.joints().map(|(at, _, _)| at).collect();
+            for at in curves {
+                for j in 0..=k {
+                    let x = at - 0.5 * l + l * j as f64 / k as f64;
+                    pts.push((x, self.elevation_m(x)));
+                }
+            }
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        }
+        pts.push((end + 0.5 * l, self.elevation_m(end + 0.5 * l)));
+        pts.push((end + 1000.0, self.elevation_m(end + 0.5 * l)));
         pts.dedup_by(|a, b| a.0 <= b.0);
         wl_control::ElevationProfile::new(&pts)
     }
@@ -128,6 +211,51 @@ mod tests {
             ("ramp".into(), 20.0, 10f64.to_radians()),
             ("top".into(), 10.0, 0.0),
         ])
+    }
+
+    /// A transition rounds the joint: the grade rises linearly over it, the
+    /// elevation is continuous and meets the sharp profile beyond it, and
+    /// the machine's pitch takes the transition's length (not one
+    /// wheelbase) to reach the grade.
+    #[test]
+    fn a_grade_transition_spreads_the_change_of_grade_over_its_length() {
+        let sharp = ramp();
+        let t = ramp().with_transition(6.0);
+        let s10 = 10f64.to_radians().sin();
+        // Beyond the curves the profiles agree.
+        for x in [5.0, 14.0, 20.0, 26.0, 34.0, 50.0] {
+            assert!(
+                (t.elevation_m(x) - sharp.elevation_m(x)).abs() < 1e-12,
+                "{x}"
+            );
+        }
+        // Continuous, and the grade's sine linear across the foot (7-13 m).
+        let mut last = t.elevation_m(6.0);
+        for k in 1..=80 {
+            let x = 6.0 + k as f64 * 0.1;
+            let z = t.elevation_m(x);
+            assert!((z - last).abs() < 0.1 * s10 + 1e-9, "jump at {x}");
+            last = z;
+        }
+        assert!((t.slope_at(10.0).sin() - 0.5 * s10).abs() < 1e-12);
+        assert!((t.slope_at(8.5).sin() - 0.25 * s10).abs() < 1e-12);
+        assert_eq!(t.slope_at(6.9), 0.0);
+        assert!((t.slope_at(13.1) - 10f64.to_radians()).abs() < 1e-12);
+        // The crest (27-33 m) too, back to level.
+        assert!((t.slope_at(30.0).sin() - 0.5 * s10).abs() < 1e-12);
+        // Pitch: with axles 1 m either side the sharp foot is at full grade
+        // 1 m past the joint; the rounded one only 4 m past it.
+        assert!((sharp.machine_pitch(11.0, 1.0, 1.0) - 10f64.to_radians()).abs() < 1e-9);
+        assert!(t.machine_pitch(11.0, 1.0, 1.0) < 0.8 * 10f64.to_radians());
+        assert!((t.machine_pitch(14.0, 1.0, 1.0) - 10f64.to_radians()).abs() < 1e-9);
+        // The map follows the curve.
+        let map = t.profile().expect("a profile");
+        for x in [8.0, 10.0, 12.0, 29.0, 31.0] {
+            assert!(
+                (map.elevation_m(x) - t.elevation_m(x)).abs() < 2e-3,
+                "map at {x}"
+            );
+        }
     }
 
     #[test]
