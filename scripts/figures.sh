@@ -19,12 +19,16 @@ for scn in flat_steps ramp_10deg ramp_10deg_low ramp_10deg_high; do
     cp "$work/$scn-$mode/summary.json" "$dest/$scn-$mode.summary.json"
   done
 done
-# Appendix C: the steep inverse-model efficiency slope with and without the
-# pressure filters (config/appendix_c/, docs/control.md "Appendix C").
-for v in filtered unfiltered; do
-  extra=(--overlay config/appendix_c/steep_efficiency.yaml)
-  [ "$v" = unfiltered ] && extra+=(--overlay config/appendix_c/no_filters.yaml)
-  "$wl" simulate config/scenarios/appendix_c.yaml "${extra[@]}" --out "$work/appendix_c-$v" --quiet
+# Appendix C: the shipped and the steep inverse-model efficiency slope, with
+# and without the pressure filters (config/appendix_c/, docs/control.md "Appendix C").
+for v in shipped shipped_unfiltered filtered unfiltered; do
+  extra=()
+  case $v in
+    shipped_unfiltered) extra=(--overlay config/appendix_c/no_filters.yaml) ;;
+    filtered) extra=(--overlay config/appendix_c/steep_efficiency.yaml) ;;
+    unfiltered) extra=(--overlay config/appendix_c/steep_efficiency.yaml --overlay config/appendix_c/no_filters.yaml) ;;
+  esac
+  "$wl" simulate config/scenarios/appendix_c.yaml ${extra[@]+"${extra[@]}"} --out "$work/appendix_c-$v" --quiet
   cp "$work/appendix_c-$v/plots/overview.svg" "$dest/appendix_c-$v.svg"
   cp "$work/appendix_c-$v/summary.json" "$dest/appendix_c-$v.summary.json"
 done

@@ -122,56 +122,10 @@ fn analyze_the_thesis_vs_project_table_is_in_step_with_the_figures() {
         .output()
         .expect("runs");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let read = |p: std::path::PathBuf| -> serde_json::Value {
-        serde_json::from_str(&std::fs::read_to_string(&p).expect("readable")).expect("json")
-    };
     let fresh = read(out.join("analysis.json"));
     let shipped = read(root().join("docs/figures/analyze-analysis.json"));
-    // Numbers equal to 1e-6 relative (the same code; only the last bits may differ).
-    fn close(a: &serde_json::Value, b: &serde_json::Value, at: &str) {
-        match (a, b) {
-            (serde_json::Value::Number(x), serde_json::Value::Number(y)) => {
-                let (x, y) = (
-                    x.as_f64().unwrap_or(f64::NAN),
-                    y.as_f64().unwrap_or(f64::NAN),
-                );
-                assert!(
-                    (x - y).abs() <= 1e-6 * x.abs().max(y.abs()).max(1e-9),
-                    "{at}: {x} here, {y} in docs/figures: run scripts/figures.sh"
-                );
-            }
-            (serde_json::Value::Array(x), serde_json::Value::Array(y)) => {
-                assert_eq!(x.len(), y.len(), "{at}");
-                for (i, (x, y)) in x.iter().zip(y).enumerate() {
-                    close(x, y, &format!("{at}[{i}]"));
-                }
-            }
-            (serde_json::Value::Object(x), serde_json::Value::Object(y)) => {
-                assert_eq!(
-                    x.len(),
-                    y.len(),
-                    "{at}: keys differ: run scripts/figures.sh"
-                );
-                for (k, v) in x {
-                    close(v, &y[k], &format!("{at}.{k}"));
-                }
-            }
-            (x, y) => assert_eq!(x, y, "{at}: run scripts/figures.sh"),
-        }
-    }
     close(&fresh, &shipped, "analysis");
-    let o = Command::new(bin)
-        .current_dir(root())
-        .args(["thesis-table"])
-        .output()
-        .expect("runs");
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let table = String::from_utf8_lossy(&o.stdout);
-    let doc = std::fs::read_to_string(root().join("docs/control.md")).expect("readable");
-    assert!(
-        doc.contains(&*table),
-        "docs/control.md must contain `wheel-loader thesis-table` (scripts/figures.sh):\n{table}"
-    );
+    doc_contains_the_output("docs/control.md", &["thesis-table"]);
     let _ = std::fs::remove_dir_all(&out);
 }
 
@@ -310,17 +264,24 @@ fn plant_fit_recovers_the_sizes_of_a_known_plant() {
 /// docs/model.md's fit table is what `wheel-loader plant-fit` gives today.
 #[test]
 fn plant_fit_table_in_docs_model_is_in_step() {
+    doc_contains_the_output("docs/model.md", &["plant-fit"]);
+}
+
+/// `doc` contains what `wheel-loader ARGS` prints (a generated table;
+/// scripts/figures.sh regenerates it).
+fn doc_contains_the_output(doc: &str, args: &[&str]) {
     let o = Command::new(env!("CARGO_BIN_EXE_wheel-loader"))
         .current_dir(root())
-        .args(["plant-fit"])
+        .args(args)
         .output()
         .expect("runs");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let table = String::from_utf8_lossy(&o.stdout);
-    let doc = std::fs::read_to_string(root().join("docs/model.md")).expect("readable");
+    let text = std::fs::read_to_string(root().join(doc)).expect("readable");
     assert!(
-        doc.contains(&*table),
-        "docs/model.md must contain `wheel-loader plant-fit` (scripts/figures.sh):\n{table}"
+        text.contains(&*table),
+        "{doc} must contain `wheel-loader {}` (scripts/figures.sh):\n{table}",
+        args.join(" ")
     );
 }
 
@@ -361,4 +322,110 @@ fn plant_fit_overlay_holds_the_fitted_values() {
             f.key()
         );
     }
+}
+
+/// Numbers equal to 1e-6 relative (the same code; only the last bits may
+/// differ); `at` names the place in a failure.
+fn close(a: &serde_json::Value, b: &serde_json::Value, at: &str) {
+    match (a, b) {
+        (serde_json::Value::Number(x), serde_json::Value::Number(y)) => {
+            let (x, y) = (
+                x.as_f64().unwrap_or(f64::NAN),
+                y.as_f64().unwrap_or(f64::NAN),
+            );
+            assert!(
+                (x - y).abs() <= 1e-6 * x.abs().max(y.abs()).max(1e-9),
+                "{at}: {x} here, {y} in docs/figures: run scripts/figures.sh"
+            );
+        }
+        (serde_json::Value::Array(x), serde_json::Value::Array(y)) => {
+            assert_eq!(x.len(), y.len(), "{at}");
+            for (i, (x, y)) in x.iter().zip(y).enumerate() {
+                close(x, y, &format!("{at}[{i}]"));
+            }
+        }
+        (serde_json::Value::Object(x), serde_json::Value::Object(y)) => {
+            assert_eq!(
+                x.len(),
+                y.len(),
+                "{at}: keys differ: run scripts/figures.sh"
+            );
+            for (k, v) in x {
+                close(v, &y[k], &format!("{at}.{k}"));
+            }
+        }
+        (x, y) => assert_eq!(x, y, "{at}: run scripts/figures.sh"),
+    }
+}
+
+/// The simulation summaries in docs/figures that docs/control.md's
+/// generated tables read (thesis vs this project, Appendix C) are what the
+/// code gives today: scripts/figures.sh regenerates them.
+#[test]
+fn figures_the_summaries_the_tables_read_are_todays() {
+    let out = std::env::temp_dir().join(format!("wl-figures-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let bin = env!("CARGO_BIN_EXE_wheel-loader");
+    let steep = "config/appendix_c/steep_efficiency.yaml";
+    let unfiltered = "config/appendix_c/no_filters.yaml";
+    let runs: [(&str, &str, &[&str]); 9] = [
+        ("ramp_10deg-feedback", "ramp_10deg", &["--mode", "feedback"]),
+        (
+            "ramp_10deg-open_loop",
+            "ramp_10deg",
+            &["--mode", "open_loop"],
+        ),
+        (
+            "ramp_10deg-feedback_ff",
+            "ramp_10deg",
+            &["--mode", "feedback_ff"],
+        ),
+        (
+            "flat_steps-open_loop",
+            "flat_steps",
+            &["--mode", "open_loop"],
+        ),
+        ("flat_steps-feedback", "flat_steps", &["--mode", "feedback"]),
+        ("appendix_c-shipped", "appendix_c", &[]),
+        (
+            "appendix_c-shipped_unfiltered",
+            "appendix_c",
+            &["--overlay", unfiltered],
+        ),
+        ("appendix_c-filtered", "appendix_c", &["--overlay", steep]),
+        (
+            "appendix_c-unfiltered",
+            "appendix_c",
+            &["--overlay", steep, "--overlay", unfiltered],
+        ),
+    ];
+    for (stem, scn, extra) in runs {
+        let dir = out.join(stem);
+        let o = Command::new(bin)
+            .current_dir(root())
+            .arg("simulate")
+            .arg(format!("config/scenarios/{scn}.yaml"))
+            .args(extra)
+            .arg("--out")
+            .arg(&dir)
+            .arg("--quiet")
+            .output()
+            .expect("runs");
+        assert!(
+            o.status.success(),
+            "{stem}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        close(
+            &read(dir.join("summary.json")),
+            &read(root().join(format!("docs/figures/{stem}.summary.json"))),
+            stem,
+        );
+    }
+    doc_contains_the_output("docs/control.md", &["thesis-table", "--appendix-c"]);
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+fn read(p: std::path::PathBuf) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(&p).expect("readable")).expect("json")
 }

@@ -473,6 +473,7 @@ fn no_false_alarm(gains: &str, c: &MachineConfig) {
         "traction_loss",
         "turn",
         "flat_steps",
+        "ramp_entry_thesis",
     ] {
         let scn = scenario(name);
         let (_, log) = run_logged(&scn, c, scn.mode);
