@@ -11,12 +11,17 @@
 //! Targets: p99 < 1 ms; each node < 3 % of a core and < 30 MB RSS.
 //!
 //! Run it inside a private network namespace:
-//! `scripts/in-netns cargo bench --bench nodes [-- --cycles N] [--realtime PRIO] [--machines N]`.
+//! `scripts/in-netns cargo bench --bench nodes [-- --cycles N] [--realtime PRIO] [--machines N] [--composed]`.
 //!
 //! `--machines N` runs N machines on the domain, each a node set in its own
 //! namespace (`/loader1` … `/loaderN`, as `launch --namespace`; one machine
 //! runs in the root namespace), and reports each machine's CPU, RSS and
 //! latency beside the per-node table.
+//!
+//! `--composed` runs each machine as one `node_container` process (the four
+//! node cores in one process, `launch --composed`): the state reaches the
+//! controllers and their command the plant in memory, and every topic is
+//! still published on DDS.
 //!
 //! `--realtime PRIO` starts every node under `chrt -f PRIO` (SCHED_FIFO, as
 //! ROS 2's real-time guidance does for control loops; needs root or
@@ -60,9 +65,12 @@ fn main() -> anyhow::Result<()> {
     let mut cycles: u64 = 10_000;
     let mut realtime: Option<u8> = None;
     let mut machines: usize = 1;
+    let mut composed = false;
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
-        if a == "--machines" {
+        if a == "--composed" {
+            composed = true;
+        } else if a == "--machines" {
             machines = it
                 .next()
                 .and_then(|v| v.parse().ok())
@@ -98,8 +106,13 @@ fn main() -> anyhow::Result<()> {
     };
     // (machine, node, process)
     let mut procs: Vec<(usize, &str, Child)> = Vec::new();
+    let per_machine: &[&str] = if composed {
+        &["node_container"]
+    } else {
+        &nodes::ALL
+    };
     for (m, ns) in namespaces.iter().enumerate() {
-        for n in nodes::ALL {
+        for &n in per_machine {
             let mut c = match realtime {
                 Some(prio) => {
                     let mut c = Command::new("chrt");
@@ -114,7 +127,7 @@ fn main() -> anyhow::Result<()> {
                 .stdin(Stdio::null())
                 .stdout(Stdio::null())
                 .stderr(Stdio::null());
-            if n == nodes::PLANT_SIM {
+            if n == nodes::PLANT_SIM || n == "node_container" {
                 c.arg("--latency-out").arg(lat_file(m));
             }
             c.args(["--ros-args", "-r", &format!("__ns:={ns}")]);
@@ -132,8 +145,12 @@ fn main() -> anyhow::Result<()> {
             let mut ros = wl_node::Ros::in_namespace("bench", ns)?;
             let vel = ros.publisher::<Twist>(&topics::CMD_VEL)?;
             ros.spin()?;
-            ros.wait_until(Duration::from_secs(60), |n| n.subscription_count(&vel) >= 3)
-                .await?;
+            // Three subscribers in their own processes, one container's.
+            let want = if composed { 1 } else { 3 };
+            ros.wait_until(Duration::from_secs(60), |n| {
+                n.subscription_count(&vel) >= want
+            })
+            .await?;
             ops.push((ros, vel));
         }
         let twist = Twist {
@@ -222,14 +239,16 @@ fn main() -> anyhow::Result<()> {
         quantile(&lat, 1.0),
     );
     println!(
-        "latency state -> stroke command over {} cycles of {} machine(s){}: p50 {p50} us, p99 {p99} us, max {max} us (target p99 < 1000 us: {})",
+        "latency state -> stroke command over {} cycles of {} machine(s){}{}: p50 {p50} us, p99 {p99} us, max {max} us (target p99 < 1000 us: {})",
         lat.len(),
         namespaces.len(),
+        if composed { ", composed" } else { "" },
         realtime.map_or(String::new(), |p| format!(" (SCHED_FIFO {p})")),
         if p99 < 1000 { "met" } else { "missed" }
     );
     if namespaces.len() > 1 {
         println!("| machine | CPU (% of a core, 4 nodes) | RSS (MiB, 4 nodes) | latency p50 (us) | p99 (us) |");
+        // (Composed: the one process holds the four nodes.)
         println!("| --- | --- | --- | --- | --- |");
         for (m, ns) in namespaces.iter().enumerate() {
             let (cpu, rss) = procs

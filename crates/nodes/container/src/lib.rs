@@ -208,6 +208,18 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     set.rounds = None;
     set.route(clock.now());
     out.send(&mut set).await;
+    if let Some(path) = &args.app.latency_out {
+        // As plant_sim writes it; here the commands come in memory.
+        let text: String = set
+            .plant
+            .latencies()
+            .values()
+            .iter()
+            .map(|v| format!("{v}\n"))
+            .collect();
+        std::fs::write(path, text)
+            .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;
+    }
     drop((vel_stream, events_stream));
     drop((vel_sub, events_sub));
     drop(out);
