@@ -429,3 +429,49 @@ fn figures_the_summaries_the_tables_read_are_todays() {
 fn read(p: std::path::PathBuf) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(&p).expect("readable")).expect("json")
 }
+
+/// The gain check's reduced plants (4 states) keep the margins of the full
+/// linearisation (10 states), and the check's margin (Schur-Cohn on the
+/// characteristic polynomial, gain raised step by step) is the one the
+/// loop's frequency response shows: for the thesis's and the tuned gains
+/// on both vehicle models, within 0.05 dB. This is what
+/// `wl_control::stability::MIN_GAIN_MARGIN_DB` rests on.
+#[test]
+fn the_gain_checks_small_plants_keep_the_full_linearisations_margins() {
+    use wl_analysis::gain_check;
+    use wl_control::stability;
+    let tuned = crate::util::tuned();
+    let w_of = |ts: f64| linear::logspace(0.01, 0.95 * std::f64::consts::PI / ts, 2000);
+    for model in [VehicleModel::Simplified, VehicleModel::Elaborated] {
+        let mut c = config();
+        c.plant.plant.model = model;
+        let ts = c.cruise.period_s;
+        let w = w_of(ts);
+        let models = gain_check::region_models(
+            &c.plant.plant,
+            &c.cruise.params.regions,
+            &c.optimizer.params,
+            c.plant.step_s,
+            ts,
+        );
+        for (i, m) in models.iter().enumerate() {
+            let m = m.as_ref().expect("centre speed reachable");
+            for (label, cc) in [("thesis", &c), ("tuned", &tuned)] {
+                let g = cc.cruise.params.gains(i);
+                let pid = linear::DiscretePid { gains: g, ts_s: ts };
+                let loop_of = |f: &dyn Fn(f64) -> nalgebra::Complex<f64>| {
+                    let l: Vec<_> = w.iter().map(|&wk| pid.feedback(wk) * f(wk)).collect();
+                    linear::margins(&w, &l)
+                        .gain_margin_db
+                        .expect("a phase crossover")
+                };
+                let full = loop_of(&|wk| m.held.response(wk));
+                let reduced = loop_of(&|wk| gain_check::response(&m.reduced, ts, wk));
+                let check = stability::gain_margin_db(&m.reduced, &g, ts).expect("stable");
+                eprintln!("{model:?} region {i} {label}: full {full:.3} dB, reduced {reduced:.3} dB, check {check:.3} dB");
+                assert!((full - reduced).abs() < 0.05, "{model:?} {i} {label}");
+                assert!((full - check).abs() < 0.05, "{model:?} {i} {label}");
+            }
+        }
+    }
+}

@@ -229,3 +229,45 @@ fn unsafe_or_inconsistent_guard_values_are_refused_naming_the_rule() {
     let t = set(&base, stroke_min, "stroke_min: 1.0 ");
     refused_at(&t, "stroke_max: 1.0", "stroke_max");
 }
+
+/// Rule gain-stability: gains that leave a region's closed loop on the
+/// linearised plant unstable, or within 0.5 dB of it, are refused from a
+/// file naming the rule and the region; the thesis's Table 4 (the default,
+/// 0.9 dB in the high region on the simplified model) and the tuned overlay
+/// pass, on both vehicle models.
+#[test]
+fn gains_that_destabilise_the_loop_are_refused_naming_the_rule() {
+    let base = shipped();
+    let tuned = std::fs::read_to_string(root().join("config/tuned/gains.yaml")).expect("overlay");
+    let simplified = base.replacen("model: elaborated ", "model: simplified ", 1);
+    for text in [&base, &simplified] {
+        assert!(load(text).is_ok(), "{:?}", load(text).err());
+        let mut f = ParamFile::parse(text, "machine.yaml").expect("parses");
+        f.overlay(ParamFile::parse(&tuned, "gains.yaml").expect("parses"));
+        assert!(MachineConfig::from_file(&f).is_ok());
+    }
+    let set = |t: &str, from: &str, to: &str| {
+        assert!(t.contains(from), "the shipped file has no {from:?}");
+        t.replacen(from, to, 1)
+    };
+    // kp 100 (in range) in the low region.
+    let t = set(&base, "kp_per_mps: 0.7267 ", "kp_per_mps: 100.0 ");
+    let e = refused_at(&t, "kp_per_mps: 100.0", "regions.low.kp_per_mps");
+    assert!(e.to_string().contains("rule gain-stability"), "{e}");
+    assert!(e.to_string().contains("region low"), "{e}");
+    // A derivative 3x Table 4's in the high region: stable on the elaborated
+    // model's plant, not on the simplified one's.
+    let t = set(&base, "td_s: 0.3096 ", "td_s: 0.9288 ");
+    assert!(load(&t).is_ok(), "{:?}", load(&t).err());
+    let t = set(&simplified, "td_s: 0.3096 ", "td_s: 0.9288 ");
+    let e = refused_at(&t, "kp_per_mps: 0.97 ", "regions.high.kp_per_mps");
+    assert!(e.to_string().contains("rule gain-stability"), "{e}");
+    // A plant sampled at another period than the controller's.
+    let t = set(
+        &base,
+        "period_s: 0.01                     # assumed: 100 Hz\n    feedback",
+        "period_s: 0.02                     # assumed: 100 Hz\n    feedback",
+    );
+    let e = refused_at(&t, "      period_s: 0.01", "gain_check.period_s");
+    assert!(e.to_string().contains("rule gain-stability"), "{e}");
+}

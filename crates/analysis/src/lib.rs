@@ -14,6 +14,7 @@
 
 #![deny(missing_docs)]
 
+pub mod gain_check;
 pub mod linear;
 pub mod plant_fit;
 pub mod plot;

@@ -57,7 +57,7 @@ fn unpack(base: &PlantState, v: &[f64; 10]) -> PlantState {
 }
 
 /// Perturbation scale per state (its unit's "small").
-const SCALE: [f64; 10] = [1.0, 1e-3, 1e4, 1e4, 1e-2, 1e-2, 1e-2, 1e-2, 1e-2, 1e-2];
+pub const SCALE: [f64; 10] = [1.0, 1e-3, 1e4, 1e4, 1e-2, 1e-2, 1e-2, 1e-2, 1e-2, 1e-2];
 
 /// A steady operating point on level ground.
 #[derive(Debug, Clone, PartialEq)]

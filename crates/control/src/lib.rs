@@ -20,6 +20,7 @@ pub mod guard;
 pub mod inverse;
 pub mod optimizer;
 pub mod preview;
+pub mod stability;
 
 pub use cruise::{
     AntiWindup, CruiseInput, CruiseOutput, CruiseParams, CruiseState, FeedForward, ParallelGains,

@@ -3,12 +3,13 @@
 use crate::error::{ParamError, ParamErrorKind};
 use crate::reader::{Range, Reader};
 use wl_control::filters::FirstOrderZ;
+use wl_control::stability::{self, RegionPlant, MIN_GAIN_MARGIN_DB};
 use wl_control::{
     AntiWindup, CruiseParams, FeedForward, GuardParams, OptimizerParams, PidForm, PidGains,
     PreviewParams, Region, SpeedErrorUnit, Strategy,
 };
 use wl_model::units::{bar_to_pa, deg_to_rad, kmh_to_mps, rpm_to_rad_s};
-use wl_model::PlantParams;
+use wl_model::{PlantParams, VehicleModel};
 
 /// Optimiser settings with its period.
 #[derive(Debug, Clone, PartialEq)]
@@ -210,7 +211,93 @@ pub fn read_cruise(r: &Reader, plant: &PlantParams) -> Result<CruiseConfig, Para
         guard: read_guard(r, plant)?,
     };
     check_guard_against_strokes(r, plant, &params)?;
+    check_gain_stability(r, plant, &params, period_s)?;
     Ok(CruiseConfig { params, period_s })
+}
+
+/// The model names under `gain_check.`, as `plant_sim`'s `model` spells them.
+const MODEL_NAMES: [(&str, VehicleModel); 2] = [
+    ("elaborated", VehicleModel::Elaborated),
+    ("simplified", VehicleModel::Simplified),
+];
+
+/// Reads `gain_check.*`: each model's region plants (derived, shipped in
+/// the file; `wl_analysis::gain_check`), and returns those of the model
+/// the plant runs.
+fn read_gain_check(
+    r: &Reader,
+    plant: &PlantParams,
+    period_s: f64,
+) -> Result<Vec<RegionPlant>, ParamError> {
+    let at = r.f64("gain_check.period_s", Range::positive(1.0))?;
+    if (at - period_s).abs() > 1e-12 {
+        return Err(r.error(
+            "gain_check.period_s",
+            ParamErrorKind::Invalid(format!(
+                "rule gain-stability: the check's plants are sampled at {at} s but the controller runs at period_s {period_s} s (derive them again: scripts/reference-docs.sh)"
+            )),
+        ));
+    }
+    let mut chosen = Vec::new();
+    for (model, kind) in MODEL_NAMES {
+        for name in REGION_NAMES {
+            let key = |f: &str| format!("gain_check.{model}.{name}.{f}");
+            let num = r.f64_array(&key("num"), None, Range::closed(-1e6, 1e6))?;
+            let den = r.f64_array(&key("den"), None, Range::closed(-1e6, 1e6))?;
+            if den.first().is_none_or(|&d| d == 0.0) || num.len() >= den.len() {
+                return Err(r.error(
+                    &key("den"),
+                    ParamErrorKind::Invalid(
+                        "needs a nonzero leading coefficient and more coefficients than num (a strictly proper plant)".into(),
+                    ),
+                ));
+            }
+            if !stability::schur_stable(&den) {
+                return Err(r.error(
+                    &key("den"),
+                    ParamErrorKind::Invalid(
+                        "the drive's linear plant must itself be stable (its poles inside the unit circle)".into(),
+                    ),
+                ));
+            }
+            if kind == plant.model {
+                chosen.push(RegionPlant { num, den });
+            }
+        }
+    }
+    Ok(chosen)
+}
+
+/// Rule `gain-stability`: each region's gains must leave the discrete
+/// closed loop on that region's linearised plant stable with at least
+/// [`MIN_GAIN_MARGIN_DB`] of gain margin (`wl_control::stability`).
+fn check_gain_stability(
+    r: &Reader,
+    plant: &PlantParams,
+    c: &CruiseParams,
+    period_s: f64,
+) -> Result<(), ParamError> {
+    let plants = read_gain_check(r, plant, period_s)?;
+    let model = MODEL_NAMES
+        .iter()
+        .find(|(_, k)| *k == plant.model)
+        .map_or("configured", |(n, _)| n);
+    for (i, (name, g)) in REGION_NAMES.iter().zip(&plants).enumerate() {
+        let gains = c.gains(i);
+        let Err(margin) = stability::check(g, &gains, period_s, MIN_GAIN_MARGIN_DB) else {
+            continue;
+        };
+        let found = margin.map_or("is unstable".to_string(), |m| {
+            format!("has {m:.2} dB of gain margin, less than the {MIN_GAIN_MARGIN_DB} dB needed")
+        });
+        return Err(r.error(
+            &format!("regions.{name}.kp_per_mps"),
+            ParamErrorKind::Invalid(format!(
+                "rule gain-stability: with region {name}'s gains (kp_per_mps, ti_s, td_s, tf_s as pid_form and error_unit read them) the closed loop on the {model} model's linearised plant {found}"
+            )),
+        ));
+    }
+    Ok(())
 }
 
 /// The largest |safe stroke|: the stroke the controller ramps to while

@@ -7,8 +7,9 @@ use wl_msgs::rcl_interfaces::{self as rcl, parameter_type as pt};
 use wl_params::{Entry, MachineConfig, Origin, ParamFile, ParamValue, Spec};
 
 /// Keys no node may change while running (prefixes end in `.`).
-const READ_ONLY: [&str; 13] = [
+const READ_ONLY: [&str; 14] = [
     "machine.",
+    "gain_check.",
     "foreign_publishers",
     "stamp_ahead_s",
     "stamp_back_s",
@@ -27,6 +28,8 @@ const READ_ONLY: [&str; 13] = [
 fn read_only_reason(name: &str) -> &'static str {
     if name.starts_with("machine.") || name == "model" {
         "the machine is fixed while running (restart with -p)"
+    } else if name.starts_with("gain_check.") {
+        "derived from the machine: the plants the gain stability check closes the loop on (restart with -p)"
     } else if name == "foreign_publishers" {
         "who may drive the node is fixed while running: a set could not refuse the sender itself (restart with -p)"
     } else if name.starts_with("reference_") {
@@ -127,6 +130,16 @@ impl ParamStore {
                     "bands low, intermediate, high contiguous from 0 (each max = the next min)"
                         .into(),
                 );
+            }
+            if name.starts_with("regions.")
+                && ["kp_per_mps", "ti_s", "td_s", "tf_s"]
+                    .iter()
+                    .any(|g| name.ends_with(g))
+            {
+                constraints.push(format!(
+                    "rule gain-stability: the region's closed loop on its linearised plant (gain_check.*) stable with at least {} dB gain margin",
+                    wl_control::stability::MIN_GAIN_MARGIN_DB
+                ));
             }
             if d.read_only {
                 constraints.push(format!("read-only: {}", read_only_reason(name)));

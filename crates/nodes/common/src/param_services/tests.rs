@@ -184,6 +184,13 @@ fn a_run_time_set_gets_the_files_rules_and_names_the_rule() {
         ),
         // Forward-only strokes under the shipped reverse setpoints.
         (double("stroke_min", 0.0), "rule setpoint-reachable"),
+        // A gain that makes the loop on the linearised plant unstable.
+        (
+            double("regions.low.kp_per_mps", 100.0),
+            "rule gain-stability",
+        ),
+        (double("regions.high.td_s", 5.0), "rule gain-stability"),
+        (double("gain_check.period_s", 0.02), "read-only"),
         (double("stroke_min", 2.0), "must be in"),
     ] {
         let o = s.set(std::slice::from_ref(&p));
