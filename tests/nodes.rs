@@ -1352,9 +1352,13 @@ fn nodes_a_controller_restarted_by_hand_starts_bumpless() {
 /// `setpoint_max_kmh` refuses a setpoint above it (rate-limited WARN on
 /// `/rosout` from both nodes, naming the new limit), and the standing
 /// setpoint is brought inside it (the machine slows to the new maximum,
-/// with a `deadman_timeout_s` set at run time long enough for it).
+/// with a `deadman_timeout_s` set at run time long enough for it). Then a
+/// second participant forges the controller's `/parameter_events` to widen
+/// the guard: the optimiser refuses it naming the writer (ERROR on
+/// `/rosout`) and the machine stays under the controller's limit.
 #[test]
 fn nodes_a_run_time_guard_set_holds_at_once_in_both_controllers() {
+    use wl_msgs::rcl_interfaces as rcl;
     use wl_params::ParamValue;
     const SLOW: f64 = 1.0; // m/s, 3.6 km/h
     let domain = fresh_domain();
@@ -1382,10 +1386,78 @@ fn nodes_a_run_time_guard_set_holds_at_once_in_both_controllers() {
         let new_max = 2.0 / 3.6;
         w.drive(&[SLOW], Duration::from_secs(60), |s, _| s.holds(new_max))
             .await;
+        // A forged /parameter_events "from /cruise_controller" from another
+        // participant, widening the guard to 20 km/h (a value the rules
+        // pass), while the operator asks 5 m/s: the optimiser follows only
+        // the controller's own writer, so it refuses the event naming its
+        // writer, and the machine keeps the controller's 2 km/h (taken, the
+        // optimiser's open-loop stroke for 5 m/s took it to 2.37 m/s in the 4 s,
+        // measured with `foreign_publishers: warn`).
+        let mut rogue = wl_node::Ros::on_domain("rogue", domain).expect("node");
+        let events = rogue
+            .publisher::<rcl::ParameterEvent>(&topics::PARAMETER_EVENTS)
+            .expect("writer");
+        let rogue_name = guid_text(events.guid());
+        rogue.spin().expect("spin");
+        let forged = rcl::ParameterEvent {
+            node: format!("/{}", nodes::CRUISE_CONTROLLER),
+            changed_parameters: vec![rcl::Parameter {
+                name: "guard.setpoint_max_kmh".into(),
+                value: wl_node::param_services::to_msg(&ParamValue::Double(20.0)),
+            }],
+            ..rcl::ParameterEvent::default()
+        };
+        let t_forged = w.now();
+        let send = tokio::spawn(async move {
+            let mut tick = tokio::time::interval(Duration::from_millis(200));
+            loop {
+                tick.tick().await;
+                wl_node::publish(&events, forged.clone(), &topics::PARAMETER_EVENTS).await;
+            }
+        });
+        w.drive(&[5.0], Duration::from_secs(60), |_, now| {
+            now > t_forged + 4.0
+        })
+        .await;
+        send.abort();
         let s = std::mem::take(&mut w.seen);
         w.shutdown().await;
+        rogue.shutdown().await;
         drop(client);
         pros.shutdown().await;
+
+        let fastest_after = |t0: f64| {
+            s.odom
+                .iter()
+                .filter(|o| o.0 > t0)
+                .map(|o| o.2)
+                .fold(0.0, f64::max)
+        };
+        let fastest_forged = fastest_after(t_forged);
+        eprintln!(
+            "forged guard event: fastest {fastest_forged:.3} m/s under the {new_max:.3} m/s limit"
+        );
+        let named: Vec<_> = s
+            .logs
+            .iter()
+            .filter(|l| {
+                l.0 > t_forged
+                    && l.1 == 40
+                    && l.2 == nodes::POWER_OPTIMIZER
+                    && l.3.contains(&rogue_name)
+            })
+            .collect();
+        assert!(
+            !named.is_empty() && named.len() <= 6,
+            "ERRORs of the optimiser naming {rogue_name}: {named:?}\n{:?}",
+            s.logs
+        );
+        // Twice the limit: the hold wobbles under load (0.57-0.68 m/s
+        // measured at load 13-20); the forgery taken is 2.37 m/s.
+        assert!(
+            fastest_forged < 2.0 * new_max,
+            "{fastest_forged} m/s: the forged guard was taken"
+        );
 
         for node in [nodes::CRUISE_CONTROLLER, nodes::POWER_OPTIMIZER] {
             let refused: Vec<_> = s
@@ -1412,12 +1484,7 @@ fn nodes_a_run_time_guard_set_holds_at_once_in_both_controllers() {
         }
         // Until the set the machine held SLOW, after it the new maximum;
         // the refused 2.5 m/s never moved it.
-        let fastest = s
-            .odom
-            .iter()
-            .filter(|o| o.0 > t_set)
-            .map(|o| o.2)
-            .fold(0.0, f64::max);
+        let fastest = fastest_after(t_set);
         assert!(
             fastest < 1.05 * SLOW,
             "{fastest} m/s among refused setpoints"
