@@ -346,3 +346,61 @@ fn batch_sweep_random_sample_repeats_with_its_seed_and_stays_in_range() {
     );
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// Peak resident memory of process `pid` (`VmHWM`), bytes.
+fn peak_rss_bytes(pid: u32) -> Option<u64> {
+    let s = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+/// The longest run allowed (24 h) at the finest output (1 ms: 86.4 million
+/// rows) is accepted and streamed in bounded memory: it runs on with a peak
+/// RSS far under 200 MB. Before, it asked for one 5.4 GB allocation at the
+/// start and aborted. The debug binary is stopped after 10 s of wall time
+/// (trace.csv goes to /dev/null through a symlink); the whole day, measured
+/// by hand on the release binary, peaks at 9.1 MB (docs/measurements.md).
+#[test]
+fn batch_a_day_at_1_ms_output_streams_in_bounded_memory() {
+    let dir = scratch("day");
+    let scn = dir.join("day.yaml");
+    write(
+        &scn,
+        &SHORT
+            .replace("name: short", "name: day")
+            .replace("duration_s: 6", "duration_s: 86400\noutput_period_s: 0.001"),
+    );
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).expect("out");
+    std::os::unix::fs::symlink("/dev/null", out.join("trace.csv")).expect("symlink");
+    let mut child = wheel_loader()
+        .args(["simulate", "--model", "simplified", "--quiet", "--out"])
+        .arg(&out)
+        .arg(&scn)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("starts");
+    let pid = child.id();
+    let mut peak = 0;
+    for _ in 0..20 {
+        std::thread::sleep(std::time::Duration::from_millis(500));
+        if let Some(st) = child.try_wait().expect("wait") {
+            let mut err = String::new();
+            use std::io::Read;
+            let _ = child.stderr.take().map(|mut e| e.read_to_string(&mut err));
+            panic!("the day's run ended within 10 s ({st}): {err}");
+        }
+        peak = peak.max(peak_rss_bytes(pid).unwrap_or(0));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    let _ = std::fs::remove_dir_all(&dir);
+    eprintln!(
+        "24 h at 1 ms output: peak RSS {:.1} MB after 10 s",
+        peak as f64 / 1e6
+    );
+    assert!(peak > 0, "no VmHWM read");
+    assert!(peak < 200_000_000, "peak RSS {peak} bytes");
+}

@@ -885,6 +885,13 @@ fn forged_state(set: &NodeSet, f: impl Fn(&mut wl_sim::StackInput)) -> StateSamp
     s
 }
 
+/// The largest stroke commanded since `t`.
+fn max_stroke_since(b: &Bench, t: Duration) -> f64 {
+    b.commands_since(t)
+        .iter()
+        .fold(f64::MIN, |m, c| m.max(c.1.stroke))
+}
+
 fn commands_since(b: &Bench, t: Duration) -> Vec<DriveCommand> {
     b.commands_since(t).into_iter().map(|c| c.1).collect()
 }
@@ -906,11 +913,7 @@ fn forged_joint_states_and_imu_from_a_second_writer_are_refused_and_named() {
     };
     let (b, clean, t0) = attacked_and_clean(ForeignPublishers::Refuse, attack);
     let (w, _, _) = attacked_and_clean(ForeignPublishers::Warn, attack);
-    let max_stroke = |x: &Bench| {
-        x.commands_since(t0)
-            .iter()
-            .fold(f64::MIN, |m, c| m.max(c.1.stroke))
-    };
+    let max_stroke = |x: &Bench| max_stroke_since(x, t0);
     eprintln!(
         "forged states and imu: max stroke {:.3} (refuse) / {:.3} (clean) / {:.3} (warn); speed off 2.0 by {:.4} / {:.3}",
         max_stroke(&b),
@@ -929,6 +932,52 @@ fn forged_joint_states_and_imu_from_a_second_writer_are_refused_and_named() {
     assert!(
         max_stroke(&w) > max_stroke(&clean) + 0.1,
         "taken, the forgeries do not move the stroke: {} vs {}",
+        max_stroke(&w),
+        max_stroke(&clean)
+    );
+}
+
+/// A second writer of `/power_optimizer/command` answering every state
+/// with full stroke at 2000 rpm (before: a rogue optimiser command took the
+/// machine to 5.3 m/s): the controller refuses it, every command is the
+/// clean run's, and it names the writer; taken (`warn`), its full stroke
+/// reaches the plant.
+#[test]
+fn a_second_optimizer_command_writer_is_refused_and_named() {
+    let rpm2000 = 2000.0 * std::f64::consts::PI / 30.0;
+    let attack = |set: &mut NodeSet, now: Duration| {
+        if now.as_millis() % 10 == 1 {
+            // For the next state, so it is there before the optimiser's answer.
+            let next = forged_state(set, |_| {}).stamp.0 + 10_000_000;
+            let c = DriveCommand {
+                stamp: Stamp(next),
+                stroke: 1.0,
+                engine_speed_rad_s: rpm2000,
+            };
+            set.controller.on_optimizer_command(rogue(now), Some(c));
+        }
+    };
+    let (b, clean, t0) = attacked_and_clean(ForeignPublishers::Refuse, attack);
+    let (w, _, _) = attacked_and_clean(ForeignPublishers::Warn, attack);
+    let max_stroke = |x: &Bench| max_stroke_since(x, t0);
+    eprintln!(
+        "rogue optimiser commands: max stroke {:.3} (refuse) / {:.3} (clean) / {:.3} (warn)",
+        max_stroke(&b),
+        max_stroke(&clean),
+        max_stroke(&w)
+    );
+    assert_eq!(
+        commands_since(&b, t0),
+        commands_since(&clean, t0),
+        "the rogue changed a command"
+    );
+    foreign_reported(&b, Node::Controller, 1, LogLevel::Error, DiagLevel::Error);
+    // Taken, every rogue answer makes a command of its own to the plant
+    // (here the real one follows it within the period, so the plant's
+    // speed hides it; over DDS the order is the network's).
+    assert!(
+        max_stroke(&w) > max_stroke(&clean) + 0.1,
+        "taken, the rogue does not reach the plant: {} vs {}",
         max_stroke(&w),
         max_stroke(&clean)
     );
