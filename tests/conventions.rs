@@ -276,6 +276,10 @@ fn state(k: u64) -> (f64, JointState, Odometry, JointState) {
 
 #[test]
 fn conventions_a_parameter_set_changes_the_controller_and_a_bad_one_is_refused() {
+    // Kp raised 1.5× (3.5 dB, inside Table 4's least margin on the
+    // elaborated model, 4.2 dB in the low region); tripled, rule
+    // gain-stability refuses it.
+    const KP_SCALE: f64 = 1.5;
     let domain = fresh_domain();
     let scn_path = "config/scenarios/flat_steps.yaml";
     let node = Node::start(
@@ -380,12 +384,12 @@ fn conventions_a_parameter_set_changes_the_controller_and_a_bad_one_is_refused()
                 }
                 let kp = client.get(&["regions.low.kp_per_mps"]).await.unwrap();
                 assert_eq!(kp, vec![Some(ParamValue::Double(0.7267))], "old value kept");
-                let tripled: Vec<(String, f64)> = regions
+                let raised: Vec<(String, f64)> = regions
                     .iter()
                     .zip(&c.cruise.params.regions)
-                    .map(|(n, r)| (format!("regions.{n}.kp_per_mps"), r.gains.kp * 3.0))
+                    .map(|(n, r)| (format!("regions.{n}.kp_per_mps"), r.gains.kp * KP_SCALE))
                     .collect();
-                let set: Vec<(&str, ParamValue)> = tripled
+                let set: Vec<(&str, ParamValue)> = raised
                     .iter()
                     .map(|(n, v)| (n.as_str(), ParamValue::Double(*v)))
                     .collect();
@@ -433,8 +437,8 @@ fn conventions_a_parameter_set_changes_the_controller_and_a_bad_one_is_refused()
         assert!(r.contains(why), "{r}");
     }
 
-    // The same controller in-process: old gains throughout, and the gains
-    // tripled at tick 150 (as the node got them, between two states).
+    // The same controller in-process: old gains throughout, and Kp raised
+    // at tick 150 (as the node got them, between two states).
     let local = |retune: bool| -> Vec<f64> {
         let mut half = CruiseHalf::new(
             scn.mode,
@@ -445,7 +449,7 @@ fn conventions_a_parameter_set_changes_the_controller_and_a_bad_one_is_refused()
         );
         let mut tuned = c.cruise.params.clone();
         for r in &mut tuned.regions {
-            r.gains.kp *= 3.0;
+            r.gains.kp *= KP_SCALE;
         }
         (0..300u64)
             .map(|k| {
