@@ -34,10 +34,12 @@ DOMAIN = int(os.environ.get("ROS_DOMAIN_ID", "0"))
 
 # Driving phases: (seconds, speed m/s, publisher QoS as `ros2 topic pub --qos-reliability`).
 PHASES = [(14.0, 2.5, "reliable"), (12.0, 1.5, "best_effort"), (5.0, 1.5, "best_effort")]
-# `ros2 param set /cruise_controller regions.low.kp_per_mps 1.5` one second into the last phase.
+# `ros2 param set /cruise_controller regions.low.kp_per_mps 0.9` one second into the last phase
+# (Table 4's 0.7267 raised 1.9 dB: inside the region's gain margin on either model, which rule
+# gain-stability keeps at least 0.5 dB; 1.5 is refused on the elaborated model).
 PARAM_NODE = "/cruise_controller"
 PARAM_NAME = "regions.low.kp_per_mps"
-PARAM_VALUE = 1.5
+PARAM_VALUE = 0.9
 CMD_RATE_HZ = 10.0  # `ros2 topic pub --rate 10`
 RECORD_S = 8.0  # `wheel-loader record --duration`
 
