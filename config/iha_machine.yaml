@@ -36,6 +36,12 @@
         governor_lag_s: 0.15           # assumed: injection/turbo response of a governed diesel
         droop: 0.04                    # assumed: 4 % speed droop at rated torque (typical 3-8 %)
         friction_torque_nm: 20.0       # assumed: friction, fan and charge pump drag
+        motoring_torque:               # assumed: the engine's own drag with the fuel cut (what hydrostatic braking can put into it besides friction_torque_nm):
+          # friction mean effective pressure of a DI diesel, fmep = 75 kPa + 48 kPa·(n/1000 rpm) + 0.4 kPa·(S_p/(m/s))^2
+          # (J. B. Heywood, Internal Combustion Engine Fundamentals, McGraw-Hill 1988, ch. 13, after Millington and Hartles),
+          # for an assumed 4.4 L four-cylinder of 127 mm stroke (the 75-100 kW class); torque = fmep·V_d/(4 pi)
+          speed_rpm: [600.0, 1000.0, 1400.0, 1800.0, 2200.0, 2600.0, 3000.0]
+          torque_nm: [37.2, 45.6, 54.7, 64.6, 75.4, 86.9, 99.3]
         stall_speed_rpm: 600.0         # assumed: below this the engine dies
         bsfc:                          # assumed: brake-specific fuel consumption [g/kWh] over speed and brake torque (friction included);
           # the usual shape of a turbocharged DI diesel map (J. B. Heywood, Internal Combustion Engine

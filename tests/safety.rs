@@ -438,7 +438,12 @@ fn safety_relief_open_too_long_is_reported() {
 
 #[test]
 fn safety_overspeed_guard_keeps_the_engine_below_its_hold_speed() {
-    let c = config();
+    // An engine without motoring drag (only the auxiliaries' 20 N·m): the
+    // shipped one's drag holds flat_steps' 20 -> 9 km/h step
+    // unguarded (2204 rpm), so the guard is tested where engine braking is weak.
+    let mut c = config();
+    c.plant.plant.engine.motoring_torque_nm =
+        wl_model::map::Curve::new(vec![0.0, 1000.0], vec![0.0, 0.0]).expect("a curve");
     let g = &c.cruise.params.guard;
     let scn = scenario("flat_steps");
     let (tr, log) = run_logged(&scn, &c, Mode::FeedbackFf);

@@ -12,6 +12,7 @@ mod cli;
 mod docs;
 mod params;
 mod safety;
+mod scenario_braking;
 mod scenario_control;
 mod scenario_facts;
 mod scenario_pid_forms;

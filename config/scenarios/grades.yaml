@@ -2,12 +2,12 @@
 # limit (13 deg). The thesis (5.3): above 10 deg the machine "may stop
 # completely for a short time, especially at low velocity". Physics bounds
 # the grades at this speed for any controller (docs/control.md): 14 deg up
-# needs more than the 350 bar relief at the motors' low-speed efficiency,
-# and a descent steeper than about 6 deg feeds more power back than the
-# engine's drag absorbs (no service brake is modelled), so it over-speeds.
+# needs more than the 350 bar relief at the motors' low-speed efficiency;
+# the descents are held by hydrostatic braking into the engine's motoring
+# drag (docs/control.md, "Braking on descents").
 name: grades
 description: 5 km/h over +6, -5, +13, -6 and +8 deg grades with level stretches between
-duration_s: 180
+duration_s: 190
 mode: predictive
 terrain:
   friction: 0.8

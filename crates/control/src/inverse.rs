@@ -167,11 +167,41 @@ impl SteadyInverse {
         let p = &self.plant;
         let r = p.vehicle.wheel_radius_m;
         let w = if v_mps.is_finite() { v_mps } else { 0.0 } / r;
-        let dp = self.load_pressure_pa(v_mps, pitch_rad).abs();
-        let q =
-            4.0 * p.motor.displacement_m3_per_rad * w / p.motor.volumetric_efficiency.eval(dp, w);
+        let load = self.load_pressure_pa(v_mps, pitch_rad);
+        let dp = load.abs();
+        let eta_m = p.motor.volumetric_efficiency.eval(dp, w);
         let ideal_per_stroke = p.pump.displacement_m3_per_rad * engine_rad_s.max(1.0);
-        stroke_for_flow(&p.pump.volumetric_efficiency, dp, q / ideal_per_stroke)
+        let q = 4.0 * p.motor.displacement_m3_per_rad * w / eta_m;
+        let driving = stroke_for_flow(&p.pump.volumetric_efficiency, dp, q / ideal_per_stroke);
+        let w_brake = crate::optimizer::braking_weight(load);
+        if w_brake == 0.0 {
+            return driving;
+        }
+        // Braking (a descent): the leakage leaves the line the motors fill,
+        // as the plant has it: the motors deliver `D_m ω (2 − 1/η_vm)`, the
+        // pump driven as a motor passes `ε D_p ω_e (2 − η_vp(Δp, ε))`, which
+        // rises with ε: bisection. Blended with the driving stroke over the
+        // first 20 bar, so nothing steps where the load crosses zero.
+        let delivered = 4.0 * p.motor.displacement_m3_per_rad * w * (2.0 - 1.0 / eta_m);
+        let ratio = delivered / ideal_per_stroke;
+        let passed = |e: f64| e * (2.0 - p.pump.volumetric_efficiency.eval(dp, e));
+        let braking = if ratio <= 0.0 {
+            0.0
+        } else if passed(1.0) <= ratio {
+            1.0
+        } else {
+            let (mut a, mut b) = (0.0, 1.0);
+            for _ in 0..20 {
+                let mid = 0.5 * (a + b);
+                if passed(mid) < ratio {
+                    a = mid;
+                } else {
+                    b = mid;
+                }
+            }
+            0.5 * (a + b)
+        };
+        driving + w_brake * (braking - driving)
     }
 
     /// Extra stroke the grade needs over level ground at this operating point.

@@ -181,6 +181,20 @@ fn min_fuel_speed(p: &OptimizerParams, m: &MachineFacts, w_lo: f64, flow: f64, d
     best.0
 }
 
+/// Braking pressure over which the model inverse moves from driving to
+/// braking (the pressure the charge circuit holds the low line at).
+pub const BRAKING_BAND_PA: f64 = 20e5;
+
+/// 0 while the load pressure in the direction of travel drives the machine,
+/// 1 from `BRAKING_BAND_PA` of braking pressure on, linear between.
+pub fn braking_weight(load_pa: f64) -> f64 {
+    if load_pa.is_finite() {
+        (-load_pa / BRAKING_BAND_PA).clamp(0.0, 1.0)
+    } else {
+        0.0
+    }
+}
+
 /// One optimiser tick for the desired speed `v_mps`, the measured `dp_pa`
 /// and the measured engine speed.
 pub fn step(
@@ -257,6 +271,8 @@ pub fn step(
     } else {
         w_e
     };
+    // (Driving efficiencies also when braking: the feed-forward, from the
+    // model inverse, carries what a descent changes; docs/control.md.)
     let mut stroke = (flow / (w_pump * per_rad)).clamp(0.0, p.stroke_max);
     let mut torque_limited = false;
     if p.torque_limit && dp_pump > 0.0 && engine_speed_rad_s.is_finite() {

@@ -56,6 +56,11 @@ pub struct EngineParams {
     pub droop: f64,
     /// Friction and auxiliary drag torque.
     pub friction_torque_nm: f64,
+    /// The engine's own drag with the fuel cut (friction and pumping),
+    /// against speed: what it absorbs beyond the auxiliaries when the pump
+    /// drives it (hydrostatic braking); the governor's torque goes down to
+    /// minus this.
+    pub motoring_torque_nm: Curve,
     /// Below this speed the engine stalls and stays stalled.
     pub stall_speed_rad_s: f64,
     /// Brake-specific fuel consumption, g/kWh, over (engine speed rad/s,

@@ -547,6 +547,8 @@ fn step_with<V: Vehicle>(
     let (fric_sign, _) = smooth_sign(w_e, 1.0);
     let load = pump_torque + e.friction_torque_nm * fric_sign;
     let t_max = e.torque_curve_nm.eval(w_e);
+    // With the fuel cut the engine is motored: its drag is the floor.
+    let t_min = -e.motoring_torque_nm.eval(w_e);
     let k_gov = e.governor_gain_nm_s();
     let dt_j = dt / e.inertia_kg_m2;
     let (mut t_e, mut full_load) = (0.0, false);
@@ -555,9 +557,9 @@ fn step_with<V: Vehicle>(
         let implicit = 1.0 / (1.0 + dt_j * k_gov);
         let w = (w_e + dt_j * (k_gov * governor_lagged - load)) * implicit;
         t_e = k_gov * (governor_lagged - w);
-        if t_e > t_max || t_e < 0.0 {
+        if t_e > t_max || t_e < t_min {
             full_load = t_e > t_max;
-            t_e = t_e.clamp(0.0, t_max);
+            t_e = t_e.clamp(t_min, t_max);
             w_e + dt_j * (t_e - load)
         } else {
             w

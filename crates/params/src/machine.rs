@@ -103,6 +103,15 @@ pub fn read_machine(r: &Reader, model: VehicleModel) -> Result<PlantParams, Para
     let torque_curve_nm =
         Curve::new(curve_x.iter().map(|&n| rpm_to_rad_s(n)).collect(), curve_y)
             .map_err(|err| r.error(&curve_key, ParamErrorKind::Invalid(err.to_string())))?;
+    let m_x = r.f64_array(
+        &format!("{e}.motoring_torque.speed_rpm"),
+        None,
+        Range::closed(0.0, 10_000.0),
+    )?;
+    let m_key = format!("{e}.motoring_torque.torque_nm");
+    let m_y = r.f64_array(&m_key, Some(m_x.len()), Range::closed(0.0, 10_000.0))?;
+    let motoring_torque_nm = Curve::new(m_x.iter().map(|&n| rpm_to_rad_s(n)).collect(), m_y)
+        .map_err(|err| r.error(&m_key, ParamErrorKind::Invalid(err.to_string())))?;
     let engine = EngineParams {
         speed_min_rad_s: rpm_to_rad_s(
             r.f64(&format!("{e}.speed_min_rpm"), Range::positive(5000.0))?,
@@ -121,6 +130,7 @@ pub fn read_machine(r: &Reader, model: VehicleModel) -> Result<PlantParams, Para
             &format!("{e}.friction_torque_nm"),
             Range::closed(0.0, 1000.0),
         )?,
+        motoring_torque_nm,
         stall_speed_rad_s: rpm_to_rad_s(
             r.f64(&format!("{e}.stall_speed_rpm"), Range::closed(0.0, 5000.0))?,
         ),
