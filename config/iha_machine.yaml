@@ -192,6 +192,7 @@
       state_timeout_s: 0.5             # assumed: 50 missed /joint_states at 100 Hz; shorter trips on scheduling stalls of a loaded host (the plant then publishes one late state)
       safe_stroke: 0.0                 # assumed: pump to zero while blind (docs/safety.md)
       safe_stroke_rate_per_s: 0.25     # assumed: full stroke to zero in 4 s, so the hydrostatic braking does not overspeed the engine
+      safe_stroke_ease_s: 1.6          # derived: the period of the closed circuit's oil spring against the machine's mass, 2 pi sqrt(m r^2 C / (4 D_m)^2) = 1.5 s (machine.circuit, machine.motor, machine.vehicle; 1.6 s measured with the wheels' inertia): the safe stop's rate falls to zero over it, so the machine comes to rest without rolling back (docs/safety.md)
       droop_fraction: 0.1              # assumed: 2.5x the governor droop at rated torque (machine.engine.droop 4 %); at 1000 rpm it trips at 900, above the torque curve's fall toward the stall
       droop_backoff_per_s: 2.0         # assumed: the stroke backs off at the swash rate limit (machine.pump.swash_rate_limit_per_s) while drooping, and is released as fast
       relief_margin_bar: 10.0          # assumed: within 10 bar of machine.circuit.relief_bar counts as relief open

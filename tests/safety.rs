@@ -178,11 +178,14 @@ fn largest_stroke_step(tr: &Trace, from_s: f64, to_s: f64) -> (f64, f64) {
 }
 
 /// Run with the tuned gains (config/tuned/gains.yaml): the 0.02 bound is
-/// the swash plate's own rate (2/s), and the thesis's Kd (1.15 stroke per
-/// m/s² on km/h) passes the jerk of the machine's direction reversal 0.3 s
-/// after the state returns (the safe stop rebounds it backwards; rolling
-/// resistance and motor friction flip sign at standstill) to the pump as a
-/// 0.14 step: printed, not asserted (docs/control.md "Tuned gains").
+/// the swash plate's own rate (2/s). The safe stop eases out
+/// (`guard.safe_stroke_ease_s`), so the machine comes to rest without
+/// rolling back (the plain ramp ended at full braking pressure and the oil
+/// spring sent it back at 1.25 km/h), and while the resume's rate limit
+/// holds the stroke the controller tracks it (it wound up against it and
+/// fell 0.056 in a tick at the limit's release). With the thesis's gains
+/// the largest step, printed, is 0.0225 (their Kd on the restarted
+/// reference's jerk; docs/control.md "Tuned gains").
 #[test]
 fn safety_lost_state_holds_a_safe_stroke_and_resumes_without_a_jump() {
     let scn = flat(
@@ -197,6 +200,14 @@ fn safety_lost_state_holds_a_safe_stroke_and_resumes_without_a_jump() {
     let c = tuned();
     let g = &c.cruise.params.guard;
     let (tr, log) = run_logged(&scn, &c, Mode::FeedbackFf);
+    let (ds, t) = largest_stroke_step(&tr, 29.0, 40.0);
+    println!("tuned gains: largest stroke step {ds:.4} at {t:.2} s");
+    // The safe stop comes to rest without rolling back (it rolled back at
+    // 1.25 km/h when the ramp ended at full braking pressure).
+    let back = between(&tr, 30.0, 34.0)
+        .map(|s| s.state.speed_mps)
+        .fold(f64::INFINITY, f64::min);
+    assert!(back > -kmh_to_mps(0.05), "rolled back at {back} m/s");
     let lost = raised(&log, Fault::StateLost);
     assert_eq!(lost.len(), 1);
     assert!(
@@ -210,7 +221,7 @@ fn safety_lost_state_holds_a_safe_stroke_and_resumes_without_a_jump() {
     let at_timeout = at(&tr, 30.0 + g.state_timeout_s).command.stroke;
     assert!((at_timeout - before).abs() < 1e-12);
     let end = at(&tr, 33.99).command.stroke;
-    let expect = (before - g.safe_stroke_rate_per_s * (4.0 - g.state_timeout_s)).max(g.safe_stroke);
+    let expect = wl_control::guard::safe_stop_stroke(g, before, 4.0 - g.state_timeout_s);
     assert!((end - expect).abs() < 0.01, "{end} vs {expect}");
     // No jump anywhere: the stroke command moves at most a few per cent a
     // tick, the engine-speed command around the loss at most at the
@@ -307,8 +318,8 @@ fn safety_a_period_without_state_is_the_batch_state_loss() {
         let lost = t - t0 > g.state_timeout_s;
         assert_eq!(node.faults().has(Fault::StateLost), lost, "at {t}");
         if lost {
-            let step = g.safe_stroke_rate_per_s * p;
-            let want = (last - step).max(g.safe_stroke);
+            let step = wl_control::guard::safe_stop_step(g, last - g.safe_stroke, p);
+            let want = last - step;
             assert!(
                 (a.stroke - want).abs() < 1e-12,
                 "{} vs {want} at {t}",

@@ -377,6 +377,26 @@ pub fn advance_reference_guarded(
     n
 }
 
+/// A reference put back on a machine moving at `speed_mps` with
+/// `accel_mps2` (a controller tracking the stroke it is given, as after a
+/// state loss): it takes up the speed and the acceleration, so the error
+/// and its rate are zero and the derivative, which acts on the error, sees
+/// no step (at zero acceleration on a machine the safe stop still brakes at
+/// about 1 m/s², Table 4's Kd turns that rate of error into 0.24 stroke in
+/// a tick). Rolling against the setpoint's direction it starts at
+/// standstill, at rest ([`start_reference`]).
+pub fn restarted_reference(setpoint_mps: f64, speed_mps: f64, accel_mps2: f64) -> CruiseState {
+    let reference_mps = start_reference(setpoint_mps, speed_mps);
+    let moving_on = reference_mps == speed_mps && accel_mps2.is_finite();
+    CruiseState {
+        reference_mps,
+        reference_accel_mps2: if moving_on { accel_mps2 } else { 0.0 },
+        last_speed_mps: speed_mps,
+        started: true,
+        ..CruiseState::default()
+    }
+}
+
 /// Where a (re)started reference begins: at the measured speed, unless the
 /// machine rolls against the setpoint's direction (it springs back after a
 /// hard hydrostatic stop, or a grade pulls it back); then at standstill, so

@@ -40,6 +40,14 @@ pub struct GuardParams {
     pub safe_stroke: f64,
     /// Rate at which the stroke moves to the safe stroke.
     pub safe_stroke_rate_per_s: f64,
+    /// The safe stop eases out over this time: the stroke's rate falls
+    /// from `safe_stroke_rate_per_s` to zero as it reaches the safe stroke
+    /// (at a constant stroke deceleration), so the hydrostatic braking fades
+    /// out as the machine comes to rest instead of ending at full braking
+    /// pressure, which the closed circuit's oil spring then returns as a
+    /// roll back. 0: a plain ramp.
+    #[serde(default)]
+    pub safe_stroke_ease_s: f64,
     /// Engine speed below its expected value by this fraction: droop.
     pub droop_fraction: f64,
     /// Rate at which the stroke is backed off while the engine droops
@@ -73,6 +81,7 @@ impl GuardParams {
             state_timeout_s: f64::INFINITY,
             safe_stroke: 0.0,
             safe_stroke_rate_per_s: 1.0,
+            safe_stroke_ease_s: 0.0,
             droop_fraction: f64::INFINITY,
             droop_backoff_per_s: 1.0,
             engine_rate_limit_rad_s2: f64::INFINITY,
@@ -314,6 +323,60 @@ pub fn overspeed_decel_scale(p: &GuardParams, engine_speed_rad_s: f64) -> f64 {
     }
 }
 
+/// The safe stop's stroke deceleration (1/s²): the rate falls from
+/// `safe_stroke_rate_per_s` to zero over `safe_stroke_ease_s`.
+fn safe_stop_decel(p: &GuardParams) -> f64 {
+    if p.safe_stroke_ease_s > 0.0 {
+        p.safe_stroke_rate_per_s / p.safe_stroke_ease_s
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// How far the safe stop moves the stroke in `dt` when it is `remaining`
+/// from the safe stroke: at the safe-stroke rate, and within the last
+/// `rate × ease / 2` at the rate that stops it exactly there at the stop's
+/// deceleration (`sqrt(2 a remaining)`); the last small step lands on it.
+pub fn safe_stop_step(p: &GuardParams, remaining: f64, dt: f64) -> f64 {
+    if !(remaining > 0.0) || !(dt > 0.0) {
+        return 0.0;
+    }
+    let a = safe_stop_decel(p);
+    let ramp = p.safe_stroke_rate_per_s * dt;
+    if !a.is_finite() {
+        ramp.min(remaining)
+    } else if remaining <= 2.0 * a * dt * dt {
+        remaining
+    } else {
+        ramp.min((2.0 * a * remaining).sqrt() * dt).min(remaining)
+    }
+}
+
+/// The stroke the safe stop has reached `elapsed_s` after it started at
+/// `from` (the continuous profile [`safe_stop_step`] follows tick by tick).
+pub fn safe_stop_stroke(p: &GuardParams, from: f64, elapsed_s: f64) -> f64 {
+    let rem0 = (from - p.safe_stroke).abs();
+    let t = elapsed_s.max(0.0);
+    let a = safe_stop_decel(p);
+    let rate = p.safe_stroke_rate_per_s;
+    // Where the ease starts (remaining stroke) and when.
+    let eased = if a.is_finite() {
+        rate * rate / (2.0 * a)
+    } else {
+        0.0
+    };
+    let t1 = ((rem0 - eased) / rate).max(0.0);
+    let rem = if t <= t1 {
+        rem0 - rate * t
+    } else if a.is_finite() {
+        let root = rem0.min(eased).sqrt() - (a / 2.0).sqrt() * (t - t1);
+        root.max(0.0).powi(2)
+    } else {
+        0.0
+    };
+    p.safe_stroke + (from - p.safe_stroke).signum() * rem.max(0.0)
+}
+
 /// What [`CruiseGuard::tick`] reads.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GuardInput {
@@ -404,12 +467,12 @@ impl CruiseGuard {
             let lost_for = self
                 .last_fresh_s
                 .map_or(dt, |t| u.now_s - t - p.state_timeout_s);
-            let step = p.safe_stroke_rate_per_s * dt.min(lost_for.max(0.0));
             let target = if self.lost {
                 p.safe_stroke
             } else {
                 last_stroke
             };
+            let step = safe_stop_step(p, (target - last_stroke).abs(), dt.min(lost_for.max(0.0)));
             let hold = last_stroke + (target - last_stroke).clamp(-step, step);
             return GuardDecision {
                 ff_weight: self.ff_weight,
@@ -503,6 +566,7 @@ mod tests {
             state_timeout_s: 0.1,
             safe_stroke: 0.0,
             safe_stroke_rate_per_s: 0.25,
+            safe_stroke_ease_s: 0.0,
             droop_fraction: 0.15,
             droop_backoff_per_s: 0.5,
             engine_rate_limit_rad_s2: 52.0,
@@ -645,6 +709,42 @@ mod tests {
         assert!(!g.tick(&p, &healthy(3.01), stroke).restart);
         assert!(g.tick(&p, &healthy(0.01), stroke).restart, "new timeline");
         assert!(!g.tick(&p, &healthy(0.02), stroke).restart);
+    }
+
+    #[test]
+    fn the_safe_stop_eases_out_onto_the_safe_stroke() {
+        let mut p = params();
+        p.safe_stroke_ease_s = 1.6;
+        let dt = 0.01;
+        let (mut s, mut steps) = (0.7, Vec::new());
+        for k in 1..=600 {
+            let step = safe_stop_step(&p, (s - p.safe_stroke).abs(), dt);
+            s -= step;
+            steps.push(step);
+            let t = k as f64 * dt;
+            let profile = safe_stop_stroke(&p, 0.7, t);
+            assert!((s - profile).abs() < 0.005, "{s} vs {profile} at {t}");
+        }
+        // The plain ramp until 0.2 from the end, then eased: 2.0 s + 1.6 s.
+        assert!(steps.iter().all(|&d| d <= 0.25 * dt + 1e-12));
+        let landed = steps.iter().rposition(|&d| d > 0.0).expect("moved") + 1;
+        assert!(
+            (landed as f64 * dt - 3.6).abs() < 0.05,
+            "landed at {landed}"
+        );
+        assert_eq!(s, p.safe_stroke);
+        // The rate falls to zero: the last steps are a small part of the ramp's.
+        assert!(steps[landed - 5..landed]
+            .iter()
+            .all(|&d| d < 0.1 * 0.25 * dt));
+        assert!((safe_stop_stroke(&p, 0.7, 1.0) - 0.45).abs() < 1e-12);
+        assert!(
+            (safe_stop_stroke(&p, -0.7, 1.0) + 0.45).abs() < 1e-12,
+            "reverse"
+        );
+        p.safe_stroke_ease_s = 0.0;
+        assert_eq!(safe_stop_stroke(&p, 0.7, 2.8), 0.0);
+        assert_eq!(safe_stop_step(&p, 0.7, dt), 0.25 * dt);
     }
 
     #[test]

@@ -397,6 +397,7 @@ pub fn read_guard(r: &Reader, plant: &PlantParams) -> Result<GuardParams, ParamE
         state_timeout_s: r.f64(&k("state_timeout_s"), Range::positive(60.0))?,
         safe_stroke: r.f64(&k("safe_stroke"), Range::closed(-1.0, 1.0))?,
         safe_stroke_rate_per_s: r.f64(&k("safe_stroke_rate_per_s"), Range::positive(100.0))?,
+        safe_stroke_ease_s: r.f64(&k("safe_stroke_ease_s"), Range::closed(0.0, 60.0))?,
         droop_fraction: r.f64(&k("droop_fraction"), Range::above(0.0, 1.0))?,
         droop_backoff_per_s: r.f64(&k("droop_backoff_per_s"), Range::positive(100.0))?,
         engine_rate_limit_rad_s2: plant.engine.rate_limit_rad_s2,

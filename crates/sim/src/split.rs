@@ -401,6 +401,7 @@ impl CruiseHalf {
             self.state.integral = i;
             self.state.last_feedback = probe.p + i + probe.d;
         }
+        let prev_speed_mps = self.state.last_speed_mps;
         let (s, co) = cruise::step(
             &self.cruise,
             &self.inverse,
@@ -417,6 +418,26 @@ impl CruiseHalf {
             let step = self.cruise.guard.safe_stroke_rate_per_s * self.period_s;
             let limited = in_force + (stroke - in_force).clamp(-step, step);
             self.resuming = limited != stroke;
+            if self.resuming {
+                // Tracking while the limit holds: the controller follows
+                // the stroke it gets instead of winding up against a limit
+                // it does not know of. Its reference is put back on the
+                // machine (speed and acceleration, so the error and its
+                // rate are zero) and the integrator takes what the limited
+                // stroke leaves (as far as the authority reaches). Without
+                // it the reference ran away from a machine the limit held
+                // back, P and I wound up, and the limit's release let the
+                // wound-up output fall 0.056 in a tick (tests/safety.rs).
+                let accel = (speed_mps - prev_speed_mps) / self.period_s;
+                let r = cruise::restarted_reference(u.setpoint_mps, speed_mps, accel);
+                self.state.reference_mps = r.reference_mps;
+                self.state.reference_accel_mps2 = r.reference_accel_mps2;
+                self.state.derivative = 0.0;
+                let a = self.cruise.feedback_authority;
+                let fb = (limited - opt.stroke - co.ff).clamp(-a, a);
+                self.state.integral = fb;
+                self.state.last_feedback = fb;
+            }
             stroke = limited;
         }
         let c = Command {

@@ -315,7 +315,7 @@ fn a_hung_plant_holds_then_ramps_to_the_safe_stroke_and_resumes_bumpless() {
     }
     let end = blind.last().expect("watchdog commands").1;
     let ramp_s = end.stamp.secs() - last_fresh.1.stamp.secs() - g.state_timeout_s;
-    let expect = (last_fresh.1.stroke - g.safe_stroke_rate_per_s * ramp_s).max(g.safe_stroke);
+    let expect = wl_control::guard::safe_stop_stroke(&g, last_fresh.1.stroke, ramp_s);
     assert!(
         (end.stroke - expect).abs() <= g.safe_stroke_rate_per_s * 2.0 * period_s,
         "stroke {} after {ramp_s:.2} s of the ramp, expected {expect}",
