@@ -384,7 +384,7 @@ pub fn advance_reference_guarded(
 /// no step (at zero acceleration on a machine the safe stop still brakes at
 /// about 1 m/s², Table 4's Kd turns that rate of error into 0.24 stroke in
 /// a tick). Rolling against the setpoint's direction it starts at
-/// standstill, at rest ([`start_reference`]).
+/// standstill, at rest (as a started reference does).
 pub fn restarted_reference(setpoint_mps: f64, speed_mps: f64, accel_mps2: f64) -> CruiseState {
     let reference_mps = start_reference(setpoint_mps, speed_mps);
     let moving_on = reference_mps == speed_mps && accel_mps2.is_finite();

@@ -338,7 +338,8 @@ fn safe_stop_decel(p: &GuardParams) -> f64 {
 /// `rate × ease / 2` at the rate that stops it exactly there at the stop's
 /// deceleration (`sqrt(2 a remaining)`); the last small step lands on it.
 pub fn safe_stop_step(p: &GuardParams, remaining: f64, dt: f64) -> f64 {
-    if !(remaining > 0.0) || !(dt > 0.0) {
+    // (NaN counts as nothing to move.)
+    if remaining.is_nan() || dt.is_nan() || remaining <= 0.0 || dt <= 0.0 {
         return 0.0;
     }
     let a = safe_stop_decel(p);

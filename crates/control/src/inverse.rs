@@ -17,17 +17,23 @@ use wl_model::PlantParams;
 /// six passes.
 pub fn stroke_for_flow(eta_vp: &Table2, dp_pa: f64, ratio: f64) -> f64 {
     let dp = dp_pa.abs();
-    let delivered = |eps: f64| eps * eta_vp.eval(dp, eps);
+    stroke_passing(|eps| eps * eta_vp.eval(dp, eps), ratio)
+}
+
+/// The stroke in [0, 1] at which `passed` (rising with the stroke) reaches
+/// `ratio`: 0 for no flow, 1 when even full stroke falls short, else by
+/// bisection (20 halvings: 1e-6).
+fn stroke_passing(passed: impl Fn(f64) -> f64, ratio: f64) -> f64 {
     if ratio.is_nan() || ratio <= 0.0 {
         return 0.0;
     }
-    if delivered(1.0) <= ratio {
+    if passed(1.0) <= ratio {
         return 1.0;
     }
     let (mut a, mut b) = (0.0, 1.0);
     for _ in 0..20 {
         let mid = 0.5 * (a + b);
-        if delivered(mid) < ratio {
+        if passed(mid) < ratio {
             a = mid;
         } else {
             b = mid;
@@ -184,23 +190,10 @@ impl SteadyInverse {
         // first 20 bar, so nothing steps where the load crosses zero.
         let delivered = 4.0 * p.motor.displacement_m3_per_rad * w * (2.0 - 1.0 / eta_m);
         let ratio = delivered / ideal_per_stroke;
-        let passed = |e: f64| e * (2.0 - p.pump.volumetric_efficiency.eval(dp, e));
-        let braking = if ratio <= 0.0 {
-            0.0
-        } else if passed(1.0) <= ratio {
-            1.0
-        } else {
-            let (mut a, mut b) = (0.0, 1.0);
-            for _ in 0..20 {
-                let mid = 0.5 * (a + b);
-                if passed(mid) < ratio {
-                    a = mid;
-                } else {
-                    b = mid;
-                }
-            }
-            0.5 * (a + b)
-        };
+        let braking = stroke_passing(
+            |e| e * (2.0 - p.pump.volumetric_efficiency.eval(dp, e)),
+            ratio,
+        );
         driving + w_brake * (braking - driving)
     }
 

@@ -89,29 +89,20 @@ fn bsfc(r: &Reader, key: &str) -> Result<Table2, ParamError> {
 pub fn read_machine(r: &Reader, model: VehicleModel) -> Result<PlantParams, ParamError> {
     let rpm = rpm_to_rad_s(1.0);
     let e = "machine.engine";
-    let curve_x = r.f64_array(
-        &format!("{e}.torque_curve.speed_rpm"),
-        None,
-        Range::closed(0.0, 5000.0),
-    )?;
-    let curve_key = format!("{e}.torque_curve.torque_nm");
-    let curve_y = r.f64_array(
-        &curve_key,
-        Some(curve_x.len()),
-        Range::closed(0.0, 10_000.0),
-    )?;
-    let torque_curve_nm =
-        Curve::new(curve_x.iter().map(|&n| rpm_to_rad_s(n)).collect(), curve_y)
-            .map_err(|err| r.error(&curve_key, ParamErrorKind::Invalid(err.to_string())))?;
-    let m_x = r.f64_array(
-        &format!("{e}.motoring_torque.speed_rpm"),
-        None,
-        Range::closed(0.0, 10_000.0),
-    )?;
-    let m_key = format!("{e}.motoring_torque.torque_nm");
-    let m_y = r.f64_array(&m_key, Some(m_x.len()), Range::closed(0.0, 10_000.0))?;
-    let motoring_torque_nm = Curve::new(m_x.iter().map(|&n| rpm_to_rad_s(n)).collect(), m_y)
-        .map_err(|err| r.error(&m_key, ParamErrorKind::Invalid(err.to_string())))?;
+    // A torque over engine speed: `{key}.speed_rpm` up to `rpm_max`, `{key}.torque_nm`.
+    let torque_over_speed = |key: &str, rpm_max: f64| -> Result<Curve, ParamError> {
+        let x = r.f64_array(
+            &format!("{key}.speed_rpm"),
+            None,
+            Range::closed(0.0, rpm_max),
+        )?;
+        let y_key = format!("{key}.torque_nm");
+        let y = r.f64_array(&y_key, Some(x.len()), Range::closed(0.0, 10_000.0))?;
+        Curve::new(x.iter().map(|&n| rpm_to_rad_s(n)).collect(), y)
+            .map_err(|err| r.error(&y_key, ParamErrorKind::Invalid(err.to_string())))
+    };
+    let torque_curve_nm = torque_over_speed(&format!("{e}.torque_curve"), 5000.0)?;
+    let motoring_torque_nm = torque_over_speed(&format!("{e}.motoring_torque"), 10_000.0)?;
     let engine = EngineParams {
         speed_min_rad_s: rpm_to_rad_s(
             r.f64(&format!("{e}.speed_min_rpm"), Range::positive(5000.0))?,
