@@ -1129,7 +1129,7 @@ fn nodes_a_hung_plant_makes_the_controller_ramp_to_the_safe_stroke_and_resume_bu
             );
         }
         let ramp = end.1 - (t_fresh + g.state_timeout_s);
-        let expect = wl_control::guard::safe_stop_stroke(g, s_fresh, ramp);
+        let expect = wl_control::guard::safe_stop_stroke(&g, s_fresh, ramp);
         assert!(
             (end.2 - expect).abs() < g.safe_stroke_rate_per_s * 2.0 * period + 1e-6,
             "stroke {} after {ramp:.2} s of the ramp, expected {expect}",
