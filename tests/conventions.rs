@@ -23,7 +23,7 @@ use wl_msgs::topics::{self, nodes, Topic};
 use wl_node::convert;
 use wl_node::param_services::ParamClient;
 use wl_params::ParamValue;
-use wl_sim::{CruiseHalf, StackInput};
+use wl_sim::{CruiseHalf, GuardedSetpoint, StackInput};
 
 fn node_bin(name: &str) -> std::path::PathBuf {
     std::path::PathBuf::from(env!("CARGO_BIN_EXE_wheel-loader")).with_file_name(name)
@@ -458,12 +458,12 @@ fn conventions_a_parameter_set_changes_the_controller_and_a_bad_one_is_refused()
                 }
                 let (t, js, odom, _) = state(k);
                 let t_state = (t / c.plant.step_s).round() * c.plant.step_s;
-                let u: StackInput = convert::stack_input(
-                    &js,
-                    scn.setpoint_mps.at(t_state),
-                    convert::grade(&odom.pose.pose.orientation),
-                )
-                .unwrap();
+                let u: StackInput =
+                    convert::plant_reading(&js, convert::grade(&odom.pose.pose.orientation))
+                        .unwrap()
+                        .with_setpoint(GuardedSetpoint {
+                            mps: scn.setpoint_mps.at(t_state),
+                        });
                 let opt = wl_control::OptimizerOutput {
                     stroke: 0.4,
                     engine_speed_rad_s: 150.0,

@@ -277,7 +277,7 @@ fn safety_a_period_without_state_is_the_batch_state_loss() {
     assert!(new().step_without_state(0.0).is_none(), "nothing to hold");
     let mut u = wl_sim::StackInput {
         t_s: 0.0,
-        setpoint_mps: 2.5,
+        setpoint: wl_sim::GuardedSetpoint { mps: 2.5 },
         motor_speed_rad_s: [2.5 / c.cruise.params.wheel_radius_m; 4],
         engine_speed_rad_s: 120.0,
         dp_pa: 80e5,

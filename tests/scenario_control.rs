@@ -223,7 +223,7 @@ fn strokes_around_a_gain_change(retune: bool) -> Vec<f64> {
     let n = 2.0 / c.cruise.params.wheel_radius_m;
     let u = wl_sim::StackInput {
         t_s: 0.0,
-        setpoint_mps: 2.003,
+        setpoint: wl_sim::GuardedSetpoint { mps: 2.003 },
         motor_speed_rad_s: [n; 4],
         engine_speed_rad_s: 150.0,
         dp_pa: 1.0e7,

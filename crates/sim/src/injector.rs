@@ -44,23 +44,22 @@ impl FaultInjector {
             self.last_imu = Some((t - obs.imu_age_s, obs.pitch_rad));
         }
         if on(FaultKind::SetpointLoss).is_some() {
-            obs.setpoint_received = false;
+            obs.setpoint.received = false;
         } else if let Some(w) = on(FaultKind::SetpointInvalid) {
-            obs.setpoint_mps = w.value_mps;
+            obs.setpoint.mps = w.value_mps;
         }
         if on(FaultKind::StateLoss).is_some() {
             if let Some(last) = &self.last_state {
-                let mut stale = last.clone();
+                let mut stale = *last;
                 stale.t_s = t;
-                stale.setpoint_mps = obs.setpoint_mps;
-                stale.setpoint_received = obs.setpoint_received;
+                stale.setpoint = obs.setpoint;
                 stale.pitch_rad = obs.pitch_rad;
                 stale.imu_age_s = obs.imu_age_s;
                 obs = stale;
             }
             obs.state_fresh = false;
         } else {
-            self.last_state = Some(obs.clone());
+            self.last_state = Some(obs);
         }
         obs
     }

@@ -34,8 +34,11 @@ pub use injector::FaultInjector;
 pub use metrics::{summarize, Summary, SummaryBuilder};
 pub use runner::{run, run_into, Driver, FixedDriver, RunInfo, SampleSink, Timing, Trace};
 pub use scenario::{Mode, Profile, Scenario, ScenarioError};
-pub use signals::{Command, ControlTerms, Observation, Sample};
-pub use split::{CruiseHalf, OptimizerHalf, StackInput};
+pub use signals::{
+    Command, ControlTerms, GuardedSetpoint, Observation, OfferedSetpoint, PlantReading, Reading,
+    Sample, StackInput,
+};
+pub use split::{CruiseHalf, OptimizerHalf};
 pub use stack::{guarded_input, simulate, simulate_into, ControlStack, Stack};
 pub use terrain::Terrain;
 pub use world::World;

@@ -8,13 +8,20 @@ use serde::Serialize;
 use wl_control::Faults;
 use wl_model::{PlantInput, PlantOutput, PlantState};
 
-/// What the driver's sensors see at a control tick.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Observation {
-    /// Simulated time.
+/// What the control stack reads of the machine at a control tick, with the
+/// operator's setpoint in the form `S` says: a [`PlantReading`] has none yet
+/// (the plant values a controller node decodes from `/joint_states`), an
+/// [`Observation`] carries it as it arrived ([`OfferedSetpoint`]: the value,
+/// and whether a message came at all), a [`StackInput`] as the setpoint
+/// guard let it through ([`GuardedSetpoint`]). The stack only ever takes the
+/// guarded form, so an unchecked setpoint cannot reach it;
+/// [`Reading::with_setpoint`] is the one place that turns one into another.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Reading<S> {
+    /// Simulated time of the plant state (the guards' clock).
     pub t_s: f64,
-    /// Operator's speed setpoint.
-    pub setpoint_mps: f64,
+    /// The operator's speed setpoint.
+    pub setpoint: S,
     /// Wheel-motor speeds (encoders on the motors).
     pub motor_speed_rad_s: [f64; 4],
     /// Engine speed.
@@ -23,16 +30,67 @@ pub struct Observation {
     pub dp_pa: f64,
     /// Measured pitch (IMU).
     pub pitch_rad: f64,
-    /// Path position (odometry).
+    /// Path position (odometry); NaN when unknown (the look-ahead then rests).
     pub distance_m: f64,
-    /// Measured pump stroke (swash-plate position).
+    /// Measured pump stroke (swash-plate position; a restarted controller
+    /// starts from it).
     pub stroke: f64,
-    /// Age of the pitch reading (0: fresh; grows while the IMU is out).
+    /// Age of the pitch reading (0: fresh; grows while the IMU is out; ∞:
+    /// none yet).
     pub imu_age_s: f64,
-    /// A setpoint message arrived for this tick.
-    pub setpoint_received: bool,
-    /// The plant state is a fresh measurement (false: the last one, held).
+    /// The plant values are a fresh measurement (false: the last ones, held).
     pub state_fresh: bool,
+}
+
+/// The operator's setpoint as it arrived at a tick, not yet checked.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct OfferedSetpoint {
+    /// The value asked for (may be invalid: the setpoint guard decides).
+    pub mps: f64,
+    /// A setpoint message arrived for this tick (false: the last value is
+    /// repeated and the guard's deadman runs on).
+    pub received: bool,
+}
+
+/// The setpoint the setpoint guard let through (`wl_control::SetpointGuard`):
+/// validated, rate limited, or the safe one after a loss.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GuardedSetpoint {
+    /// The speed setpoint the stack tracks.
+    pub mps: f64,
+}
+
+/// The plant values of a state, before any setpoint is attached.
+pub type PlantReading = Reading<()>;
+
+/// What the driver's sensors see at a control tick, the setpoint as it came.
+pub type Observation = Reading<OfferedSetpoint>;
+
+/// What both halves of the control stack read at a tick: the plant values
+/// and the guarded setpoint.
+pub type StackInput = Reading<GuardedSetpoint>;
+
+impl<S> Reading<S> {
+    /// The same plant values with the setpoint `setpoint`.
+    pub fn with_setpoint<T>(self, setpoint: T) -> Reading<T> {
+        Reading {
+            t_s: self.t_s,
+            setpoint,
+            motor_speed_rad_s: self.motor_speed_rad_s,
+            engine_speed_rad_s: self.engine_speed_rad_s,
+            dp_pa: self.dp_pa,
+            pitch_rad: self.pitch_rad,
+            distance_m: self.distance_m,
+            stroke: self.stroke,
+            imu_age_s: self.imu_age_s,
+            state_fresh: self.state_fresh,
+        }
+    }
+
+    /// Mean wheel-motor speed, the scheduling and feedback variable.
+    pub fn mean_motor_speed_rad_s(&self) -> f64 {
+        self.motor_speed_rad_s.iter().sum::<f64>() / 4.0
+    }
 }
 
 /// Internal terms of the control stack, recorded in the trace.

@@ -9,7 +9,7 @@
 //! error); started on the same tick they agree exactly.
 
 use crate::scenario::Mode;
-use crate::signals::{Command, ControlTerms};
+use crate::signals::{Command, ControlTerms, StackInput};
 use wl_control::cruise::{self, advance_reference_guarded};
 use wl_control::guard::GuardInput;
 use wl_control::optimizer;
@@ -19,39 +19,6 @@ use wl_control::{
     OptimizerParams, OptimizerState, SteadyInverse,
 };
 use wl_model::PlantParams;
-
-/// What both halves read from the plant at a tick.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StackInput {
-    /// Time of the plant state (the guards' clock).
-    pub t_s: f64,
-    /// Operator's speed setpoint, already validated (see
-    /// `wl_control::SetpointGuard`).
-    pub setpoint_mps: f64,
-    /// Wheel-motor speeds.
-    pub motor_speed_rad_s: [f64; 4],
-    /// Engine speed.
-    pub engine_speed_rad_s: f64,
-    /// Differential pressure.
-    pub dp_pa: f64,
-    /// Measured pitch.
-    pub pitch_rad: f64,
-    /// Path position (odometry); NaN when unknown (the look-ahead then rests).
-    pub distance_m: f64,
-    /// Measured pump stroke (a restarted controller starts from it).
-    pub stroke: f64,
-    /// Age of the pitch reading (∞: none yet).
-    pub imu_age_s: f64,
-    /// The plant values are a fresh measurement (false: the last ones, held).
-    pub state_fresh: bool,
-}
-
-impl StackInput {
-    /// Mean wheel-motor speed, the scheduling and feedback variable.
-    pub fn mean_motor_speed_rad_s(&self) -> f64 {
-        self.motor_speed_rad_s.iter().sum::<f64>() / 4.0
-    }
-}
 
 /// When the state comes back after more than the timeout (or at the first
 /// tick), both halves restart from the measured state; they apply the same
@@ -136,7 +103,7 @@ impl OptimizerHalf {
         self.reference = advance_reference_guarded(
             &self.cruise,
             &self.reference,
-            u.setpoint_mps,
+            u.setpoint.mps,
             speed,
             u.engine_speed_rad_s,
             self.period_s,
@@ -347,7 +314,7 @@ impl CruiseHalf {
             (1.0, 1.0)
         };
         let input = CruiseInput {
-            setpoint_mps: u.setpoint_mps,
+            setpoint_mps: u.setpoint.mps,
             motor_speed_rad_s: u.mean_motor_speed_rad_s() / slip_now,
             pitch_rad: look.ff_pitch_rad,
             engine_speed_rad_s: u.engine_speed_rad_s,

@@ -3,8 +3,8 @@
 
 use crate::runner::Driver;
 use crate::scenario::Mode;
-use crate::signals::{Command, Observation};
-use crate::split::{CruiseHalf, OptimizerHalf, StackInput};
+use crate::signals::{Command, GuardedSetpoint, Observation, StackInput};
+use crate::split::{CruiseHalf, OptimizerHalf};
 use wl_control::guard::SetpointRejected;
 use wl_control::{CruiseParams, Faults, GuardParams, OptimizerParams, SetpointGuard};
 use wl_model::PlantParams;
@@ -66,24 +66,15 @@ pub fn guarded_input(
     g: &GuardParams,
     obs: &Observation,
 ) -> (StackInput, Option<SetpointRejected>) {
-    let refused = if obs.setpoint_received {
-        setpoint.receive(g, obs.setpoint_mps, obs.t_s).err()
+    let refused = if obs.setpoint.received {
+        setpoint.receive(g, obs.setpoint.mps, obs.t_s).err()
     } else {
         None
     };
-    let u = StackInput {
-        t_s: obs.t_s,
-        setpoint_mps: setpoint.tick(g, obs.t_s),
-        motor_speed_rad_s: obs.motor_speed_rad_s,
-        engine_speed_rad_s: obs.engine_speed_rad_s,
-        dp_pa: obs.dp_pa,
-        pitch_rad: obs.pitch_rad,
-        distance_m: obs.distance_m,
-        stroke: obs.stroke,
-        imu_age_s: obs.imu_age_s,
-        state_fresh: obs.state_fresh,
+    let guarded = GuardedSetpoint {
+        mps: setpoint.tick(g, obs.t_s),
     };
-    (u, refused)
+    (obs.with_setpoint(guarded), refused)
 }
 
 impl Driver for ControlStack {

@@ -15,7 +15,7 @@
 
 use crate::faults::Injected;
 use crate::scenario::Scenario;
-use crate::signals::{Command, ControlTerms, Observation, Sample};
+use crate::signals::{Command, ControlTerms, Observation, OfferedSetpoint, Sample};
 use wl_model::{step, wheel_speed_ratios, PlantInput, PlantOutput, PlantParams, PlantState};
 
 /// Below this speed the yaw-rate request is solved as if the machine moved
@@ -241,7 +241,10 @@ impl World {
         let t = self.time_s();
         Observation {
             t_s: t,
-            setpoint_mps: self.setpoint_mps(t),
+            setpoint: OfferedSetpoint {
+                mps: self.setpoint_mps(t),
+                received: true,
+            },
             motor_speed_rad_s: self.x.wheel_speed_rad_s,
             engine_speed_rad_s: self.x.engine_speed_rad_s,
             dp_pa: self.out.dp_pa,
@@ -249,7 +252,6 @@ impl World {
             distance_m: self.x.distance_m,
             stroke: self.x.stroke,
             imu_age_s: 0.0,
-            setpoint_received: true,
             state_fresh: true,
         }
     }

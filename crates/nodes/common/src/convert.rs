@@ -19,7 +19,7 @@ use wl_msgs::std_msgs::{Float64MultiArray, Header};
 use wl_msgs::topics::joints;
 use wl_node_core::plant::PlantSnapshot;
 use wl_node_core::{Diagnostic, DriveCommand, Stamp, StateSample};
-use wl_sim::{StackInput, Terrain};
+use wl_sim::{PlantReading, Terrain};
 
 /// A stamp from simulated seconds.
 pub fn stamp(t_s: f64) -> Time {
@@ -59,7 +59,7 @@ pub fn twist(t: &Twist) -> wl_node_core::Twist {
 pub fn state_sample(js: &JointState) -> StateSample {
     StateSample {
         stamp: stamp_of(&js.header),
-        input: stack_input(js, f64::NAN, 0.0),
+        input: plant_reading(js, 0.0),
     }
 }
 
@@ -183,11 +183,11 @@ fn at(v: &[f64], i: usize) -> Option<f64> {
     v.get(i).copied()
 }
 
-/// What the controllers read from `/joint_states` (setpoint and pitch come
-/// from `/cmd_vel` and `/imu`; the IMU's age is set by the caller); `None`
-/// when a joint is missing, the value arrays are not as long as the names
-/// (they disagree) or a value read is not finite.
-pub fn stack_input(js: &JointState, setpoint_mps: f64, pitch_rad: f64) -> Option<StackInput> {
+/// What the controllers read from `/joint_states` (the setpoint comes from
+/// `/cmd_vel`, the pitch from `/imu`; the IMU's age is set by the caller);
+/// `None` when a joint is missing, the value arrays are not as long as the
+/// names (they disagree) or a value read is not finite.
+pub fn plant_reading(js: &JointState, pitch_rad: f64) -> Option<PlantReading> {
     let n = js.name.len();
     if js.position.len() != n || js.velocity.len() != n || js.effort.len() != n {
         return None;
@@ -198,9 +198,9 @@ pub fn stack_input(js: &JointState, setpoint_mps: f64, pitch_rad: f64) -> Option
         motor[i] = finite(at(&js.velocity, joint(js, w)?))?;
     }
     let t_s = secs(&js.header);
-    Some(StackInput {
+    Some(PlantReading {
         t_s: finite(Some(t_s))?,
-        setpoint_mps,
+        setpoint: (),
         motor_speed_rad_s: motor,
         engine_speed_rad_s: finite(at(&js.velocity, joint(js, joints::ENGINE)?))?,
         dp_pa: finite(at(&js.effort, joint(js, joints::HYDROSTAT)?))?,
@@ -413,7 +413,7 @@ mod tests {
     }
 
     #[test]
-    fn stack_input_reads_the_joints_by_name() {
+    fn plant_reading_reads_the_joints_by_name() {
         let mut js = JointState::default();
         for (i, w) in joints::WHEELS.iter().enumerate() {
             js.name.push((*w).into());
@@ -421,7 +421,7 @@ mod tests {
             js.velocity.push(i as f64);
             js.effort.push(0.0);
         }
-        assert_eq!(stack_input(&js, 1.0, 0.0), None, "engine missing");
+        assert_eq!(plant_reading(&js, 0.0), None, "engine missing");
         for (n, p, v, e) in [
             (joints::HYDROSTAT, f64::NAN, 0.0, 2e7),
             (joints::ENGINE, f64::NAN, 150.0, 300.0),
@@ -432,7 +432,7 @@ mod tests {
             js.velocity.push(v);
             js.effort.push(e);
         }
-        let u = stack_input(&js, 1.0, 0.1).unwrap();
+        let u = plant_reading(&js, 0.1).unwrap();
         assert_eq!(u.motor_speed_rad_s, [0.0, 1.0, 2.0, 3.0]);
         assert_eq!(
             (u.engine_speed_rad_s, u.dp_pa, u.pitch_rad, u.stroke),
@@ -454,7 +454,7 @@ mod tests {
             good.velocity.push(10.0);
             good.effort.push(1e6);
         }
-        assert!(stack_input(&good, 0.0, 0.0).is_some());
+        assert!(plant_reading(&good, 0.0).is_some());
         for cut in ["position", "velocity", "effort"] {
             let mut js = good.clone();
             match cut {
@@ -462,15 +462,15 @@ mod tests {
                 "velocity" => js.velocity.truncate(5),
                 _ => js.effort.clear(),
             }
-            assert_eq!(stack_input(&js, 0.0, 0.0), None, "{cut} shorter than names");
+            assert_eq!(plant_reading(&js, 0.0), None, "{cut} shorter than names");
         }
         let mut names_short = good.clone();
         names_short.name.truncate(2);
-        assert_eq!(stack_input(&names_short, 0.0, 0.0), None, "names missing");
+        assert_eq!(plant_reading(&names_short, 0.0), None, "names missing");
         for bad in [f64::NAN, f64::INFINITY] {
             let mut js = good.clone();
             js.velocity[0] = bad;
-            assert_eq!(stack_input(&js, 0.0, 0.0), None, "wheel speed {bad}");
+            assert_eq!(plant_reading(&js, 0.0), None, "wheel speed {bad}");
         }
     }
 

@@ -132,9 +132,9 @@ pub struct Twist {
 pub struct StateSample {
     /// The header's stamp.
     pub stamp: Stamp,
-    /// The plant values; `setpoint_mps`, `pitch_rad`, `distance_m` and
-    /// `imu_age_s` are filled in by the core.
-    pub input: Option<wl_sim::StackInput>,
+    /// The plant values; `pitch_rad`, `distance_m` and `imu_age_s` are
+    /// filled in by the core, which attaches the setpoint.
+    pub input: Option<wl_sim::PlantReading>,
 }
 
 /// Whether a state's values are ones the machine can hold

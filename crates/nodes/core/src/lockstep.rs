@@ -163,7 +163,7 @@ impl PairedOperator {
 /// scenario's faults ([`lockstep_input`]; a refused setpoint returned as
 /// the warning to write), otherwise the setpoint guard's standing setpoint.
 pub fn operator_input(
-    u: wl_sim::StackInput,
+    u: wl_sim::PlantReading,
     operator: LockstepSetpoint,
     faults: &mut wl_sim::FaultInjector,
     setpoint: &mut wl_control::SetpointGuard,
@@ -178,10 +178,9 @@ pub fn operator_input(
             )
         }
         _ => (
-            wl_sim::StackInput {
-                setpoint_mps: setpoint.tick(g, u.t_s),
-                ..u
-            },
+            u.with_setpoint(wl_sim::GuardedSetpoint {
+                mps: setpoint.tick(g, u.t_s),
+            }),
             None,
         ),
     }
@@ -195,7 +194,7 @@ pub fn operator_input(
 /// it was. A lost state is the last one again, marked stale: the node still
 /// answers the fresh state's stamp, so the plant's handshake goes on.
 pub fn lockstep_input(
-    u: &wl_sim::StackInput,
+    u: &wl_sim::PlantReading,
     setpoint_mps: f64,
     faults: &mut wl_sim::FaultInjector,
     setpoint: &mut wl_control::SetpointGuard,
@@ -204,19 +203,10 @@ pub fn lockstep_input(
     wl_sim::StackInput,
     Option<wl_control::guard::SetpointRejected>,
 ) {
-    let obs = faults.apply(wl_sim::Observation {
-        t_s: u.t_s,
-        setpoint_mps,
-        motor_speed_rad_s: u.motor_speed_rad_s,
-        engine_speed_rad_s: u.engine_speed_rad_s,
-        dp_pa: u.dp_pa,
-        pitch_rad: u.pitch_rad,
-        distance_m: u.distance_m,
-        stroke: u.stroke,
-        imu_age_s: u.imu_age_s,
-        setpoint_received: true,
-        state_fresh: u.state_fresh,
-    });
+    let obs = faults.apply(u.with_setpoint(wl_sim::OfferedSetpoint {
+        mps: setpoint_mps,
+        received: true,
+    }));
     wl_sim::guarded_input(setpoint, g, &obs)
 }
 
@@ -286,7 +276,7 @@ impl Operator {
     /// warned through `out`.
     pub fn input<M>(
         &mut self,
-        u: wl_sim::StackInput,
+        u: wl_sim::PlantReading,
         operator: LockstepSetpoint,
         out: &mut crate::Outbox<M>,
         now: std::time::Duration,

@@ -111,9 +111,9 @@ pub fn state_sample(w: &World) -> StateSample {
     let stamp = Stamp::from_secs(w.time_s());
     StateSample {
         stamp,
-        input: Some(wl_sim::StackInput {
+        input: Some(wl_sim::PlantReading {
             t_s: stamp.secs(),
-            setpoint_mps: f64::NAN,
+            setpoint: (),
             motor_speed_rad_s: x.wheel_speed_rad_s,
             engine_speed_rad_s: x.engine_speed_rad_s,
             dp_pa: w.output().dp_pa,

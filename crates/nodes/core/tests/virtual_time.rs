@@ -877,7 +877,7 @@ fn a_second_command_writer_is_refused_and_named_and_a_restarted_controller_takes
 }
 
 /// The newest state as the plant published it, with `f` applied.
-fn forged_state(set: &NodeSet, f: impl Fn(&mut wl_sim::StackInput)) -> StateSample {
+fn forged_state(set: &NodeSet, f: impl Fn(&mut wl_sim::PlantReading)) -> StateSample {
     let mut s = wl_node_core::plant::state_sample(set.plant.world());
     if let Some(u) = s.input.as_mut() {
         f(u);
