@@ -396,7 +396,7 @@ impl CruiseHalf {
                 // back, P and I wound up, and the limit's release let the
                 // wound-up output fall 0.056 in a tick (tests/safety.rs).
                 let accel = (speed_mps - prev_speed_mps) / self.period_s;
-                let r = cruise::restarted_reference(u.setpoint_mps, speed_mps, accel);
+                let r = cruise::restarted_reference(u.setpoint.mps, speed_mps, accel);
                 self.state.reference_mps = r.reference_mps;
                 self.state.reference_accel_mps2 = r.reference_accel_mps2;
                 self.state.derivative = 0.0;
