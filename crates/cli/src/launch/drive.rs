@@ -102,6 +102,35 @@ impl Progress {
     }
 }
 
+/// A second node set that started with this one (both passed the check
+/// before the start): two plants' `/joint_states` in this namespace, seen
+/// for a second, end the run saying so; their controllers would pair with
+/// either plant and neither run could be trusted (or finish: each waits on
+/// messages the other takes).
+#[derive(Default)]
+struct SecondSet {
+    checks: u32,
+    seen_for: u32,
+}
+
+impl SecondSet {
+    /// Looked at once a second (every tenth check).
+    fn check(&mut self, ros: &wl_node::Ros) -> Option<String> {
+        self.checks += 1;
+        if !self.checks.is_multiple_of(10) {
+            return None;
+        }
+        let plants = super::domain_check::plants_seen(ros, None);
+        if plants.len() < 2 {
+            self.seen_for = 0;
+            return None;
+        }
+        self.seen_for += 1;
+        (self.seen_for >= 2)
+            .then(|| super::domain_check::second_set_message(ros.domain, ros, plants[1]))
+    }
+}
+
 impl RecorderNode {
     /// Runs the scenario through the node set: sends the setpoint (or the
     /// replay), records until the plant reaches the scenario's end, and
@@ -136,6 +165,7 @@ impl RecorderNode {
             let mut keepalive = tokio::time::interval(Duration::from_millis(50));
             let mut check = tokio::time::interval(Duration::from_millis(100));
             let mut progress = Progress::new(a.stall_timeout);
+            let mut second_set = SecondSet::default();
             while !done {
                 tokio::select! {
                     biased;
@@ -179,6 +209,7 @@ impl RecorderNode {
                             d.on_check().await;
                         }
                         if let Some(why) = find_dead(procs) { failure = Some(why); break; }
+                        if let Some(why) = second_set.check(&self.ros) { failure = Some(why); break; }
                         let now_t = (!rec.is_empty()).then_some(last_t);
                         if let Some(why) = progress.stalled(now_t, driver.as_ref()) {
                             failure = Some(why);

@@ -16,7 +16,7 @@ use wl_sim::sample_codec::{decode_sample, decode_terms, TraceJoiner};
 
 /// The launcher's own DDS node: drives /cmd_vel and records the run.
 pub(super) struct RecorderNode {
-    ros: Ros,
+    pub(super) ros: Ros,
     pub(super) vel: ros2_client::Publisher<Twist>,
     /// A replay's `/cmd_vel`, each message stamped with its state's time.
     pub(super) replay_vel: Option<wl_node::StampedWriter<Twist>>,
