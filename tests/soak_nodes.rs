@@ -32,13 +32,19 @@ fn safety_soak_through_the_node_set_in_lockstep_equals_the_batch_soak() {
     // stroke command differ from the batch run in their last bits. In the
     // soak the resume after each state loss re-seeds the controller from the
     // measured speed and acceleration, which carries those bits on into the
-    // plant: 4.6e-12 on the stroke command and 9.8e-13 on the stroke were
-    // measured (the conventions lockstep runs, without faults, stay exact
+    // plant: 4.6e-12 on the stroke command, 9.8e-13 on the stroke and
+    // 4.7e-5 Pa on the pressure were measured (the conventions lockstep runs, without faults, stay exact
     // but for ff_term and stroke_cmd within 1e-12). So here every column is
-    // held to 1e-9; a real mismatch (a sample paired with the wrong state)
-    // is 1e-6 or more.
+    // held to 1e-9 of its scale; a real mismatch (a sample paired with the wrong state)
+    // is 1e-6 or more of the column's scale. Relative to the column's
+    // largest value (Pa columns are 1e7).
     for (col, d) in &diff {
-        assert!(*d <= 1e-9, "{col} differs from the batch run by {d}");
+        let i = batch.col(col);
+        let scale = batch.rows.iter().fold(1.0f64, |m, r| m.max(r[i].abs()));
+        assert!(
+            *d <= 1e-9 * scale,
+            "{col} differs from the batch run by {d} (scale {scale})"
+        );
     }
     eprintln!(
         "soak through the node set, seed {seed}: {duration_s} s simulated in {wall_s:.1} s wall ({}); {}; vs batch {diff:?}",
