@@ -12,16 +12,18 @@
 //! scenario's last state the plant has nothing more to say, and the core
 //! says so at INFO instead.
 
+mod answer;
+mod diagnostic;
+mod watchdog;
+
 use crate::lockstep::Operator;
-use crate::report::{fault_names, kv};
 use crate::{
-    check_physical, fault_report, Diagnostic, DriveCommand, Locks, LockstepSetpoint, Outbox,
-    Recent, RunConfig, Rx, SourceId, Stamp, StampCheck, StateSample, Throttle, Twist,
+    check_physical, DriveCommand, Locks, Outbox, Recent, RunConfig, Rx, SourceId, Stamp,
+    StampCheck, StateSample, Throttle, Twist,
 };
 use std::time::Duration;
-use wl_control::{ElevationProfile, Fault, Faults};
+use wl_control::{ElevationProfile, Faults};
 use wl_sim::imu::Odometer;
-use wl_sim::sample_codec::encode_terms;
 use wl_sim::{Command, CruiseHalf, Mode};
 
 /// How many recent states (and pending commands) are kept to find the one
@@ -305,227 +307,11 @@ impl ControllerCore {
         self.settle(now);
     }
 
-    /// The watchdog's period on the wall clock (the shell calls it every
-    /// control period; never in lockstep, where the plant waits for this node).
-    pub fn on_tick(&mut self, now: Duration) {
-        if self.run.lockstep {
-            return;
-        }
-        let period = self.run.period_s();
-        let grace = Duration::from_secs_f64(WATCHDOG_PERIODS * period);
-        let prev = self.last_watchdog.replace(now);
-        // This node itself stalled (a loaded host): what arrived meanwhile
-        // may not be read yet, so look again next period.
-        if prev.is_some_and(|p| now.saturating_sub(p) > grace) {
-            return;
-        }
-        // No state answered for a while: a period without a state, on the
-        // plant's time as this node last saw it plus the wall time since.
-        // Only once the state counts as lost: until then the last command
-        // stands at the plant as it is, and the command stream stays the
-        // answers to states.
-        let Some((at, t_tick)) = self.last_answer else {
-            return;
-        };
-        let waited = now.saturating_sub(at).as_secs_f64();
-        if waited <= self.operator.guard.state_timeout_s {
-            return;
-        }
-        if self.near_the_end(t_tick) {
-            if !self.ended {
-                self.ended = true;
-                self.out.info(format!(
-                    "scenario {} ended at {t_tick:.2} s: no more states, the last command stands",
-                    self.run.scenario.name
-                ));
-            }
-            return;
-        }
-        let t = t_tick + waited;
-        let Some(cmd) = self.half.step_without_state(t) else {
-            return;
-        };
-        self.seen = self.seen.union(self.half.faults());
-        self.blind_ticks += 1;
-        if self.half.faults().has(Fault::StateLost) && !self.blind {
-            self.blind = true;
-            self.report_due = true;
-            let missing = match self.states.back() {
-                Some(j) if j.stamp.secs() > t_tick + 1e-9 => "/power_optimizer/command",
-                _ => "/joint_states",
-            };
-            let g = &self.run.config.cruise.params.guard;
-            self.out.error(format!(
-                "state_lost: no {missing} for {waited:.2} s; stroke ramps from {:.3} to the safe stroke {} at {} /s",
-                self.last.as_ref().map_or(cmd.stroke, |l| l.1.stroke),
-                g.safe_stroke,
-                g.safe_stroke_rate_per_s
-            ));
-        }
-        self.send(Stamp::from_secs(t), t, cmd);
-        self.settle(now);
-    }
-
-    /// Whether a state at `t_s` is within a period and a half of the
-    /// scenario's end (its last state, or the one before when that was lost).
-    fn near_the_end(&self, t_s: f64) -> bool {
-        self.run.scripted && t_s >= self.run.duration_s() - 1.5 * self.run.period_s() - 1e-9
-    }
-
     /// The node stops: its summary line.
     pub fn on_stop(&mut self) {
         self.out.info(format!(
             "stopping after {} ticks ({} unmatched, {} bad)",
             self.ticks, self.unmatched, self.bad
         ));
-    }
-
-    fn send(&mut self, stamp: Stamp, t_s: f64, cmd: Command) {
-        self.out
-            .publish(ControllerMsg::Terms(encode_terms(t_s, &cmd.terms)));
-        self.out.publish(ControllerMsg::Command(DriveCommand {
-            stamp,
-            stroke: cmd.stroke,
-            engine_speed_rad_s: cmd.engine_speed_rad_s,
-        }));
-        self.last = Some((t_s, cmd));
-    }
-
-    /// After every event: the report if due, then the answers to the
-    /// optimiser's commands, in order, each with the state it answers (and,
-    /// in lockstep, that state's pitch) once they are here.
-    fn settle(&mut self, now: Duration) {
-        if std::mem::take(&mut self.report_due) {
-            let d = self.diagnostic();
-            self.out.diagnostic(d);
-        }
-        while let Some(&oc) = self.pending.front() {
-            let lockstep = self.run.lockstep;
-            let js = self.states.iter().rev().find(|j| j.stamp == oc.stamp);
-            let pitch = if lockstep {
-                self.grades
-                    .iter()
-                    .rev()
-                    .find(|g| g.0 == oc.stamp)
-                    .map(|g| g.1)
-            } else {
-                Some(self.grade_rad)
-            };
-            let (js, pitch) = match (js, pitch) {
-                (Some(j), Some(p)) => (*j, p),
-                // Lockstep waits for the state and its pitch; on the wall
-                // clock the newest state stands in for a lost one.
-                _ if lockstep => break,
-                (None, _) => {
-                    self.unmatched += 1;
-                    // Not across timelines (a restarted plant's, or one
-                    // this node has not taken yet).
-                    match self
-                        .states
-                        .back()
-                        .filter(|j| (j.stamp.secs() - oc.stamp.secs()).abs() <= 1.0)
-                    {
-                        Some(j) => (*j, self.grade_rad),
-                        None => {
-                            self.pending.pop_front();
-                            continue;
-                        }
-                    }
-                }
-                (Some(j), None) => (*j, self.grade_rad),
-            };
-            let operator = self.operator.for_state(&self.run, js.stamp);
-            if operator == LockstepSetpoint::Wait {
-                break;
-            }
-            self.pending.pop_front();
-            let Some(mut u) = js.input else {
-                self.bad += 1;
-                let msg = "/joint_states refused: a joint is missing, its arrays disagree or a value is not finite";
-                self.out.warn_limited(&mut self.warn_input, now, msg);
-                continue;
-            };
-            u.pitch_rad = pitch;
-            // The plant's own count of its time (the stamp loses the last bits).
-            u.t_s = self.run.state_time_s(js.stamp);
-            u.imu_age_s = if lockstep {
-                0.0
-            } else {
-                self.imu_at_s
-                    .map_or(f64::INFINITY, |a| (js.stamp.secs() - a).max(0.0))
-            };
-            if self.odometer.started() {
-                u.distance_m = self.odometer.distance_m();
-            }
-            // In lockstep: the operator's setpoint and the scenario's
-            // faults, read at the state's time as the batch runner reads
-            // them (a lost state is the last one again, marked stale; the
-            // answer still carries the fresh stamp, so the plant steps on).
-            let u = self.operator.input(u, operator, &mut self.out, now);
-            let opt = wl_control::OptimizerOutput {
-                stroke: oc.stroke,
-                engine_speed_rad_s: oc.engine_speed_rad_s,
-                ..Default::default()
-            };
-            let mut cmd = self.half.step(&u, &opt);
-            cmd.terms.faults = cmd.terms.faults.union(self.operator.setpoint.take_faults());
-            self.seen = self.seen.union(cmd.terms.faults);
-            self.ticks += 1;
-            if let Some((at, t_tick)) = self.last_answer.filter(|_| self.blind) {
-                self.blind = false;
-                self.out.warn(format!(
-                    "state back after {:.2} s without one: resuming bumpless from the stroke in force ({:.3} -> {:.3})",
-                    now.saturating_sub(at).as_secs_f64().max(u.t_s - t_tick),
-                    self.last.as_ref().map_or(cmd.stroke, |l| l.1.stroke),
-                    cmd.stroke
-                ));
-            }
-            self.ended = false;
-            self.last_answer = Some((now, u.t_s));
-            self.send(oc.stamp, oc.stamp.secs(), cmd);
-        }
-    }
-
-    fn diagnostic(&mut self) -> Diagnostic {
-        let extra = if self.imu_at_s.is_none() && self.ticks > 0 {
-            Some("no /imu yet: feed-forward on level ground")
-        } else if self.bad > 0 || self.unmatched > 0 {
-            Some("some inputs were missing or unmatched")
-        } else {
-            None
-        };
-        let (mut level, mut message) = fault_report(self.seen, extra);
-        if let Some((l, m)) = self.locks.take_alarm() {
-            level = level.max(l);
-            message = format!("{m}; {message}");
-        }
-        let faults = fault_names(std::mem::take(&mut self.seen));
-        let mut values = vec![
-            kv("ticks", self.ticks),
-            kv("unmatched_commands", self.unmatched),
-            kv("bad_samples", self.bad),
-            kv("setpoint_mps", self.operator.setpoint_mps(self.plant_now_s)),
-            kv("setpoints_rejected", self.operator.setpoint.rejected()),
-            kv("faults", faults),
-            kv("grade_rad", self.grade_rad),
-            kv("distance_m", self.odometer.distance_m()),
-            kv("map", self.half.map().is_some()),
-            kv("blind_ticks", self.blind_ticks),
-            kv("foreign_samples_refused", self.locks.refused()),
-            kv("foreign_writers", self.locks.foreign_writers()),
-        ];
-        if let Some((_, c)) = &self.last {
-            values.extend([
-                kv("stroke", c.stroke),
-                kv("reference_mps", c.terms.reference_mps),
-                kv("gain_region", c.terms.region),
-            ]);
-        }
-        Diagnostic {
-            stamp_s: self.last_stamp_s(),
-            level,
-            message,
-            values,
-        }
     }
 }

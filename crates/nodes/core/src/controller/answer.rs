@@ -1,0 +1,117 @@
+//! The answers: each optimiser command, in order, stepped with the state
+//! it answers (matched by stamp) and, in lockstep, that state's pitch and
+//! the operator's setpoint for it; then sent as command and terms.
+
+use super::{ControllerCore, ControllerMsg};
+use crate::{DriveCommand, LockstepSetpoint, Stamp};
+use std::time::Duration;
+use wl_sim::sample_codec::encode_terms;
+use wl_sim::Command;
+
+impl ControllerCore {
+    pub(super) fn send(&mut self, stamp: Stamp, t_s: f64, cmd: Command) {
+        self.out
+            .publish(ControllerMsg::Terms(encode_terms(t_s, &cmd.terms)));
+        self.out.publish(ControllerMsg::Command(DriveCommand {
+            stamp,
+            stroke: cmd.stroke,
+            engine_speed_rad_s: cmd.engine_speed_rad_s,
+        }));
+        self.last = Some((t_s, cmd));
+    }
+
+    /// After every event: the report if due, then the answers to the
+    /// optimiser's commands, in order, each with the state it answers (and,
+    /// in lockstep, that state's pitch) once they are here.
+    pub(super) fn settle(&mut self, now: Duration) {
+        if std::mem::take(&mut self.report_due) {
+            let d = self.diagnostic();
+            self.out.diagnostic(d);
+        }
+        while let Some(&oc) = self.pending.front() {
+            let lockstep = self.run.lockstep;
+            let js = self.states.iter().rev().find(|j| j.stamp == oc.stamp);
+            let pitch = if lockstep {
+                self.grades
+                    .iter()
+                    .rev()
+                    .find(|g| g.0 == oc.stamp)
+                    .map(|g| g.1)
+            } else {
+                Some(self.grade_rad)
+            };
+            let (js, pitch) = match (js, pitch) {
+                (Some(j), Some(p)) => (*j, p),
+                // Lockstep waits for the state and its pitch; on the wall
+                // clock the newest state stands in for a lost one.
+                _ if lockstep => break,
+                (None, _) => {
+                    self.unmatched += 1;
+                    // Not across timelines (a restarted plant's, or one
+                    // this node has not taken yet).
+                    match self
+                        .states
+                        .back()
+                        .filter(|j| (j.stamp.secs() - oc.stamp.secs()).abs() <= 1.0)
+                    {
+                        Some(j) => (*j, self.grade_rad),
+                        None => {
+                            self.pending.pop_front();
+                            continue;
+                        }
+                    }
+                }
+                (Some(j), None) => (*j, self.grade_rad),
+            };
+            let operator = self.operator.for_state(&self.run, js.stamp);
+            if operator == LockstepSetpoint::Wait {
+                break;
+            }
+            self.pending.pop_front();
+            let Some(mut u) = js.input else {
+                self.bad += 1;
+                let msg = "/joint_states refused: a joint is missing, its arrays disagree or a value is not finite";
+                self.out.warn_limited(&mut self.warn_input, now, msg);
+                continue;
+            };
+            u.pitch_rad = pitch;
+            // The plant's own count of its time (the stamp loses the last bits).
+            u.t_s = self.run.state_time_s(js.stamp);
+            u.imu_age_s = if lockstep {
+                0.0
+            } else {
+                self.imu_at_s
+                    .map_or(f64::INFINITY, |a| (js.stamp.secs() - a).max(0.0))
+            };
+            if self.odometer.started() {
+                u.distance_m = self.odometer.distance_m();
+            }
+            // In lockstep: the operator's setpoint and the scenario's
+            // faults, read at the state's time as the batch runner reads
+            // them (a lost state is the last one again, marked stale; the
+            // answer still carries the fresh stamp, so the plant steps on).
+            let u = self.operator.input(u, operator, &mut self.out, now);
+            let opt = wl_control::OptimizerOutput {
+                stroke: oc.stroke,
+                engine_speed_rad_s: oc.engine_speed_rad_s,
+                ..Default::default()
+            };
+            let mut cmd = self.half.step(&u, &opt);
+            cmd.terms.faults = cmd.terms.faults.union(self.operator.setpoint.take_faults());
+            self.seen = self.seen.union(cmd.terms.faults);
+            self.ticks += 1;
+            if let Some((at, t_tick)) = self.last_answer.filter(|_| self.blind) {
+                self.blind = false;
+                self.out.warn(format!(
+                    "state back after {:.2} s without one: resuming bumpless from the stroke in force ({:.3} -> {:.3})",
+                    now.saturating_sub(at).as_secs_f64().max(u.t_s - t_tick),
+                    self.last.as_ref().map_or(cmd.stroke, |l| l.1.stroke),
+                    cmd.stroke
+                ));
+            }
+            self.ended = false;
+            self.last_answer = Some((now, u.t_s));
+            self.send(oc.stamp, oc.stamp.secs(), cmd);
+        }
+    }
+}
