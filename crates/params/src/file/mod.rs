@@ -2,6 +2,13 @@
 //! `<node pattern>: ros__parameters: <nested map>`, nested keys joined
 //! with `.`, as rcl_yaml_param_parser reads it.
 
+#[cfg(test)]
+mod tests;
+mod values;
+
+pub use values::parse_value;
+use values::to_value;
+
 use crate::error::{ParamError, ParamErrorKind};
 use crate::value::ParamValue;
 use saphyr::{LoadableYamlNode, MarkedYamlOwned, ScalarOwned, YamlDataOwned};
@@ -304,96 +311,6 @@ fn flatten(
     Ok(())
 }
 
-fn to_value(file: &str, key: &str, node: &MarkedYamlOwned) -> Result<ParamValue, ParamError> {
-    let line = Some(node.span.start.line());
-    match &node.data {
-        YamlDataOwned::Sequence(items) => {
-            let scalars: Option<Vec<ScalarOwned>> = items.iter().map(scalar_of).collect();
-            let Some(scalars) = scalars else {
-                return Err(syntax(
-                    file,
-                    line,
-                    key,
-                    "arrays may hold only scalars (ROS 2 has no nested arrays)",
-                ));
-            };
-            array_value(&scalars).ok_or_else(|| {
-                syntax(
-                    file,
-                    line,
-                    key,
-                    "array elements must share one type (bool, integer, double or string)",
-                )
-            })
-        }
-        YamlDataOwned::Value(s) => {
-            scalar_value(s).ok_or_else(|| syntax(file, line, key, "null is not a parameter value"))
-        }
-        YamlDataOwned::Representation(text, _, _) => Ok(ParamValue::String(text.clone())),
-        YamlDataOwned::Tagged(..) => Err(syntax(file, line, key, "YAML tags are not supported")),
-        YamlDataOwned::Alias(_) => Err(syntax(file, line, key, "YAML aliases are not supported")),
-        _ => Err(syntax(file, line, key, "not a valid value")),
-    }
-}
-
-fn scalar_value(s: &ScalarOwned) -> Option<ParamValue> {
-    Some(match s {
-        ScalarOwned::Null => return None,
-        ScalarOwned::Boolean(b) => ParamValue::Bool(*b),
-        ScalarOwned::Integer(i) => ParamValue::Integer(*i),
-        ScalarOwned::FloatingPoint(f) => ParamValue::Double(f.into_inner()),
-        ScalarOwned::String(s) => ParamValue::String(s.clone()),
-    })
-}
-
-/// Every item through `f`, or `None` if one does not convert.
-fn each<T>(items: &[ScalarOwned], f: impl Fn(&ScalarOwned) -> Option<T>) -> Option<Vec<T>> {
-    items.iter().map(f).collect()
-}
-
-fn array_value(items: &[ScalarOwned]) -> Option<ParamValue> {
-    if items.is_empty() {
-        // An empty list has no element type; rcl treats `[]` as an empty string array,
-        // a double array is what every array key here wants.
-        return Some(ParamValue::DoubleArray(Vec::new()));
-    }
-    if let Some(v) = each(items, |s| match s {
-        ScalarOwned::Boolean(b) => Some(*b),
-        _ => None,
-    }) {
-        return Some(ParamValue::BoolArray(v));
-    }
-    if let Some(v) = each(items, |s| match s {
-        ScalarOwned::Integer(i) => Some(*i),
-        _ => None,
-    }) {
-        return Some(ParamValue::IntegerArray(v));
-    }
-    // Mixed `[1, 2.5]` is a double array, as users write tables.
-    if let Some(v) = each(items, |s| match s {
-        ScalarOwned::Integer(i) => Some(*i as f64),
-        ScalarOwned::FloatingPoint(f) => Some(f.into_inner()),
-        _ => None,
-    }) {
-        return Some(ParamValue::DoubleArray(v));
-    }
-    each(items, |s| match s {
-        ScalarOwned::String(t) => Some(t.clone()),
-        _ => None,
-    })
-    .map(ParamValue::StringArray)
-}
-
-/// Parses a value the way `-p name:=value` and `ros2 param set` do: as YAML.
-pub fn parse_value(text: &str) -> Option<ParamValue> {
-    let docs = MarkedYamlOwned::load_from_str(text).ok()?;
-    let node = docs.first()?;
-    match &node.data {
-        YamlDataOwned::Mapping(_) => None,
-        _ => to_value("", "", node).ok(),
-    }
-}
-
 /// Does the rcl node pattern match the fully qualified node name?
 /// `*` matches one name token, `**` any number (also none).
 pub fn node_matches(pattern: &str, fq_name: &str) -> bool {
@@ -414,102 +331,4 @@ pub fn node_matches(pattern: &str, fq_name: &str) -> bool {
         }
     }
     m(&p, &n)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    const TEXT: &str = "/**:\n  ros__parameters:\n    machine:\n      mass_kg: 4000.0\n      list: [1, 2.5]\nplant_sim:\n  ros__parameters:\n    step_s: 0.001\n    machine:\n      mass_kg: 4100.0\n    model: elaborated\n";
-
-    #[test]
-    fn flattens_nested_keys_with_lines() {
-        let f = ParamFile::parse(TEXT, "t.yaml").unwrap();
-        assert_eq!(f.sections.len(), 2);
-        let e = &f.sections[0].entries["machine.mass_kg"];
-        assert_eq!(e.value, ParamValue::Double(4000.0));
-        assert_eq!(e.origin.line, Some(4));
-        assert_eq!(
-            f.sections[0].entries["machine.list"].value,
-            ParamValue::DoubleArray(vec![1.0, 2.5])
-        );
-    }
-
-    #[test]
-    fn node_section_overrides_wildcard() {
-        let f = ParamFile::parse(TEXT, "t.yaml").unwrap();
-        let p = f.for_node("/plant_sim");
-        assert_eq!(p["machine.mass_kg"].value, ParamValue::Double(4100.0));
-        assert_eq!(p["model"].value, ParamValue::String("elaborated".into()));
-        let q = f.for_node("/cruise_controller");
-        assert_eq!(q["machine.mass_kg"].value, ParamValue::Double(4000.0));
-        assert!(!q.contains_key("step_s"));
-    }
-
-    #[test]
-    fn patterns_follow_rcl() {
-        assert!(node_matches("/**", "/plant_sim"));
-        assert!(node_matches("/**", "/a/b/plant_sim"));
-        assert!(node_matches("plant_sim", "/plant_sim"));
-        assert!(!node_matches("plant_sim", "/ns/plant_sim"));
-        assert!(node_matches("/ns/plant_sim", "/ns/plant_sim"));
-        assert!(node_matches("/ns/*", "/ns/plant_sim"));
-        assert!(!node_matches("/ns/*", "/other/plant_sim"));
-        assert!(node_matches("/**/plant_sim", "/a/b/plant_sim"));
-        assert!(!node_matches("/**/plant_sim", "/a/b/cruise"));
-    }
-
-    #[test]
-    fn syntax_errors_carry_the_line() {
-        let e = ParamFile::parse("plant_sim:\n  ros__parameters:\n    a: [1, 2\n", "bad.yaml")
-            .unwrap_err();
-        assert_eq!(e.file, "bad.yaml");
-        assert!(e.line.is_some());
-        let e = ParamFile::parse("plant_sim:\n  params:\n    a: 1\n", "bad.yaml").unwrap_err();
-        assert_eq!(e.line, Some(2));
-        let e = ParamFile::parse(
-            "plant_sim:\n  ros__parameters:\n    a: 1\n    a: 2\n",
-            "dup.yaml",
-        )
-        .unwrap_err();
-        assert!(e.to_string().contains("dup.yaml:4"), "{e}");
-        let e = ParamFile::parse(
-            "plant_sim:\n  ros__parameters:\n    a: [[1], 2]\n",
-            "n.yaml",
-        )
-        .unwrap_err();
-        assert!(e.to_string().contains("nested"), "{e}");
-    }
-
-    #[test]
-    fn comments_document_keys_or_their_table() {
-        let text = "/**:\n  ros__parameters:\n    t:          # the table, bar\n      x: [1.0]\n      y: 2.0    # why \"#\" here\n    z: 1\n";
-        let f = ParamFile::parse(text, "c.yaml").unwrap();
-        let line = |k: &str| f.sections[0].entries[k].origin.line.unwrap();
-        assert_eq!(
-            f.comment_for(line("t.x")).as_deref(),
-            Some("the table, bar")
-        );
-        assert_eq!(
-            f.comment_for(line("t.y")).as_deref(),
-            Some("why \"#\" here")
-        );
-        assert_eq!(f.comment_for(line("z")), None);
-    }
-
-    #[test]
-    fn values_parse_as_yaml() {
-        assert_eq!(parse_value("1.5"), Some(ParamValue::Double(1.5)));
-        assert_eq!(parse_value("3"), Some(ParamValue::Integer(3)));
-        assert_eq!(parse_value("true"), Some(ParamValue::Bool(true)));
-        assert_eq!(
-            parse_value("feedback_ff"),
-            Some(ParamValue::String("feedback_ff".into()))
-        );
-        assert_eq!(
-            parse_value("[1.0, 2.0]"),
-            Some(ParamValue::DoubleArray(vec![1.0, 2.0]))
-        );
-        assert_eq!(parse_value("{a: 1}"), None);
-    }
 }
