@@ -199,7 +199,6 @@ impl Operator {
 /// writer; the `/operator` enclave drives the machine; `record` as
 /// `/recorder` records it.
 #[test]
-#[ignore = "RustDDS 0.15.1's security loses key exchanges under load (passed 2 of the last 4 runs at load 10-12; docs/dev/ros2-client-notes.md, DDS Security): run by hand with --run-ignored all"]
 fn security_only_the_authorised_enclaves_read_and_drive_the_secured_node_set() {
     let domain = fresh_domain();
     let ks = keystore(domain, "set");

@@ -29,15 +29,18 @@ fn safety_soak_through_the_node_set_in_lockstep_equals_the_batch_soak() {
     let batch = Table::from_trace(&run_logged(&scn, &c, scn.mode).0);
     let diff = differences(&nodes, &batch);
     // The pitch travels as an /odom quaternion, so the feed-forward and the
-    // stroke command differ from the batch run in their last bits. In the
-    // soak the resume after each state loss re-seeds the controller from the
-    // measured speed and acceleration, which carries those bits on into the
-    // plant: 4.6e-12 on the stroke command, 9.8e-13 on the stroke and
-    // 4.7e-5 Pa on the pressure were measured (the conventions lockstep runs, without faults, stay exact
-    // but for ff_term and stroke_cmd within 1e-12). So here every column is
-    // held to 1e-9 of its scale; a real mismatch (a sample paired with the wrong state)
-    // is 1e-6 or more of the column's scale. Relative to the column's
-    // largest value (Pa columns are 1e7).
+    // stroke command differ from the batch run in their last bits (the
+    // conventions lockstep runs, without faults, stay exact but for ff_term
+    // and stroke_cmd within 1e-12). In this soak those bits reach the plant
+    // since 8c636d2 (braking on descents: the engine's drag curve and the
+    // braking-aware inverse): the exact comparison passes at 8c636d2^ and
+    // fails at 8c636d2 with 4.6e-12 on the stroke command (9.8e-13 on the
+    // stroke, 4.7e-5 Pa on the pressure, measured later). It is not the
+    // resume's re-seeding (e136f72): with it switched off the same 4.6e-12.
+    // Which term of 8c636d2 carries the bits on is not established. So here
+    // every column is held to 1e-9 of its scale (its largest value; Pa
+    // columns are 1e7); a real mismatch (a sample paired with the wrong
+    // state) is 1e-6 or more of the column's scale.
     for (col, d) in &diff {
         let i = batch.col(col);
         let scale = batch.rows.iter().fold(1.0f64, |m, r| m.max(r[i].abs()));

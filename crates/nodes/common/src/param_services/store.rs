@@ -57,6 +57,7 @@ pub struct ParamStore {
     entries: BTreeMap<String, Entry>,
     pub(super) descriptors: BTreeMap<String, rcl::ParameterDescriptor>,
     pub(super) config: MachineConfig,
+    validations: u64,
 }
 
 /// What a set did.
@@ -159,6 +160,7 @@ impl ParamStore {
             entries,
             descriptors,
             config: config.clone(),
+            validations: 0,
         }
     }
 
@@ -277,13 +279,29 @@ impl ParamStore {
         Ok(v)
     }
 
-    /// The configuration with `changes` applied, checked as a whole.
+    /// How many whole-configuration checks the sets have cost so far.
+    pub fn validations(&self) -> u64 {
+        self.validations
+    }
+
+    /// The configuration with `changes` applied, checked as a whole. Values
+    /// equal to the ones in force change nothing and need no check (the
+    /// configuration in force is valid): a flood of such sets, or the
+    /// optimiser following the controller's events of them, costs no
+    /// validation (a few ms each in a debug build, in the node's loop).
     fn try_apply(
-        &self,
-        entries: &BTreeMap<String, Entry>,
+        &mut self,
         changes: &[(String, ParamValue)],
     ) -> Result<(BTreeMap<String, Entry>, MachineConfig), String> {
-        let mut next = entries.clone();
+        let entries = &self.entries;
+        if changes
+            .iter()
+            .all(|(name, v)| entries.get(name).is_some_and(|e| e.value == *v))
+        {
+            return Ok((entries.clone(), self.config.clone()));
+        }
+        self.validations += 1;
+        let mut next = self.entries.clone();
         for (name, v) in changes {
             next.insert(
                 name.clone(),
@@ -335,7 +353,7 @@ impl ParamStore {
                 Err(why) => return fail(why),
             }
         }
-        match self.try_apply(&self.entries, &changes) {
+        match self.try_apply(&changes) {
             Ok((entries, config)) => {
                 self.commit(entries, config);
                 SetOutcome {
@@ -359,7 +377,7 @@ impl ParamStore {
         for p in params {
             let r = self.check_one(p).and_then(|v| {
                 let change = [(p.name.clone(), v)];
-                let (entries, config) = self.try_apply(&self.entries, &change)?;
+                let (entries, config) = self.try_apply(&change)?;
                 self.commit(entries, config);
                 applied.extend(change);
                 Ok(())

@@ -99,6 +99,26 @@ fn a_valid_set_changes_the_config_and_a_bad_one_keeps_the_old_values() {
 }
 
 #[test]
+fn a_set_of_the_values_in_force_is_announced_but_costs_no_validation() {
+    let mut s = store(2);
+    let now = s.get("guard.deadman_timeout_s").cloned();
+    assert_eq!(now, Some(ParamValue::Double(0.5)));
+    for _ in 0..100 {
+        let o = s.set_atomically(&[double("guard.deadman_timeout_s", 0.5)]);
+        assert!(o.results[0].successful, "{:?}", o.results);
+        // Announced as rclcpp does (a set is an event even when it keeps the value).
+        assert_eq!(o.changed.len(), 1);
+    }
+    assert_eq!(s.validations(), 0, "no-op sets ran the whole check");
+    // A change is checked, and one the rules refuse still is refused.
+    assert!(s.set(&[double("guard.deadman_timeout_s", 0.6)]).results[0].successful);
+    assert_eq!(s.validations(), 1);
+    assert_eq!(s.config().cruise.params.guard.deadman_timeout_s, 0.6);
+    let o = s.set(&[double("guard.safe_stroke", 1.0)]);
+    assert!(!o.results[0].successful, "a full safe stroke was accepted");
+}
+
+#[test]
 fn atomic_sets_are_all_or_nothing_and_plain_sets_go_one_by_one() {
     let mut s = store(2);
     // Moving a band edge needs both keys at once.
