@@ -305,11 +305,21 @@ fn security_only_the_authorised_enclaves_read_and_drive_the_secured_node_set() {
     }
     rt.block_on(rec.shutdown());
 
-    // 3. The operator drives.
+    // 3. The operator drives. A /cmd_vel writer whose key exchange RustDDS
+    // lost reaches no controller (docs/dev/ros2-client-notes.md, DDS
+    // Security): after 30 s without effect the operator makes a new writer
+    // (a new endpoint, a new exchange), at most twice.
     let from = op.seen.len();
-    rt.block_on(op.run(Some(2.0), Duration::from_secs(90), |o| {
-        o.last().is_some_and(|l| l.1 > 1.5)
-    }));
+    for attempt in 0..3 {
+        rt.block_on(op.run(Some(2.0), Duration::from_secs(30), |o| {
+            o.last().is_some_and(|l| l.1 > 1.5)
+        }));
+        if op.seen[from..].last().is_some_and(|l| l.1 > 1.5) {
+            break;
+        }
+        eprintln!("operator: /cmd_vel had no effect (attempt {attempt}): a lost key exchange; a new writer");
+        op.vel = op.ros.publisher::<Twist>(&topics::CMD_VEL).unwrap();
+    }
     let top = op.seen[from..].iter().map(|o| o.1).fold(0.0, f64::max);
     assert!(
         top > 1.5,
