@@ -56,6 +56,13 @@ pub struct GuardParams {
     /// The engine's largest rate of speed change (expected speed follows
     /// the command at this rate).
     pub engine_rate_limit_rad_s2: f64,
+    /// The governor's first-order lag behind its rate-limited command (the
+    /// plant's `machine.engine.governor_lag_s`): the expected speed lags so
+    /// too, or a commanded rise at the rate limit reads as droop (the engine
+    /// is `rate × lag` behind the rate-limited command, 75 rpm at 500 rpm/s
+    /// and 0.15 s). 0: no lag.
+    #[serde(default)]
+    pub engine_lag_s: f64,
     /// Pressure at which the relief valve opens.
     pub relief_pressure_pa: f64,
     /// The relief counts as open within this of its pressure.
@@ -85,6 +92,7 @@ impl GuardParams {
             droop_fraction: f64::INFINITY,
             droop_backoff_per_s: 1.0,
             engine_rate_limit_rad_s2: f64::INFINITY,
+            engine_lag_s: 0.0,
             relief_pressure_pa: f64::INFINITY,
             relief_margin_pa: 0.0,
             relief_warn_s: f64::INFINITY,
@@ -417,7 +425,9 @@ pub struct CruiseGuard {
     ff_weight: f64,
     last_fresh_s: Option<f64>,
     lost: bool,
-    expected_engine_rad_s: Option<f64>,
+    /// The droop check's expected engine speed: the command rate-limited,
+    /// then lagged (as the plant's governor).
+    expected_engine_rad_s: Option<(f64, f64)>,
     stroke_cap: f64,
     relief_since_s: Option<f64>,
     last_now_s: Option<f64>,
@@ -499,16 +509,23 @@ impl CruiseGuard {
         };
         faults.set(Fault::ImuStale, stale);
 
-        // Engine droop: measured speed against the command followed at the
-        // engine's rate limit (so a commanded rise is not taken for droop).
-        let expected = match self.expected_engine_rad_s {
-            Some(e) => {
+        // Engine droop: measured speed against the command followed as the
+        // governor follows it, at the engine's rate limit and through its
+        // lag (so a commanded rise is not taken for droop).
+        let (limited, expected) = match self.expected_engine_rad_s {
+            Some((limited, lagged)) => {
                 let step = p.engine_rate_limit_rad_s2 * dt;
-                e + (u.engine_cmd_rad_s - e).clamp(-step, step)
+                let limited = limited + (u.engine_cmd_rad_s - limited).clamp(-step, step);
+                let decay = if p.engine_lag_s > 0.0 {
+                    (-dt / p.engine_lag_s).exp()
+                } else {
+                    0.0
+                };
+                (limited, limited + (lagged - limited) * decay)
             }
-            None => u.engine_speed_rad_s,
+            None => (u.engine_speed_rad_s, u.engine_speed_rad_s),
         };
-        self.expected_engine_rad_s = Some(expected);
+        self.expected_engine_rad_s = Some((limited, expected));
         let droop = expected > 0.0 && u.engine_speed_rad_s < expected * (1.0 - p.droop_fraction);
         // Released only once the engine is back within half the droop
         // band, so the back-off does not cycle at the edge of a stall.
@@ -571,6 +588,7 @@ mod tests {
             droop_fraction: 0.15,
             droop_backoff_per_s: 0.5,
             engine_rate_limit_rad_s2: 52.0,
+            engine_lag_s: 0.0,
             relief_pressure_pa: 350e5,
             relief_margin_pa: 10e5,
             relief_warn_s: 1.0,
@@ -789,6 +807,46 @@ mod tests {
                 "at {k}"
             );
         }
+    }
+
+    /// The droop flags, from the step on, of an engine steady at 1000 rpm
+    /// for 1 s that then follows a step of its command to 2200 rpm as the
+    /// plant's governor does (rate limit, then `lag_s`) and reads
+    /// `shortfall` below that.
+    fn droop_on_a_commanded_rise(p: &GuardParams, lag_s: f64, shortfall: f64) -> Vec<bool> {
+        let mut g = CruiseGuard::default();
+        let dt = 0.01;
+        let (mut limited, mut lagged) = (105.0_f64, 105.0_f64);
+        (0..500)
+            .filter_map(|k| {
+                let mut u = healthy(k as f64 * dt);
+                let rising = k >= 100;
+                u.engine_cmd_rad_s = if rising { 230.0 } else { 105.0 };
+                limited += (u.engine_cmd_rad_s - limited).min(p.engine_rate_limit_rad_s2 * dt);
+                lagged = limited + (lagged - limited) * (-dt / lag_s).exp();
+                u.engine_speed_rad_s = lagged * if rising { 1.0 - shortfall } else { 1.0 };
+                let droop = g.tick(p, &u, 0.5).faults.has(Fault::EngineDroop);
+                rising.then_some(droop)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_rise_through_the_governor_lag_is_not_droop_and_a_real_droop_still_is() {
+        let mut p = params();
+        p.droop_fraction = 0.1;
+        p.engine_lag_s = 0.15;
+        // The governor lag (7.8 rad/s behind the rate limit) and a load
+        // droop of 5 %: within the 10 %, so no droop.
+        assert!(!droop_on_a_commanded_rise(&p, 0.15, 0.05).contains(&true));
+        // The same engine against an expectation without the lag: flagged.
+        let mut no_lag = p.clone();
+        no_lag.engine_lag_s = 0.0;
+        assert!(droop_on_a_commanded_rise(&no_lag, 0.15, 0.05).contains(&true));
+        // A real droop (12 % below the lagged command) still is one, all the
+        // way up.
+        let flags = droop_on_a_commanded_rise(&p, 0.15, 0.12);
+        assert!(flags.iter().all(|&f| f), "{:?}", &flags[..10]);
     }
 
     #[test]

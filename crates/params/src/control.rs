@@ -401,6 +401,7 @@ pub fn read_guard(r: &Reader, plant: &PlantParams) -> Result<GuardParams, ParamE
         droop_fraction: r.f64(&k("droop_fraction"), Range::above(0.0, 1.0))?,
         droop_backoff_per_s: r.f64(&k("droop_backoff_per_s"), Range::positive(100.0))?,
         engine_rate_limit_rad_s2: plant.engine.rate_limit_rad_s2,
+        engine_lag_s: plant.engine.governor_lag_s,
         relief_pressure_pa: plant.circuit.relief_pressure_pa,
         relief_margin_pa: bar_to_pa(r.f64(&k("relief_margin_bar"), Range::closed(0.0, 100.0))?),
         relief_warn_s: r.f64(&k("relief_warn_s"), Range::positive(3600.0))?,
