@@ -5,8 +5,22 @@
 //! - latency from the plant publishing a state sample to the plant receiving
 //!   the stroke command that answers it (plant → optimiser → controller →
 //!   plant), measured inside `plant_sim` (`--latency-out`): p50, p99, max;
+//! - where that time goes, hop by hop, for the first machine: the bench's
+//!   own reader of `/joint_states`, `/power_optimizer/command` and
+//!   `/cruise_controller/command` joins each state with the commands that
+//!   answer it (the commands carry the state's stamp) by the writers' DDS
+//!   source timestamps (set when a node publishes, on the clock all
+//!   processes here share): state → optimiser's command (its delivery and
+//!   the optimiser's work), → controller's command (the optimiser command's
+//!   delivery and the controller's work); the rest of the plant's latency is
+//!   the controller command's delivery. The reader costs each writer one
+//!   more copy per sample;
 //! - CPU share (of one core) and resident memory of each node, from
-//!   `/proc/<pid>/stat` and `/proc/<pid>/status` over the measured span.
+//!   `/proc/<pid>/stat` and `/proc/<pid>/status` over the measured span;
+//! - when Cyclone DDS's `ddsperf` is installed (Debian `cyclonedds-tools`),
+//!   its own round trip (ping/pong at 100 Hz, two hops, C) right after the
+//!   measured span, in the same network namespace, so the ratio is read in
+//!   one run.
 //!
 //! Targets: p99 < 1 ms; each node < 3 % of a core and < 30 MB RSS.
 //!
@@ -28,10 +42,12 @@
 //! CAP_SYS_NICE): on a machine shared with other work the tail latency is
 //! then the node set's own, not the scheduler's.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 use wl_msgs::geometry_msgs::{Twist, Vector3};
+use wl_msgs::sensor_msgs::JointState;
 use wl_msgs::topics::{self, nodes};
 
 /// /proc reports CPU time in USER_HZ ticks, 100 a second on Linux.
@@ -139,18 +155,28 @@ fn main() -> anyhow::Result<()> {
         .enable_all()
         .build()?;
     let result = rt.block_on(async {
-        // One operator per machine, in its namespace.
+        // One operator per machine, in its namespace; the first also reads
+        // the hops.
         let mut ops = Vec::new();
+        let mut hops: Option<HopReaders> = None;
         for ns in &namespaces {
-            let mut ros = wl_node::Ros::in_namespace("bench", ns)?;
+            // On the nodes' domain (the bench's own environment may name none).
+            let mut ros = wl_node::Ros::open("bench", ns, domain, &Default::default())?;
             let vel = ros.publisher::<Twist>(&topics::CMD_VEL)?;
+            if hops.is_none() {
+                hops = Some(HopReaders::new(&mut ros)?);
+            }
             ros.spin()?;
             // Three subscribers in their own processes, one container's.
             let want = if composed { 1 } else { 3 };
-            ros.wait_until(Duration::from_secs(60), |n| {
-                n.subscription_count(&vel) >= want
-            })
-            .await?;
+            let matched = ros
+                .wait_until(Duration::from_secs(60), |n| {
+                    n.subscription_count(&vel) >= want
+                })
+                .await?;
+            if !matched {
+                anyhow::bail!("the nodes of {ns} did not subscribe to /cmd_vel within 60 s");
+            }
             ops.push((ros, vel));
         }
         let twist = Twist {
@@ -173,11 +199,21 @@ fn main() -> anyhow::Result<()> {
             "bench: measuring {cycles} cycles ({:.0} s)",
             span.as_secs_f64()
         );
+        let mut seen = HopTimes::default();
+        let hops = hops.ok_or_else(|| anyhow::anyhow!("no machine"))?;
+        // The readers keep the last 10 samples (100 ms): drained every 5 ms.
+        let mut last_vel = Instant::now();
+        let mut first = true;
         while t0.elapsed() < span {
-            for (_, vel) in &ops {
-                wl_node::publish(vel, twist, &topics::CMD_VEL).await;
+            if first || last_vel.elapsed() >= Duration::from_millis(100) {
+                for (_, vel) in &ops {
+                    wl_node::publish(vel, twist, &topics::CMD_VEL).await;
+                }
+                last_vel = Instant::now();
+                first = false;
             }
-            tokio::time::sleep(Duration::from_millis(100)).await;
+            hops.drain(&mut seen);
+            tokio::time::sleep(Duration::from_millis(5)).await;
         }
         let wall = t0.elapsed().as_secs_f64();
         let usage: Vec<(f64, u64, u64)> = procs
@@ -195,11 +231,12 @@ fn main() -> anyhow::Result<()> {
                 )
             })
             .collect();
+        drop(hops);
         for (ros, vel) in ops {
             drop(vel);
             ros.shutdown().await;
         }
-        anyhow::Ok(usage)
+        anyhow::Ok((usage, seen))
     });
 
     // Stop the nodes (the plant writes its latencies on the way out).
@@ -214,7 +251,7 @@ fn main() -> anyhow::Result<()> {
     for (_, _, c) in &mut procs {
         let _ = c.wait();
     }
-    let usage = result?;
+    let (usage, seen) = result?;
     // Each machine's plant measured from its start; keep the last `cycles`.
     let mut all: Vec<u64> = Vec::new();
     let mut per_machine = Vec::new();
@@ -246,6 +283,8 @@ fn main() -> anyhow::Result<()> {
         realtime.map_or(String::new(), |p| format!(" (SCHED_FIFO {p})")),
         if p99 < 1000 { "met" } else { "missed" }
     );
+    seen.report(p50);
+    ddsperf_round_trip();
     if namespaces.len() > 1 {
         println!("| machine | CPU (% of a core, 4 nodes) | RSS (MiB, 4 nodes) | latency p50 (us) | p99 (us) |");
         // (Composed: the one process holds the four nodes.)
@@ -290,4 +329,126 @@ fn main() -> anyhow::Result<()> {
         if rss_ok { "met" } else { "missed" }
     );
     Ok(())
+}
+
+/// The first machine's state and command readers (hop timing).
+struct HopReaders {
+    states: ros2_client::Subscription<JointState>,
+    optimizer: ros2_client::Subscription<JointState>,
+    controller: ros2_client::Subscription<JointState>,
+}
+
+/// Source timestamps (ns) by the state's stamp (ns) they belong to.
+#[derive(Default)]
+struct HopTimes {
+    states: HashMap<i64, i64>,
+    optimizer: HashMap<i64, i64>,
+    controller: HashMap<i64, i64>,
+}
+
+impl HopReaders {
+    fn new(ros: &mut wl_node::Ros) -> anyhow::Result<Self> {
+        Ok(Self {
+            states: ros.subscription(&topics::JOINT_STATES)?,
+            optimizer: ros.subscription(&topics::OPTIMIZER_COMMAND)?,
+            controller: ros.subscription(&topics::CRUISE_COMMAND)?,
+        })
+    }
+
+    /// Takes what the three readers hold and notes its times.
+    fn drain(&self, into: &mut HopTimes) {
+        for (sub, to) in [
+            (&self.states, &mut into.states),
+            (&self.optimizer, &mut into.optimizer),
+            (&self.controller, &mut into.controller),
+        ] {
+            while let Ok(Some((js, info))) = sub.take() {
+                if let Some(src) = info.source_timestamp() {
+                    to.insert(wl_node::convert::stamp_of(&js.header).0, src.to_nanos());
+                }
+            }
+        }
+    }
+}
+
+impl HopTimes {
+    /// Prints the hop quantiles; `total_p50_us` is the plant's state →
+    /// command latency, of which the rest is the last delivery.
+    fn report(&self, total_p50_us: u64) {
+        let mut to_optimizer = Vec::new();
+        let mut to_controller = Vec::new();
+        for (stamp, js) in &self.states {
+            let (Some(o), Some(c)) = (self.optimizer.get(stamp), self.controller.get(stamp)) else {
+                continue;
+            };
+            to_optimizer.push(u64::try_from((o - js) / 1000).unwrap_or(0));
+            to_controller.push(u64::try_from((c - o.max(js)) / 1000).unwrap_or(0));
+        }
+        if to_optimizer.is_empty() {
+            println!(
+                "hops: no state was seen with both its commands ({} states, {} optimiser and {} controller commands read)",
+                self.states.len(),
+                self.optimizer.len(),
+                self.controller.len()
+            );
+            return;
+        }
+        to_optimizer.sort_unstable();
+        to_controller.sort_unstable();
+        let (o50, c50) = (quantile(&to_optimizer, 0.5), quantile(&to_controller, 0.5));
+        println!(
+            "hops over {} states (first machine, DDS source timestamps): state -> optimiser command p50 {o50} us, p99 {} us; -> controller command p50 {c50} us, p99 {} us; controller command -> plant (the rest of the p50) {} us",
+            to_optimizer.len(),
+            quantile(&to_optimizer, 0.99),
+            quantile(&to_controller, 0.99),
+            total_p50_us.saturating_sub(o50 + c50)
+        );
+    }
+}
+
+/// Cyclone DDS's own round trip beside ours, when `ddsperf` is installed:
+/// ping/pong at 100 Hz for 8 s in this network namespace.
+fn ddsperf_round_trip() {
+    let Ok(mut pong) = Command::new("ddsperf")
+        .args(["-D", "10", "pong"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+    else {
+        println!("ddsperf: not installed (Debian cyclonedds-tools): no Cyclone DDS round trip to compare");
+        return;
+    };
+    let out = Command::new("ddsperf")
+        .args(["-D", "8", "ping", "100Hz"])
+        .stderr(Stdio::null())
+        .output();
+    let _ = pong.kill();
+    let _ = pong.wait();
+    let text = out
+        .map(|o| String::from_utf8_lossy(&o.stdout).into_owned())
+        .unwrap_or_default();
+    // Lines: "... size 12 mean 95.5us min 64.4us 50% 95.8us 90% ... 99% 132.4us max ... cnt 97";
+    // the first second is discovery, the rest are averaged by their medians.
+    let field = |l: &str, key: &str| -> Option<f64> {
+        let w: Vec<&str> = l.split_whitespace().collect();
+        let i = w.iter().position(|x| *x == key)?;
+        w.get(i + 1)?.trim_end_matches("us").parse().ok()
+    };
+    let rows: Vec<(f64, f64)> = text
+        .lines()
+        .filter(|l| l.contains(" size "))
+        .skip(1)
+        .filter_map(|l| Some((field(l, "50%")?, field(l, "99%")?)))
+        .collect();
+    if rows.is_empty() {
+        println!("ddsperf: ran, but reported no round trip");
+        return;
+    }
+    let n = rows.len() as f64;
+    println!(
+        "ddsperf (Cyclone DDS, C) ping/pong at 100 Hz right after, same namespace: round trip (two hops) p50 {:.0} us, p99 {:.0} us (mean over {} one-second reports)",
+        rows.iter().map(|r| r.0).sum::<f64>() / n,
+        rows.iter().map(|r| r.1).sum::<f64>() / n,
+        rows.len()
+    );
 }
