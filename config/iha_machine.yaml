@@ -156,7 +156,8 @@
     period_s: 0.01                     # assumed: 100 Hz, the control rate of the node set
     stroke_max: 0.8                    # thesis 2.12: open-loop stroke saturated below full, feedback supplies up to 0.2
     pump_volumetric_efficiency: 0.90   # assumed: constant inverse model (thesis 2.12.2); catalogue value near zero pressure
-    pump_efficiency_drop_per_100bar: 0.08  # assumed: linearised fall of Table 2 with pressure near 80 % stroke
+    pump_efficiency_drop_per_100bar: 0.06  # fitted: the open-loop ramp (thesis 5.2: 29 s, feedback 25 s; docs/control.md "The inverse fit"); Table 2's fall with pressure near 80 % stroke is 0.08
+    pump_efficiency_rise_per_stroke: 0.0  # assumed: the inverse's pump efficiency constant in stroke below stroke_max (the thesis's linearised inverse); > 0 lowers it by this × (stroke_max − stroke), as Table 2 leaks relatively more at small stroke (config/fitted/inverse.yaml)
     motor_volumetric_efficiency: 0.95  # assumed: constant inverse model (thesis); catalogue value
     pump_hydromechanical_efficiency: 0.92  # assumed: as machine.pump.hydromechanical_efficiency
     power_reserve: 0.85                # assumed: the pump may draw 85 % of the full-load power (torque) before rpm is raised (stroke is capped)

@@ -62,7 +62,10 @@ for f in analysis.md analysis.json step.svg bode_low.svg bode_intermediate.svg b
   cp "$work/analyze/$f" "$dest/analyze-$f"
   cp "$work/analyze-tuned/$f" "$dest/analyze-tuned-$f"
 done
-# docs/model.md's joint plant fit; docs/control.md's thesis-vs-project table, from the figures above.
+# docs/model.md's joint plant fit.
 "$wl" plant-fit --update docs/model.md > /dev/null
+# docs/control.md's inverse fit (the optimiser's assumed efficiencies) and its overlay.
+"$wl" inverse-fit --write-overlay config/fitted/inverse.yaml --update docs/control.md > /dev/null
+# docs/control.md's thesis-vs-project table, from the figures above.
 "$wl" thesis-table --figures "$dest" --update docs/control.md > /dev/null
 echo "figures written to $dest/"

@@ -267,6 +267,31 @@ fn plant_fit_table_in_docs_model_is_in_step() {
     doc_contains_the_output("docs/model.md", &["plant-fit"]);
 }
 
+/// docs/control.md's inverse-fit table is the one config/fitted/inverse.yaml
+/// gives (the runs rerun: the shipped inverse's and the overlay's figures),
+/// and the fitted inverse meets the targets it was fitted to (the 29 s /
+/// 25 s ramp, the level error at 5 and 15 km/h).
+#[test]
+fn inverse_fit_table_in_docs_control_is_the_overlays() {
+    doc_contains_the_output(
+        "docs/control.md",
+        &["inverse-fit", "--from", "config/fitted/inverse.yaml"],
+    );
+    let text = std::fs::read_to_string(root().join("docs/control.md")).expect("readable");
+    let begin = text.find("<!-- inverse-fit:").expect("the table's markers");
+    let table = &text[begin..text.find("<!-- end inverse-fit -->").expect("its end")];
+    // The targets are the rows with a tolerance; the last cell is the
+    // fitted inverse's residual.
+    let targets: Vec<&str> = table.lines().filter(|l| l.contains(" (± ")).collect();
+    assert_eq!(targets.len(), 4, "{table}");
+    for row in targets {
+        assert!(
+            !row.ends_with("(missed) |"),
+            "the fitted inverse misses: {row}"
+        );
+    }
+}
+
 /// `doc` contains what `wheel-loader ARGS` prints (a generated table;
 /// scripts/figures.sh regenerates it).
 fn doc_contains_the_output(doc: &str, args: &[&str]) {

@@ -7,7 +7,8 @@
 //! and analyses the closed loop (margins, poles, step metrics), and
 //! [`thesis_plant`], which recovers the thesis's own linear plant from its
 //! published closed-loop poles, and [`plant_fit`], which fits the plant's
-//! sizes to the thesis's facts jointly.
+//! sizes to the thesis's facts jointly, and [`least_squares`], which fits
+//! what only runs can evaluate.
 //!
 //! The crate has no ROS dependency and does no I/O beyond writing the files
 //! it is asked to write, so it can be used from the CLI, tests and notebooks.
@@ -15,6 +16,7 @@
 #![deny(missing_docs)]
 
 pub mod gain_check;
+pub mod least_squares;
 pub mod linear;
 pub mod plant_fit;
 pub mod plot;

@@ -9,6 +9,7 @@ mod bag;
 mod bag_plot;
 mod bridge;
 mod compare;
+mod inverse_fit;
 mod launch;
 mod plant_fit;
 mod plots;
@@ -39,6 +40,8 @@ enum Cmd {
     ThesisTable(thesis_table::Args),
     /// Fit the motor and pump displacements and the line volume jointly to the thesis's facts (docs/model.md's table).
     PlantFit(plant_fit::Args),
+    /// Fit the optimiser's assumed efficiencies to the thesis's open-loop ramp times and level-ground error (docs/control.md's table).
+    InverseFit(inverse_fit::Args),
     /// Run one scenario in several modes; one table (markdown, JSON) and overlaid plots.
     Compare(compare::Args),
     /// Start the four ROS 2 nodes (plant_sim, terrain_pitch, power_optimizer, cruise_controller) over DDS; with a scenario, drive and record it.
@@ -65,6 +68,7 @@ fn main() -> ExitCode {
         Cmd::Compare(a) => compare::run(&a),
         Cmd::ThesisTable(a) => thesis_table::run(&a),
         Cmd::PlantFit(a) => plant_fit::run(&a),
+        Cmd::InverseFit(a) => inverse_fit::run(&a),
         Cmd::Launch(a) => launch::run(&a),
         Cmd::Record(a) => record::run(&a),
         Cmd::Bridge(a) => bridge::run(&a),

@@ -5,7 +5,7 @@
 //! rewrites that table between its markers (a test holds it in step).
 
 use crate::analyze::{parse_all, Reference};
-use crate::thesis_table::splice_between;
+use crate::thesis_table::update_file;
 use anyhow::{Context, Result};
 use std::fs;
 use std::path::PathBuf;
@@ -99,11 +99,7 @@ pub fn run(a: &Args) -> Result<()> {
         ],
     );
     if let Some(doc) = &a.update {
-        let old =
-            fs::read_to_string(doc).with_context(|| format!("cannot read {}", doc.display()))?;
-        let new =
-            splice_between(&old, BEGIN, END, &t).with_context(|| doc.display().to_string())?;
-        fs::write(doc, new).with_context(|| format!("cannot write {}", doc.display()))?;
+        update_file(doc, BEGIN, END, &t)?;
     }
     print!("{t}");
     Ok(())

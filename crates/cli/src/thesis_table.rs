@@ -259,6 +259,14 @@ pub fn splice_between(text: &str, begin: &str, end: &str, table: &str) -> Result
     Ok(format!("{}{begin}\n{table}{}", &text[..b], &text[e..]))
 }
 
+/// Rewrites the block between the lines `begin` and `end` of the file
+/// `doc` with `table`.
+pub fn update_file(doc: &Path, begin: &str, end: &str, table: &str) -> Result<()> {
+    let old = fs::read_to_string(doc).with_context(|| format!("cannot read {}", doc.display()))?;
+    let new = splice_between(&old, begin, end, table).with_context(|| doc.display().to_string())?;
+    fs::write(doc, new).with_context(|| format!("cannot write {}", doc.display()))
+}
+
 /// `wheel-loader thesis-table`.
 pub fn run(a: &Args) -> Result<()> {
     let text = fs::read_to_string(&a.reference)

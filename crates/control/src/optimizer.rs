@@ -33,6 +33,13 @@ pub struct OptimizerParams {
     /// Its linearised fall with pressure, per pascal (thesis: the
     /// efficiency block fed by the G1-filtered pressure).
     pub pump_efficiency_slope_per_pa: f64,
+    /// Its rise with stroke, per unit stroke, up to `stroke_max`: below the
+    /// cap the inverse assumes `rise × (stroke_max − stroke)` less, as Table
+    /// 2 leaks relatively more at small stroke. 0: constant in stroke (the
+    /// thesis's linearised inverse). The engine speed, picked at the cap,
+    /// does not see it.
+    #[serde(default)]
+    pub pump_efficiency_rise_per_stroke: f64,
     /// Motor volumetric efficiency the inverse model assumes (constant).
     pub motor_volumetric_efficiency: f64,
     /// Pump hydro-mechanical efficiency the power estimate assumes.
@@ -195,6 +202,26 @@ pub fn braking_weight(load_pa: f64) -> f64 {
     }
 }
 
+/// The stroke at which the inverse's assumed pump delivers the flow that
+/// needs `at_cap` with the cap's efficiency `eta_cap`: `ε η(ε) = at_cap
+/// η_cap`, with `η(ε) = η_cap − rise (stroke_max − ε)` below the cap (a
+/// quadratic in ε, solved in the form that does not cancel), never below
+/// the 0.3 the cap's efficiency is kept above.
+fn assumed_stroke(p: &OptimizerParams, at_cap: f64, eta_cap: f64) -> f64 {
+    let k = p.pump_efficiency_rise_per_stroke;
+    if k <= 0.0 || at_cap.is_nan() || at_cap <= 0.0 || at_cap >= p.stroke_max {
+        return at_cap;
+    }
+    let c = at_cap * eta_cap;
+    let a = eta_cap - k * p.stroke_max;
+    let eps = 2.0 * c / (a + (a * a + 4.0 * k * c).sqrt());
+    if a + k * eps < 0.3 {
+        c / 0.3
+    } else {
+        eps
+    }
+}
+
 /// One optimiser tick for the desired speed `v_mps`, the measured `dp_pa`
 /// and the measured engine speed.
 pub fn step(
@@ -273,7 +300,7 @@ pub fn step(
     };
     // (Driving efficiencies also when braking: the feed-forward, from the
     // model inverse, carries what a descent changes; docs/control.md.)
-    let mut stroke = (flow / (w_pump * per_rad)).clamp(0.0, p.stroke_max);
+    let mut stroke = assumed_stroke(p, flow / (w_pump * per_rad), eta_vp).clamp(0.0, p.stroke_max);
     let mut torque_limited = false;
     if p.torque_limit && dp_pump > 0.0 && engine_speed_rad_s.is_finite() {
         let t_avail = p.power_reserve * m.engine_torque_curve_nm.eval(engine_speed_rad_s);
@@ -328,12 +355,12 @@ mod tests {
         }
     }
 
-    #[test]
-    fn min_fuel_leaves_the_lowest_speed_only_when_the_map_pays_for_it() {
-        let p = OptimizerParams {
+    fn params() -> OptimizerParams {
+        OptimizerParams {
             stroke_max: 0.8,
             pump_volumetric_efficiency: 0.9,
             pump_efficiency_slope_per_pa: 0.0,
+            pump_efficiency_rise_per_stroke: 0.0,
             motor_volumetric_efficiency: 0.95,
             pump_hydromechanical_efficiency: 0.92,
             power_reserve: 0.85,
@@ -349,7 +376,54 @@ mod tests {
             filters_enabled: false,
             torque_limit: false,
             strategy: Strategy::MinFuel,
+        }
+    }
+
+    #[test]
+    fn an_efficiency_rising_with_stroke_asks_more_stroke_below_the_cap_only() {
+        let flat = OptimizerParams {
+            strategy: Strategy::LowestRpm,
+            ..params()
         };
+        let rising = OptimizerParams {
+            pump_efficiency_rise_per_stroke: 0.5,
+            ..flat.clone()
+        };
+        let (m, x) = (facts(220.0), OptimizerState::default());
+        let rpm = std::f64::consts::PI / 30.0;
+        // 4 km/h at 1000 rpm: below the cap.
+        let (a, b) = (
+            step(&flat, &m, &x, 1.1, 3e6, 1000.0 * rpm).1,
+            step(&rising, &m, &x, 1.1, 3e6, 1000.0 * rpm).1,
+        );
+        assert_eq!(a.engine_speed_rad_s, b.engine_speed_rad_s);
+        assert!(
+            a.stroke < 0.8 && b.stroke > a.stroke,
+            "{} vs {}",
+            b.stroke,
+            a.stroke
+        );
+        // The assumed delivery is the flow: ε η(ε) = the flat inverse's ε η.
+        let eta = b.stroke * (0.9 - 0.5 * (0.8 - b.stroke));
+        assert!(
+            (eta - a.stroke * 0.9).abs() < 1e-12,
+            "{eta} vs {}",
+            a.stroke * 0.9
+        );
+        // 15 km/h: at the cap, the rise does not act.
+        let (a, b) = (
+            step(&flat, &m, &x, 4.2, 3e6, 1600.0 * rpm).1,
+            step(&rising, &m, &x, 4.2, 3e6, 1600.0 * rpm).1,
+        );
+        assert_eq!(
+            (a.stroke, a.engine_speed_rad_s),
+            (b.stroke, b.engine_speed_rad_s)
+        );
+    }
+
+    #[test]
+    fn min_fuel_leaves_the_lowest_speed_only_when_the_map_pays_for_it() {
+        let p = params();
         let x = OptimizerState::default();
         let lowest = OptimizerParams {
             strategy: Strategy::LowestRpm,

@@ -71,6 +71,8 @@ pub fn read_optimizer(r: &Reader, plant: &PlantParams) -> Result<OptimizerConfig
         pump_efficiency_slope_per_pa: r
             .f64("pump_efficiency_drop_per_100bar", Range::closed(0.0, 0.5))?
             / bar_to_pa(100.0),
+        pump_efficiency_rise_per_stroke: r
+            .f64("pump_efficiency_rise_per_stroke", Range::closed(0.0, 1.0))?,
         motor_volumetric_efficiency: r
             .f64("motor_volumetric_efficiency", Range::above(0.0, 1.0))?,
         pump_hydromechanical_efficiency: r
