@@ -6,11 +6,18 @@
 //! thesis's figures (config/thesis_reference.yaml), as JSON, markdown tables
 //! and SVG figures.
 
+mod report;
+mod thesis;
+
+use report::{display, markdown};
+use thesis::{fmt_c, max_distance};
+pub(crate) use thesis::{parse_all, Reference};
+
 use anyhow::{Context, Result};
 use nalgebra::Complex;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use wl_analysis::linear::{self, ClosedLoop, DiscretePid, StepMetrics};
 use wl_analysis::plot::{
     write_bode_svg, write_svg, Bode, BodeCurve, Figure, LineStyle, Margin, Panel, Series,
@@ -42,65 +49,6 @@ pub struct Args {
     /// Output directory (created).
     #[arg(long)]
     pub out: PathBuf,
-}
-
-#[derive(Debug, Deserialize)]
-pub(crate) struct ThesisStep {
-    pub(crate) region: String,
-    overshoot_percent: f64,
-    settling_time_2pct_s: f64,
-    pub(crate) poles: Vec<String>,
-    zeros: Vec<String>,
-}
-
-#[derive(Debug, Deserialize)]
-pub(crate) struct Reference {
-    pub(crate) closed_loop_step: Vec<ThesisStep>,
-}
-
-/// A complex number as `re ± im i`, the thesis's notation.
-fn fmt_c(c: &Complex<f64>) -> String {
-    if c.im.abs() < 1e-9 {
-        format!("{:.4}", c.re)
-    } else {
-        format!("{:.4}{:+.4}i", c.re, c.im)
-    }
-}
-
-/// The thesis's notation back: `-1.2173+2.6975i`, `-19.1383`.
-fn parse_c(s: &str) -> Result<Complex<f64>> {
-    let t = s.trim().replace(' ', "");
-    let bad = || anyhow::anyhow!("{s:?} is not a complex number like -1.2+3.4i");
-    let Some(body) = t.strip_suffix('i') else {
-        return Ok(Complex::new(t.parse().map_err(|_| bad())?, 0.0));
-    };
-    // The sign that separates the imaginary part: the last + or − not at the start.
-    let k = body
-        .char_indices()
-        .skip(1)
-        .filter(|&(i, ch)| (ch == '+' || ch == '-') && !body[..i].ends_with(['e', 'E']))
-        .map(|(i, _)| i)
-        .last()
-        .ok_or_else(bad)?;
-    Ok(Complex::new(
-        body[..k].parse().map_err(|_| bad())?,
-        body[k..].parse().map_err(|_| bad())?,
-    ))
-}
-
-pub(crate) fn parse_all(v: &[String]) -> Result<Vec<Complex<f64>>> {
-    v.iter().map(|s| parse_c(s)).collect()
-}
-
-/// Largest distance from each of `a` to the nearest of `b`.
-fn max_distance(a: &[Complex<f64>], b: &[Complex<f64>]) -> f64 {
-    a.iter()
-        .map(|x| {
-            b.iter()
-                .map(|y| (x - y).norm())
-                .fold(f64::INFINITY, f64::min)
-        })
-        .fold(0.0, f64::max)
 }
 
 /// The thesis's plant (a) in one region.
@@ -407,114 +355,4 @@ pub fn run(a: &Args) -> Result<()> {
         display(&a.out)
     );
     Ok(())
-}
-
-fn display(p: &Path) -> String {
-    p.display().to_string()
-}
-
-fn opt(v: Option<f64>, unit: &str) -> String {
-    v.map_or("–".into(), |v| format!("{v:.1}{unit}"))
-}
-
-fn step_cell(m: &StepMetrics) -> String {
-    format!(
-        "{:.2} % / {:.3} s",
-        m.overshoot_percent, m.settling_time_2pct_s
-    )
-}
-
-fn markdown(rs: &[RegionResult]) -> String {
-    let mut s = String::from(
-        "(a) The thesis's plant G(s) = k/(s² + a1 s + a0), recovered from its closed-loop poles with Table 4 as a parallel PID on km/h:\n\n\
-         | region | C(s) zeros: here / thesis (max distance) | G(s): k, a1, a0 (consistency) | DC gain, ωn, ζ | closed-loop poles (recovered) | step: recovered plant | step: published poles | step: thesis | step: implemented discrete PID |\n\
-         | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
-    );
-    for r in rs {
-        let tp = &r.thesis_plant;
-        let thesis = r
-            .thesis_step
-            .map_or("–".into(), |(o, t)| format!("{o} % / {t} s"));
-        s.push_str(&format!(
-            "| {} | {} / {} ({:.1e}) | {:.2}, {:.4}, {:.4} ({:.1e}) | {:.2} km/h per stroke, {:.3} rad/s, {:.3} | {} | {} | {} | {} | {} |\n",
-            r.region,
-            r.controller_zeros.join(", "),
-            r.thesis_zeros.join(", "),
-            r.zeros_max_error,
-            tp.k,
-            tp.a1,
-            tp.a0,
-            tp.consistency,
-            tp.dc_gain_kmh_per_stroke,
-            tp.natural_frequency_rad_s,
-            tp.damping_ratio,
-            tp.closed_loop_poles.join(", "),
-            step_cell(&tp.step),
-            step_cell(&tp.step_of_published_poles),
-            thesis,
-            step_cell(&tp.implemented_step),
-        ));
-    }
-    s.push_str(
-        "\n(b) This project's plant, linearised at the region's centre speed, with the implemented discrete PID:\n\n\
-         | region | point | gain margin | phase margin (at) | overshoot: here / thesis | 2 % settling: here / thesis | dominant closed-loop poles: here / thesis | model-inverse FF |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n",
-    );
-    for r in rs {
-        let (tos, tst) = r.thesis_step.map_or(("–".into(), "–".into()), |(o, t)| {
-            (format!("{o} %"), format!("{t} s"))
-        });
-        let here: Vec<&str> = r
-            .closed_loop_poles
-            .iter()
-            .take(2)
-            .map(String::as_str)
-            .collect();
-        let thesis: Vec<&str> = r
-            .thesis_poles
-            .iter()
-            .rev()
-            .take(2)
-            .map(String::as_str)
-            .collect();
-        s.push_str(&format!(
-            "| {} | {:.1} km/h, {:.0} rpm, stroke {:.2}, {:.0} bar | {} | {} ({}) | {:.1} % / {} | {:.2} s / {} | {} / {} | {:.4}/deg |\n",
-            r.region,
-            r.speed_kmh,
-            r.engine_rpm,
-            r.stroke,
-            r.dp_bar,
-            opt(r.margins.gain_margin_db, " dB"),
-            opt(r.margins.phase_margin_deg, "°"),
-            opt(r.margins.gain_crossover_rad_s, " rad/s"),
-            r.step.overshoot_percent,
-            tos,
-            r.step.settling_time_2pct_s,
-            tst,
-            here.join(", "),
-            thesis.join(", "),
-            r.ff_stroke_per_deg,
-        ));
-    }
-    s
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn complex_numbers_in_the_thesis_notation_parse() {
-        assert_eq!(parse_c("-19.1383").ok(), Some(Complex::new(-19.1383, 0.0)));
-        assert_eq!(
-            parse_c("-1.2173+2.6975i").ok(),
-            Some(Complex::new(-1.2173, 2.6975))
-        );
-        assert_eq!(
-            parse_c("-1.5376-3.2731i").ok(),
-            Some(Complex::new(-1.5376, -3.2731))
-        );
-        assert_eq!(parse_c("1e-3-2E+1i").ok(), Some(Complex::new(1e-3, -20.0)));
-        assert!(parse_c("-1.2+i").is_err());
-        assert!(parse_c("x").is_err());
-    }
 }
