@@ -143,6 +143,10 @@
           c: 1.5                       # assumed: magic-formula shape; a sliding tire keeps 71 % of its peak force (soil, gravel)
           d: 1.0                       # assumed: peak factor, scales the surface friction
           slip_speed_floor_mps: 0.5    # assumed: numerical, slip ratio denominator floor near standstill
+        service_brake:                 # the wheels' friction brakes (docs/model.md); the controller applies them only where hydrostatic braking is at its bound (docs/control.md)
+          front_axle_torque_max_nm: 6000.0  # assumed: wet multi-disc brake in each axle of a 4-6 t loader; the two axles' 12 kN·m give 18.5 kN at the 0.65 m tire, 0.47 g of the 4 t machine, about a gravel surface's grip, so full braking can lock the wheels
+          rear_axle_torque_max_nm: 6000.0   # assumed: as the front; the weight is shared equally by the axles (machine.vehicle.cog_to_*_axle_m)
+          time_constant_s: 0.15        # assumed: first-order build-up of the brake pressure in a hydraulically applied wet brake (0.1-0.2 s)
 
 /**/plant_sim:
   ros__parameters:
@@ -200,6 +204,13 @@
       relief_warn_s: 1.0               # assumed: longer than a start-up or ramp-entry pressure peak
       overspeed_start_rpm: 2200.0      # assumed: just above the governed maximum (machine.engine.speed_max_rpm); engine braking starts to be cut here
       overspeed_hold_rpm: 2280.0       # assumed: no deceleration at all at this engine speed (a diesel of this class has its high idle near 2400 rpm)
+    service_brake:                     # when the controller applies the service brake (machine.vehicle.service_brake; docs/control.md "The service brake"): only where hydrostatic braking is at a bound, so level driving never brakes
+      engine_speed_on_rpm: 2350.0      # assumed: above the governed range (machine.engine.speed_max_rpm 2200) and the overspeed guard's hold (guard.overspeed_hold_rpm 2280), below the 2600 rpm the engine must stay under; an engine driven past it by the pump cannot absorb more
+      engine_kp_nm_per_rpm: 40.0       # assumed: 1 kN·m of brake per 25 rpm over; at 10-20 km/h and 2350 rpm a kN·m at the wheels takes 17-35 N·m off the engine (the ratio of wheel to engine speed)
+      engine_ki_nm_per_rpm_s: 80.0     # assumed: integral time 0.5 s (kp/ki), slower than the actuator (machine.vehicle.service_brake.time_constant_s 0.15 s)
+      pressure_on_bar: 310.0           # assumed: 40 bar below the relief (machine.circuit.relief_bar 350), beyond which the braking oil would pass the relief and the machine run away
+      pressure_kp_nm_per_bar: 5.0      # assumed: a quarter of what a bar of braking pressure gives at the wheels (4 motors of 350 cc/rev: 22 N·m per bar), so the ±30 bar, 6 Hz ripple the speed loop leaves on a steep descent barely reaches the brake
+      pressure_ki_nm_per_bar_s: 40.0   # assumed: the integral does the holding; 1 kN·m in 0.5 s at 50 bar over
     pid_form: parallel                 # thesis Table 4: parallel form Kp + Ki/s + Kd s/(Tf s + 1), its "Ti" column is Ki and "Td" is Kd (C(s)'s zeros are the thesis's closed-loop zeros, docs/control.md) | standard: Kp (1 + 1/(Ti s) + Td s/(Tf s + 1))
     error_unit: kmh                    # thesis: the gains act on the speed error in km/h (the plant gains its transfer functions imply, 8.8 and 15.4 per unit stroke, fit km/h only) | mps
     region_hysteresis_rpm: 1.0         # assumed: keeps noise from chattering between gain sets

@@ -222,7 +222,11 @@ fn conventions_a_topic_remap_moves_the_topic_and_log_level_quiets_the_node() {
         let js = ros.subscription::<JointState>(&moved).unwrap();
         ros.spin().unwrap();
         let (m, _) = within("/wl/joint_states", js.async_take()).await.unwrap();
-        assert_eq!(m.name.len(), 8);
+        assert_eq!(
+            m.name.len(),
+            9,
+            "4 wheels, articulation, engine, swash, hydrostat, service brake"
+        );
         drop(js);
         ros.shutdown().await;
     });
@@ -270,6 +274,7 @@ fn state(k: u64) -> (f64, JointState, Odometry, JointState) {
         stamp: convert::stamp_of(&js.header),
         stroke: 0.4,
         engine_speed_rad_s: 150.0,
+        service_brake_nm: 0.0,
     });
     (t, js, odom, opt)
 }
@@ -527,6 +532,41 @@ fn conventions_lockstep_through_the_four_nodes_reproduces_the_batch_simulator() 
         vec![],
         "two lockstep runs differ"
     );
+    let _ = std::fs::remove_dir_all(&base);
+}
+
+/// The descents through the four nodes in lockstep (issue 14): the 10° one
+/// held by hydrostatic braking, the 22° one by the service brake, whose
+/// torque travels as the `service_brake` joint's effort in
+/// `/cruise_controller/command` to plant_sim and back in `/joint_states`.
+/// Each reproduces the batch run as the ramp does: every column bit for bit
+/// but the feed-forward and the stroke command, within 1e-12 (the pitch's
+/// /odom quaternion).
+#[test]
+fn conventions_descents_in_lockstep_through_the_four_nodes_equal_the_batch_run() {
+    let base = std::env::temp_dir().join(format!("wl-conv-descent-{}", std::process::id()));
+    for name in ["descent_10deg", "descent_22deg"] {
+        let started = Instant::now();
+        let ls = lockstep_trace(name, &base.join(name));
+        eprintln!(
+            "{name}: lockstep run {:.1} s",
+            started.elapsed().as_secs_f64()
+        );
+        let diff = differences(&ls, &batch_trace(name));
+        eprintln!("{name}: lockstep vs batch differs in {diff:?}");
+        for (col, d) in &diff {
+            assert!(
+                (col == "ff_term" || col == "stroke_cmd") && *d <= 1e-12,
+                "{name}: {col} differs by {d}"
+            );
+        }
+        let heat = ls.rows.last().map_or(0.0, |r| r[ls.col("brake_energy_j")]);
+        if name == "descent_22deg" {
+            assert!(heat > 1e5, "{name}: the service brake took {heat} J");
+        } else {
+            assert_eq!(heat, 0.0, "{name}: hydrostatic braking holds it alone");
+        }
+    }
     let _ = std::fs::remove_dir_all(&base);
 }
 

@@ -185,6 +185,7 @@ fn docs_the_foxglove_layout_plots_speed_setpoint_pressure_stroke_and_engine() {
         stamp: wl_node::core::Stamp::from_secs(0.0),
         stroke: 0.5,
         engine_speed_rad_s: 100.0,
+        service_brake_nm: 0.0,
     })
     .name;
     // What each plotted path must be, by the names the code gives it.

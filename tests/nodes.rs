@@ -1640,6 +1640,7 @@ fn nodes_a_second_command_writer_is_refused_and_named() {
                     stamp: wl_node::core::Stamp(0),
                     stroke: -1.0,
                     engine_speed_rad_s: 200.0,
+                    service_brake_nm: 0.0,
                 };
                 wl_node::publish(&cmd, wl_node::convert::command(&c), &topics::CRUISE_COMMAND)
                     .await;

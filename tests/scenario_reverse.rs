@@ -265,6 +265,7 @@ fn backing_with_a_yaw_rate_turns_the_machine_the_way_asked() {
         wl_sim::Command {
             engine_speed_rad_s: 150.0,
             stroke: -0.5,
+            service_brake_nm: 0.0,
             terms: wl_sim::ControlTerms::default(),
         },
         0.0,

@@ -249,6 +249,7 @@ fn security_only_the_authorised_enclaves_read_and_drive_the_secured_node_set() {
                     stamp: wl_node::convert::stamp_of(&Default::default()),
                     stroke: -1.0,
                     engine_speed_rad_s: 250.0,
+                    service_brake_nm: 0.0,
                 });
                 let began = Instant::now();
                 while began.elapsed() < Duration::from_secs(8) {

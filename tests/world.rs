@@ -17,6 +17,7 @@ fn world_advance_to_steps_to_the_time_and_never_back() {
         Command {
             engine_speed_rad_s: 150.0,
             stroke: 0.3,
+            service_brake_nm: 0.0,
             terms: ControlTerms::default(),
         },
         0.01,
@@ -54,6 +55,7 @@ fn world_steering_by_yaw_rate_makes_the_odometry_turn() {
         Command {
             engine_speed_rad_s: 150.0,
             stroke: 0.5,
+            service_brake_nm: 0.0,
             terms: ControlTerms::default(),
         },
         0.0,

@@ -211,6 +211,11 @@ pub mod joints {
     pub const PUMP_SWASH: &str = "pump_swash";
     /// The hydrostat as a bond-graph port: velocity pump flow m³/s, effort Δp Pa.
     pub const HYDROSTAT: &str = "hydrostat";
+    /// The service brakes of all four wheels as one joint: effort the brake
+    /// torque in N·m, the four wheels together (in `/joint_states` the
+    /// torque applied, in a command the torque asked for; position and
+    /// velocity not used: NaN).
+    pub const SERVICE_BRAKE: &str = "service_brake";
 }
 
 /// Operator input: `linear.x` desired speed m/s, `angular.z` yaw rate rad/s (steers).
@@ -234,7 +239,7 @@ pub const JOINT_STATES: Topic = Topic {
     publisher: PLANT_SIM,
     subscribers: &[POWER_OPTIMIZER, CRUISE_CONTROLLER],
     rate: "100 Hz",
-    what: "4 wheel motors, articulation, engine, pump_swash, hydrostat (Δp as effort)",
+    what: "4 wheel motors, articulation, engine, pump_swash, hydrostat (Δp as effort), service_brake (applied brake torque N·m as effort)",
 };
 
 /// The machine's pose and velocity.
@@ -282,7 +287,7 @@ pub const OPTIMIZER_COMMAND: Topic = Topic {
     publisher: POWER_OPTIMIZER,
     subscribers: &[CRUISE_CONTROLLER],
     rate: "100 Hz (one per /joint_states)",
-    what: "pump_swash position = open-loop stroke, engine velocity = engine speed (rad/s); stamp = the state answered",
+    what: "pump_swash position = open-loop stroke, engine velocity = engine speed (rad/s), service_brake effort = 0; stamp = the state answered",
 };
 
 /// Controller → plant: the actuator command.
@@ -294,7 +299,7 @@ pub const CRUISE_COMMAND: Topic = Topic {
     publisher: CRUISE_CONTROLLER,
     subscribers: &[PLANT_SIM],
     rate: "100 Hz (one per optimiser command)",
-    what: "pump_swash position = stroke command, engine velocity = governor setpoint (rad/s); stamp = the state answered",
+    what: "pump_swash position = stroke command, engine velocity = governor setpoint (rad/s), service_brake effort = brake torque (N·m, all four wheels together; 0 released); stamp = the state answered",
 };
 
 /// The controller's internal terms, for recording and tuning.

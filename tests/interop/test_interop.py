@@ -18,7 +18,7 @@ from harness import MATRIX, PHASES, pitch, stamp_s
 TS = peer.TS
 NODE_NAMES = {"/plant_sim", "/terrain_pitch", "/power_optimizer", "/cruise_controller"}
 JOINTS = ["wheel_front_left", "wheel_front_right", "wheel_rear_left", "wheel_rear_right",
-          "articulation", "engine", "pump_swash", "hydrostat"]
+          "articulation", "engine", "pump_swash", "hydrostat", "service_brake"]
 PERIOD_S = 0.01  # the node set's 100 Hz
 # Topics stamped once per control period, and where their stamp is.
 PERIODIC = {

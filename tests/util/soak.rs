@@ -62,7 +62,7 @@ pub struct SoakReport {
 
 /// The soak's checks, on a trace as `trace.csv` holds it (the batch run's
 /// or the node set's): no value goes non-finite, the engine never stalls,
-/// line A's flows balance at every sample, the relief energy never falls,
+/// line A's flows balance at every sample, the relief and brake energies never fall,
 /// every engine speed above the hold speed is reported as an overspeed
 /// (unless the controller is blind), every injected fault long enough to
 /// count is reported inside its window, and the input faults are reported
@@ -79,6 +79,7 @@ pub fn soak_checks(scn: &Scenario, t: &Table, g: &GuardParams, tick: f64) -> Soa
         col("faults_reported"),
         col("distance_m"),
     );
+    let c_brake_e = col("brake_energy_j");
     let flows = [
         "q_pump_m3_s",
         "q_motors_m3_s",
@@ -117,10 +118,14 @@ pub fn soak_checks(scn: &Scenario, t: &Table, g: &GuardParams, tick: f64) -> Soa
         let [pump, motors, leak, relief, charge, compress] = flows.map(|j| r[j]);
         let residual = pump - motors - leak - relief + charge - compress;
         worst = worst.max(residual.abs() / pump.abs().max(motors.abs()).max(1e-4));
-        // Energy: the relief only ever dissipates.
+        // Energy: the relief and the brakes only ever dissipate.
         assert!(
             r[c_relief_e] >= w[0][c_relief_e],
             "relief energy fell at {x_t}"
+        );
+        assert!(
+            r[c_brake_e] >= w[0][c_brake_e],
+            "brake energy fell at {x_t}"
         );
     }
     assert!(worst < 1e-9, "worst flow-balance residual {worst}");

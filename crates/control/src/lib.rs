@@ -14,6 +14,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod brake;
 pub mod cruise;
 pub mod filters;
 pub mod guard;
@@ -22,6 +23,7 @@ pub mod optimizer;
 pub mod preview;
 pub mod stability;
 
+pub use brake::{BrakeParams, BrakeState};
 pub use cruise::{
     AntiWindup, CruiseInput, CruiseOutput, CruiseParams, CruiseState, FeedForward, ParallelGains,
     PidForm, PidGains, Region, SpeedErrorUnit,

@@ -31,7 +31,7 @@ pub mod units;
 
 pub use params::{
     CircuitParams, EngineParams, Inconsistent, MapSource, MotorParams, PlantParams, PumpParams,
-    TireParams, VehicleModel, VehicleParams, VolumetricLoss,
+    ServiceBrakeParams, TireParams, VehicleModel, VehicleParams, VolumetricLoss,
 };
 pub use plant::{
     step, wheel_speed_ratios, MotorSetting, PlantInput, PlantOutput, PlantState, WHEEL_NAMES,

@@ -200,6 +200,41 @@ pub struct VehicleParams {
     pub track_width_m: f64,
     /// Tire curve.
     pub tire: TireParams,
+    /// Service brakes on the wheels.
+    pub service_brake: ServiceBrakeParams,
+}
+
+/// The service brakes: a friction brake in each axle (both wheels of an
+/// axle alike), applied by one hydraulic actuator. The commanded torque is
+/// the total at the wheels; the axles share it in proportion to their
+/// capacities.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ServiceBrakeParams {
+    /// Largest brake torque of the front axle (both wheels together).
+    pub front_axle_torque_max_nm: f64,
+    /// Largest brake torque of the rear axle (both wheels together).
+    pub rear_axle_torque_max_nm: f64,
+    /// First-order time constant of the actuator (brake pressure build-up).
+    pub time_constant_s: f64,
+}
+
+impl ServiceBrakeParams {
+    /// Largest total brake torque, both axles.
+    pub fn torque_max_nm(&self) -> f64 {
+        self.front_axle_torque_max_nm + self.rear_axle_torque_max_nm
+    }
+
+    /// Each wheel's share of the total brake torque (front left, front
+    /// right, rear left, rear right; they sum to one).
+    pub fn wheel_shares(&self) -> [f64; 4] {
+        let total = self.torque_max_nm();
+        if total <= 0.0 {
+            return [0.25; 4];
+        }
+        let f = 0.5 * self.front_axle_torque_max_nm / total;
+        let r = 0.5 * self.rear_axle_torque_max_nm / total;
+        [f, f, r, r]
+    }
 }
 
 /// Everything the plant step needs.
@@ -235,8 +270,10 @@ struct StepFactors {
     dt_s: f64,
     governor_lag_s: f64,
     swash_time_constant_s: f64,
+    brake_time_constant_s: f64,
     governor_decay: f64,
     swash_decay: f64,
+    brake_decay: f64,
 }
 
 /// A cache is not part of what a parameter set is.
@@ -246,14 +283,29 @@ impl PartialEq for StepFactors {
     }
 }
 
-/// `exp(-dt/τ)` of the governor lag (0 without a lag) and of the swash plate.
-fn lag_decays(e: &EngineParams, pump: &PumpParams, dt_s: f64) -> (f64, f64) {
-    let governor = if e.governor_lag_s > 0.0 {
-        (-dt_s / e.governor_lag_s).exp()
+/// `exp(-dt/τ)` of the lags: the governor's, the swash plate's and the
+/// service-brake actuator's (0 for a lag of zero).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct LagDecays {
+    pub(crate) governor: f64,
+    pub(crate) swash: f64,
+    pub(crate) brake: f64,
+}
+
+fn decay(dt_s: f64, tau_s: f64) -> f64 {
+    if tau_s > 0.0 {
+        (-dt_s / tau_s).exp()
     } else {
         0.0
-    };
-    (governor, (-dt_s / pump.swash_time_constant_s).exp())
+    }
+}
+
+fn lag_decays(e: &EngineParams, pump: &PumpParams, v: &VehicleParams, dt_s: f64) -> LagDecays {
+    LagDecays {
+        governor: decay(dt_s, e.governor_lag_s),
+        swash: (-dt_s / pump.swash_time_constant_s).exp(),
+        brake: decay(dt_s, v.service_brake.time_constant_s),
+    }
 }
 
 /// A rule that relates several parameters was broken.
@@ -291,30 +343,37 @@ impl PlantParams {
     /// another size, or after a time constant is changed, still work: they
     /// compute the decays themselves, so the result never differs.
     pub fn with_step(mut self, dt_s: f64) -> Self {
-        let (governor_decay, swash_decay) = lag_decays(&self.engine, &self.pump, dt_s);
+        let d = lag_decays(&self.engine, &self.pump, &self.vehicle, dt_s);
         self.step_factors = StepFactors {
             dt_s,
             governor_lag_s: self.engine.governor_lag_s,
             swash_time_constant_s: self.pump.swash_time_constant_s,
-            governor_decay,
-            swash_decay,
+            brake_time_constant_s: self.vehicle.service_brake.time_constant_s,
+            governor_decay: d.governor,
+            swash_decay: d.swash,
+            brake_decay: d.brake,
         };
         self
     }
 
-    /// `exp(-dt/τ)` of the governor lag and of the swash plate for a step of
-    /// `dt_s`: the prepared values when they were computed from the current
-    /// time constants and this step size, else computed now.
+    /// `exp(-dt/τ)` of the lags for a step of `dt_s`: the prepared values
+    /// when they were computed from the current time constants and this
+    /// step size, else computed now.
     #[inline]
-    pub(crate) fn lag_decays(&self, dt_s: f64) -> (f64, f64) {
+    pub(crate) fn lag_decays(&self, dt_s: f64) -> LagDecays {
         let f = &self.step_factors;
         if dt_s == f.dt_s
             && self.engine.governor_lag_s == f.governor_lag_s
             && self.pump.swash_time_constant_s == f.swash_time_constant_s
+            && self.vehicle.service_brake.time_constant_s == f.brake_time_constant_s
         {
-            (f.governor_decay, f.swash_decay)
+            LagDecays {
+                governor: f.governor_decay,
+                swash: f.swash_decay,
+                brake: f.brake_decay,
+            }
         } else {
-            lag_decays(&self.engine, &self.pump, dt_s)
+            lag_decays(&self.engine, &self.pump, &self.vehicle, dt_s)
         }
     }
 
@@ -352,6 +411,12 @@ impl PlantParams {
             return Err(Inconsistent {
                 key: "vehicle.tire.b",
                 reason: "B·C must be positive so traction rises with slip".into(),
+            });
+        }
+        if v.service_brake.torque_max_nm() <= 0.0 {
+            return Err(Inconsistent {
+                key: "vehicle.service_brake.front_axle_torque_max_nm",
+                reason: "the two axles' brake torques must not both be zero".into(),
             });
         }
         if v.cog_height_m >= v.cog_to_front_axle_m + v.cog_to_rear_axle_m {

@@ -59,7 +59,7 @@ pub struct Loaded {
 enum Part {
     Plant(Box<PlantConfig>),
     Optimizer(OptimizerConfig),
-    Cruise(CruiseConfig),
+    Cruise(Box<CruiseConfig>),
     Terrain(TerrainPitchConfig),
 }
 
@@ -70,7 +70,7 @@ fn read_part(i: usize, r: &Reader, plant: Option<&PlantConfig>) -> Result<Part, 
     Ok(match i {
         0 => Part::Plant(Box::new(read_plant(r)?)),
         1 => Part::Optimizer(read_optimizer(r, &need_plant()?.plant)?),
-        2 => Part::Cruise(read_cruise(r, &need_plant()?.plant)?),
+        2 => Part::Cruise(Box::new(read_cruise(r, &need_plant()?.plant)?)),
         _ => Part::Terrain(read_terrain_pitch(r)?),
     })
 }
@@ -201,7 +201,7 @@ impl MachineConfig {
             match p {
                 Part::Plant(_) => {}
                 Part::Optimizer(c) => optimizer = Some(c),
-                Part::Cruise(c) => cruise = Some(c),
+                Part::Cruise(c) => cruise = Some(*c),
                 Part::Terrain(c) => terrain_pitch = Some(c),
             }
         }
@@ -224,7 +224,7 @@ impl MachineConfig {
         match p {
             Part::Plant(c) => self.plant = *c,
             Part::Optimizer(c) => self.optimizer = c,
-            Part::Cruise(c) => self.cruise = c,
+            Part::Cruise(c) => self.cruise = *c,
             Part::Terrain(c) => self.terrain_pitch = c,
         }
     }

@@ -5,8 +5,8 @@ use crate::reader::{Range, Reader};
 use wl_control::filters::FirstOrderZ;
 use wl_control::stability::{self, RegionPlant, MIN_GAIN_MARGIN_DB};
 use wl_control::{
-    AntiWindup, CruiseParams, FeedForward, GuardParams, OptimizerParams, PidForm, PidGains,
-    PreviewParams, Region, SpeedErrorUnit, Strategy,
+    AntiWindup, BrakeParams, CruiseParams, FeedForward, GuardParams, OptimizerParams, PidForm,
+    PidGains, PreviewParams, Region, SpeedErrorUnit, Strategy,
 };
 use wl_model::units::{bar_to_pa, deg_to_rad, kmh_to_mps, rpm_to_rad_s};
 use wl_model::{PlantParams, VehicleModel};
@@ -211,6 +211,7 @@ pub fn read_cruise(r: &Reader, plant: &PlantParams) -> Result<CruiseConfig, Para
             nominal_friction: r.f64("predictive.nominal_friction", Range::above(0.0, 2.0))?,
         },
         guard: read_guard(r, plant)?,
+        service_brake: read_service_brake(r, plant)?,
     };
     check_guard_against_strokes(r, plant, &params)?;
     check_gain_stability(r, plant, &params, period_s)?;
@@ -368,6 +369,36 @@ fn check_guard_against_strokes(
         );
     }
     Ok(())
+}
+
+/// Reads `service_brake.*`: when and how hard the controller applies the
+/// service brake; its capacity is the machine's
+/// (`machine.vehicle.service_brake`). The engine threshold must lie above
+/// the governed range, or the brake would act in level driving.
+pub fn read_service_brake(r: &Reader, plant: &PlantParams) -> Result<BrakeParams, ParamError> {
+    let k = |f: &str| format!("service_brake.{f}");
+    let on_key = k("engine_speed_on_rpm");
+    let on = rpm_to_rad_s(r.f64(&on_key, Range::positive(20_000.0))?);
+    if on <= plant.engine.speed_max_rad_s {
+        return Err(r.error(
+            &on_key,
+            ParamErrorKind::Invalid(
+                "must be above machine.engine.speed_max_rpm (the governed range ends there; below it the engine is not being driven by the pump)".into(),
+            ),
+        ));
+    }
+    let per_rpm = 1.0 / rpm_to_rad_s(1.0);
+    let per_bar = 1.0 / bar_to_pa(1.0);
+    let gain = Range::closed(0.0, 1.0e6);
+    Ok(BrakeParams {
+        engine_speed_on_rad_s: on,
+        engine_kp_nm_s_per_rad: r.f64(&k("engine_kp_nm_per_rpm"), gain)? * per_rpm,
+        engine_ki_nm_per_rad: r.f64(&k("engine_ki_nm_per_rpm_s"), gain)? * per_rpm,
+        pressure_on_pa: bar_to_pa(r.f64(&k("pressure_on_bar"), Range::positive(10_000.0))?),
+        pressure_kp_nm_per_pa: r.f64(&k("pressure_kp_nm_per_bar"), gain)? * per_bar,
+        pressure_ki_nm_per_pa_s: r.f64(&k("pressure_ki_nm_per_bar_s"), gain)? * per_bar,
+        torque_max_nm: plant.vehicle.service_brake.torque_max_nm(),
+    })
 }
 
 /// Reads `guard.*` of the cruise_controller (docs/safety.md); the engine's

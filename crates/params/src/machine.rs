@@ -6,8 +6,8 @@ use crate::reader::{Range, Reader};
 use wl_model::map::{BandMap, Curve, Table2};
 use wl_model::units::{bar_to_pa, cc_per_rev_to_m3_per_rad, deg_to_rad, lpm_to_m3_s, rpm_to_rad_s};
 use wl_model::{
-    CircuitParams, EngineParams, MapSource, MotorParams, PlantParams, PumpParams, TireParams,
-    VehicleModel, VehicleParams, VolumetricLoss,
+    CircuitParams, EngineParams, MapSource, MotorParams, PlantParams, PumpParams,
+    ServiceBrakeParams, TireParams, VehicleModel, VehicleParams, VolumetricLoss,
 };
 
 const EFFICIENCY: Range = Range::above(0.0, 1.0);
@@ -276,6 +276,20 @@ pub fn read_machine(r: &Reader, model: VehicleModel) -> Result<PlantParams, Para
             slip_speed_floor_mps: r.f64(
                 &format!("{v}.tire.slip_speed_floor_mps"),
                 Range::above(0.01, 10.0),
+            )?,
+        },
+        service_brake: ServiceBrakeParams {
+            front_axle_torque_max_nm: r.f64(
+                &format!("{v}.service_brake.front_axle_torque_max_nm"),
+                Range::closed(0.0, 1.0e6),
+            )?,
+            rear_axle_torque_max_nm: r.f64(
+                &format!("{v}.service_brake.rear_axle_torque_max_nm"),
+                Range::closed(0.0, 1.0e6),
+            )?,
+            time_constant_s: r.f64(
+                &format!("{v}.service_brake.time_constant_s"),
+                Range::closed(0.0, 10.0),
             )?,
         },
     };

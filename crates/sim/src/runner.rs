@@ -22,6 +22,7 @@ impl Driver for FixedDriver<'_> {
         Command {
             engine_speed_rad_s: self.0.engine_speed_rad_s.at(obs.t_s),
             stroke: self.0.stroke.at(obs.t_s),
+            service_brake_nm: 0.0,
             terms: ControlTerms {
                 region: -1.0,
                 ..ControlTerms::default()

@@ -45,6 +45,7 @@ pub fn sample_fields() -> Vec<String> {
     };
     per_wheel(&mut f, "wheel_rad_s");
     for n in [
+        "brake_torque_nm",
         "dp_pa",
         "q_pump_a_m3_s",
         "q_leak_a_m3_s",
@@ -61,6 +62,7 @@ pub fn sample_fields() -> Vec<String> {
         "relief_power_w",
         "out_engine_stalled",
         "engine_at_full_load",
+        "brake_power_w",
     ] {
         f.push(n.into());
     }
@@ -71,6 +73,7 @@ pub fn sample_fields() -> Vec<String> {
         "tire_force_n",
         "normal_force_n",
         "wheel_ground_speed_mps",
+        "wheel_brake_torque_nm",
     ] {
         per_wheel(&mut f, n);
     }
@@ -85,11 +88,14 @@ pub fn sample_fields() -> Vec<String> {
     }
     per_wheel(&mut f, "friction");
     for n in [
+        "service_brake_cmd_nm",
         "setpoint_mps",
         "command_engine_speed_rad_s",
         "command_stroke",
+        "command_service_brake_nm",
         "engine_energy_j",
         "relief_energy_j",
+        "brake_energy_j",
         "fuel_g",
         "faults_injected",
         "command_stamp_s",
@@ -125,6 +131,7 @@ pub fn encode_sample(s: &Sample, command_stamp_s: f64) -> Vec<f64> {
     ];
     v.extend_from_slice(&x.wheel_speed_rad_s);
     v.extend_from_slice(&[
+        x.brake_torque_nm,
         o.dp_pa,
         o.q_pump_a_m3_s,
         o.q_leak_a_m3_s,
@@ -141,6 +148,7 @@ pub fn encode_sample(s: &Sample, command_stamp_s: f64) -> Vec<f64> {
         o.relief_power_w,
         flag(o.engine_stalled),
         flag(o.engine_at_full_load),
+        o.brake_power_w,
     ]);
     for a in [
         &o.q_motor_a_m3_s,
@@ -149,6 +157,7 @@ pub fn encode_sample(s: &Sample, command_stamp_s: f64) -> Vec<f64> {
         &o.tire_force_n,
         &o.normal_force_n,
         &o.wheel_ground_speed_mps,
+        &o.brake_torque_nm,
     ] {
         v.extend_from_slice(a);
     }
@@ -161,11 +170,14 @@ pub fn encode_sample(s: &Sample, command_stamp_s: f64) -> Vec<f64> {
     ]);
     v.extend_from_slice(&i.friction);
     v.extend_from_slice(&[
+        i.service_brake_nm,
         s.setpoint_mps,
         s.command.engine_speed_rad_s,
         s.command.stroke,
+        s.command.service_brake_nm,
         s.engine_energy_j,
         s.relief_energy_j,
+        s.brake_energy_j,
         s.fuel_g,
         f64::from(s.faults_injected.bits()),
         command_stamp_s,
@@ -217,6 +229,7 @@ pub fn decode_sample(v: &[f64]) -> Option<(Sample, f64)> {
         speed_mps: c.f()?,
         accel_mps2: c.f()?,
         wheel_speed_rad_s: c.four()?,
+        brake_torque_nm: c.f()?,
     };
     let mut out = PlantOutput {
         dp_pa: c.f()?,
@@ -235,6 +248,7 @@ pub fn decode_sample(v: &[f64]) -> Option<(Sample, f64)> {
         relief_power_w: c.f()?,
         engine_stalled: c.b()?,
         engine_at_full_load: c.b()?,
+        brake_power_w: c.f()?,
         ..PlantOutput::default()
     };
     out.q_motor_a_m3_s = c.four()?;
@@ -243,6 +257,7 @@ pub fn decode_sample(v: &[f64]) -> Option<(Sample, f64)> {
     out.tire_force_n = c.four()?;
     out.normal_force_n = c.four()?;
     out.wheel_ground_speed_mps = c.four()?;
+    out.brake_torque_nm = c.four()?;
     let input = PlantInput {
         engine_speed_cmd_rad_s: c.f()?,
         stroke_cmd: c.f()?,
@@ -254,11 +269,13 @@ pub fn decode_sample(v: &[f64]) -> Option<(Sample, f64)> {
         articulation_rad: c.f()?,
         pitch_rad: c.f()?,
         friction: c.four()?,
+        service_brake_nm: c.f()?,
     };
     let setpoint_mps = c.f()?;
     let command = Command {
         engine_speed_rad_s: c.f()?,
         stroke: c.f()?,
+        service_brake_nm: c.f()?,
         terms: ControlTerms {
             region: -1.0,
             ..ControlTerms::default()
@@ -272,6 +289,7 @@ pub fn decode_sample(v: &[f64]) -> Option<(Sample, f64)> {
         command,
         engine_energy_j: c.f()?,
         relief_energy_j: c.f()?,
+        brake_energy_j: c.f()?,
         fuel_g: c.f()?,
         faults_injected: Injected::from_bits(c.bits()?),
     };
@@ -410,6 +428,7 @@ mod tests {
             engine_stalled: true,
             wheel_speed_rad_s: [1.0, 2.0, 3.0, 4.0],
             accel_mps2: -0.5,
+            brake_torque_nm: 1500.0,
             ..PlantState::default()
         };
         let out = PlantOutput {
@@ -418,11 +437,14 @@ mod tests {
             slip: [0.1, 0.2, 0.3, 0.4],
             wheel_ground_speed_mps: [5.0, 6.0, 7.0, 8.0],
             hydraulic_power_w: 1234.5,
+            brake_torque_nm: [375.0, 375.0, 374.0, 376.0],
+            brake_power_w: 9.5e3,
             ..PlantOutput::default()
         };
         let mut input = PlantInput::new(150.0, 0.6);
         input.motor_setting = MotorSetting::Half;
         input.friction = [0.8, 0.05, 0.8, 0.8];
+        input.service_brake_nm = 1600.0;
         Sample {
             state: x,
             out,
@@ -431,6 +453,7 @@ mod tests {
             command: Command {
                 engine_speed_rad_s: 150.0,
                 stroke: 0.6,
+                service_brake_nm: 1600.0,
                 terms: ControlTerms {
                     region: -1.0,
                     ..ControlTerms::default()
@@ -438,6 +461,7 @@ mod tests {
             },
             engine_energy_j: 1e6,
             relief_energy_j: 2.0,
+            brake_energy_j: 4.0e4,
             fuel_g: 3.5,
             faults_injected: Injected::from_bits(0b1001),
         }

@@ -122,6 +122,8 @@ pub struct Command {
     pub engine_speed_rad_s: f64,
     /// Pump stroke, fraction.
     pub stroke: f64,
+    /// Service-brake torque, all four wheels together (0: released).
+    pub service_brake_nm: f64,
     /// How the command was made.
     pub terms: ControlTerms,
 }
@@ -143,6 +145,8 @@ pub struct Sample {
     pub engine_energy_j: f64,
     /// Energy dumped through the relief valves so far.
     pub relief_energy_j: f64,
+    /// Heat the service brakes took in so far.
+    pub brake_energy_j: f64,
     /// Fuel burnt so far (the engine's BSFC map at its speed and torque).
     pub fuel_g: f64,
     /// The scenario's fault windows open at the sample's time.

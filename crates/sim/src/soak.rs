@@ -22,9 +22,10 @@ const BAD_SETPOINTS_KMH: [&str; 5] = [".nan", ".inf", "-.inf", "80", "-40"];
 /// A seeded random scenario of `duration_s`, as YAML:
 ///
 /// - terrain segments of 10-150 m from 5° down to 10° up (the thesis's
-///   ramp; from standstill the machine cannot start much above 11°, and it
-///   has no service brake, so descents steeper than engine braking holds
-///   run away: docs/safety.md), 7 km an hour (it travels at most 25 km/h);
+///   ramp; from standstill the machine cannot start much above 11°; the
+///   descents stop at 5° as they did before the engine's drag curve and
+///   the service brake held steeper ones: docs/safety.md), 7 km an hour
+///   (it travels at most 25 km/h);
 /// - a setpoint step to 0..25 km/h every 5-45 s;
 /// - from 5-25 s on, a fault window of 0.3-6.3 s every 2-32 s after the
 ///   last one ended, none in the last 10 s; the kinds take turns in a

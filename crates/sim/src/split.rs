@@ -145,6 +145,7 @@ pub struct CruiseHalf {
     motor_displacement_m3_per_rad: f64,
     period_s: f64,
     guard: CruiseGuard,
+    brake_state: wl_control::BrakeState,
     last: Option<Command>,
     faults: Faults,
     resuming: bool,
@@ -177,6 +178,7 @@ impl CruiseHalf {
             motor_displacement_m3_per_rad: plant.motor.displacement_m3_per_rad,
             period_s,
             guard: CruiseGuard::default(),
+            brake_state: wl_control::BrakeState::default(),
             last: None,
             faults: Faults::default(),
             resuming: false,
@@ -256,6 +258,7 @@ impl CruiseHalf {
             let mut c = self.last.unwrap_or(Command {
                 engine_speed_rad_s: opt.engine_speed_rad_s,
                 stroke,
+                service_brake_nm: 0.0,
                 terms: ControlTerms::default(),
             });
             c.stroke = stroke;
@@ -407,9 +410,21 @@ impl CruiseHalf {
             }
             stroke = limited;
         }
+        let (brake_state, service_brake_nm) = wl_control::brake::step(
+            &self.cruise.service_brake,
+            &self.brake_state,
+            &wl_control::brake::BrakeInput {
+                engine_speed_rad_s: u.engine_speed_rad_s,
+                dp_pa: u.dp_pa,
+                speed_mps,
+            },
+            self.period_s,
+        );
+        self.brake_state = brake_state;
         let c = Command {
             engine_speed_rad_s: opt.engine_speed_rad_s.max(look.engine_speed_rad_s),
             stroke,
+            service_brake_nm,
             terms: ControlTerms {
                 reference_mps: co.reference_mps,
                 open_loop_stroke: opt.stroke,

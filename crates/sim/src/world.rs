@@ -88,6 +88,7 @@ pub struct World {
     steer_rad: f64,
     engine_energy_j: f64,
     relief_energy_j: f64,
+    brake_energy_j: f64,
     fuel_g: f64,
     wheel_angle_rad: [f64; 4],
     articulation_rate_rad_s: f64,
@@ -107,6 +108,7 @@ impl World {
         let cmd = Command {
             engine_speed_rad_s: x.engine_speed_rad_s,
             stroke: 0.0,
+            service_brake_nm: 0.0,
             terms: ControlTerms::default(),
         };
         let out_every = ((scn.output_period_s / step_s).round() as u64).max(1);
@@ -132,6 +134,7 @@ impl World {
             steer_rad: 0.0,
             engine_energy_j: 0.0,
             relief_energy_j: 0.0,
+            brake_energy_j: 0.0,
             fuel_g: 0.0,
             wheel_angle_rad: [0.0; 4],
             articulation_rate_rad_s: 0.0,
@@ -212,6 +215,11 @@ impl World {
     /// Fuel burnt so far.
     pub fn fuel_g(&self) -> f64 {
         self.fuel_g
+    }
+
+    /// Heat the service brakes took in so far.
+    pub fn brake_energy_j(&self) -> f64 {
+        self.brake_energy_j
     }
 
     /// Engine energy delivered so far.
@@ -304,10 +312,12 @@ impl World {
             articulation_rad: self.scn.articulation_rad.at(t) + steer,
             pitch_rad: pitch,
             friction: self.scn.friction_at(x.distance_m, ahead, behind),
+            service_brake_nm: self.cmd.service_brake_nm,
         };
         let (nx, o) = step(&self.plant, x, &input, self.dt);
         self.engine_energy_j += o.engine_power_w * self.dt;
         self.relief_energy_j += o.relief_power_w * self.dt;
+        self.brake_energy_j += o.brake_power_w * self.dt;
         self.fuel_g += self
             .plant
             .engine
@@ -332,6 +342,7 @@ impl World {
                     command: self.cmd,
                     engine_energy_j: self.engine_energy_j,
                     relief_energy_j: self.relief_energy_j,
+                    brake_energy_j: self.brake_energy_j,
                     fuel_g: self.fuel_g,
                     faults_injected: Injected::at(&self.scn.faults, self.time_s()),
                 },

@@ -66,6 +66,7 @@ pub fn metric_names(scn: &Scenario) -> Vec<String> {
         "relief_open_s",
         "engine_energy_mj",
         "relief_energy_kj",
+        "brake_energy_kj",
         "fuel_g",
         "engine_stalled",
     ]
@@ -117,6 +118,7 @@ pub fn metrics(
         Some(s.relief_open_s),
         Some(s.engine_energy_mj),
         Some(s.relief_energy_kj),
+        Some(s.brake_energy_kj),
         Some(s.fuel_g),
         Some(f64::from(u8::from(s.engine_stalled))),
     ];

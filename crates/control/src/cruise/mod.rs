@@ -75,6 +75,10 @@ pub struct CruiseParams {
     pub preview: crate::preview::PreviewParams,
     /// Input validation and fault reactions.
     pub guard: GuardParams,
+    /// The service brake's share of braking (the controller commands it
+    /// beside the stroke; [`crate::brake`]).
+    #[serde(default = "crate::brake::BrakeParams::off")]
+    pub service_brake: crate::brake::BrakeParams,
 }
 
 /// Controller state.

@@ -168,6 +168,7 @@ mod tests {
                 nominal_friction: 0.8,
             },
             guard: GuardParams::inactive(),
+            service_brake: crate::brake::BrakeParams::off(),
         }
     }
 

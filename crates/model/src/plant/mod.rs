@@ -97,7 +97,8 @@ fn step_with<V: Vehicle>(
     // trigonometry) alongside the state-dependent chain below.
     let e = &p.engine;
     let pp = &p.pump;
-    let (governor_decay, swash_decay) = p.lag_decays(dt);
+    let decays = p.lag_decays(dt);
+    let (governor_decay, swash_decay) = (decays.governor, decays.swash);
     let pitch = finite_or(u.pitch_rad, 0.0);
     let (sin_p, cos_p) = sin_cos(pitch);
     let (ratios, yaw_per_m) = wheel_speed_ratios(p, finite_or(u.articulation_rad, 0.0));
@@ -162,8 +163,19 @@ fn step_with<V: Vehicle>(
     let max_ds = pp.swash_rate_limit_per_s * dt;
     let stroke = (x.stroke + (lagged - x.stroke).clamp(-max_ds, max_ds)).clamp(-1.0, 1.0);
 
-    // ---- Motors and vehicle ---------------------------------------------------
+    // ---- Service brake ----------------------------------------------------------
     let v = &p.vehicle;
+    let sb = &v.service_brake;
+    let brake_cmd = finite_or(u.service_brake_nm, 0.0).clamp(0.0, sb.torque_max_nm());
+    let brake_torque = if brake_cmd == 0.0 && x.brake_torque_nm < 1e-6 {
+        // Released: the lag's tail is cut, so a released brake is exactly off.
+        0.0
+    } else {
+        brake_cmd + (x.brake_torque_nm - brake_cmd) * decays.brake
+    };
+    let brake_nm = sb.wheel_shares().map(|s| s * brake_torque);
+
+    // ---- Motors and vehicle ---------------------------------------------------
     let mut motor_torque = [0.0; 4];
     for i in 0..4 {
         let motoring = dp * x.wheel_speed_rad_s[i] >= 0.0;
@@ -176,7 +188,7 @@ fn step_with<V: Vehicle>(
         grade_force: mg * sin_p,
         drag: 0.5 * v.air_density_kg_m3 * v.drag_area_m2 * x.speed_mps * x.speed_mps.abs(),
     };
-    let veh = V::advance(v, x, u, &loads, &motor_torque, &ratios, dt);
+    let veh = V::advance(v, x, u, &loads, &motor_torque, &brake_nm, &ratios, dt);
     let speed = veh.speed_mps;
     let ds = speed * dt * cos_p;
     let yaw = x.yaw_rad + yaw_per_m * speed * dt;
@@ -237,6 +249,15 @@ fn step_with<V: Vehicle>(
         speed_mps: speed,
         accel_mps2: (speed - x.speed_mps) / dt,
         wheel_speed_rad_s: veh.wheel_speed_rad_s,
+        brake_torque_nm: brake_torque,
+    };
+    let brake_power_w = if brake_torque > 0.0 {
+        (0..4)
+            .map(|i| veh.brake_torque_nm[i] * veh.wheel_speed_rad_s[i])
+            .sum::<f64>()
+            .max(0.0)
+    } else {
+        0.0
     };
     let out = PlantOutput {
         dp_pa: dp_new,
@@ -261,6 +282,8 @@ fn step_with<V: Vehicle>(
         tire_force_n: veh.tire_force_n,
         normal_force_n: veh.normal_force_n,
         wheel_ground_speed_mps: veh.wheel_ground_speed_mps,
+        brake_torque_nm: veh.brake_torque_nm,
+        brake_power_w,
     };
     (state, out)
 }

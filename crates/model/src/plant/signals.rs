@@ -61,6 +61,9 @@ pub struct PlantState {
     pub accel_mps2: f64,
     /// Wheel (= motor) speeds.
     pub wheel_speed_rad_s: [f64; 4],
+    /// Service-brake torque the actuator applies, all four wheels together
+    /// (it lags the command; each wheel's friction opposes its rotation).
+    pub brake_torque_nm: f64,
 }
 
 impl PlantState {
@@ -83,6 +86,7 @@ impl PlantState {
             speed_mps: 0.0,
             accel_mps2: 0.0,
             wheel_speed_rad_s: [0.0; 4],
+            brake_torque_nm: 0.0,
         }
     }
 
@@ -107,6 +111,7 @@ impl PlantState {
             self.yaw_rad,
             self.speed_mps,
             self.accel_mps2,
+            self.brake_torque_nm,
         ]
         .iter()
         .chain(self.wheel_speed_rad_s.iter())
@@ -129,6 +134,10 @@ pub struct PlantInput {
     pub pitch_rad: f64,
     /// Surface friction coefficient under each wheel.
     pub friction: [f64; 4],
+    /// Service-brake torque commanded, all four wheels together (0 releases;
+    /// negative and non-finite values release, more than the brakes hold
+    /// is held at their capacity).
+    pub service_brake_nm: f64,
 }
 
 impl PlantInput {
@@ -141,6 +150,7 @@ impl PlantInput {
             articulation_rad: 0.0,
             pitch_rad: 0.0,
             friction: [0.8; 4],
+            service_brake_nm: 0.0,
         }
     }
 }
@@ -195,4 +205,9 @@ pub struct PlantOutput {
     pub normal_force_n: [f64; 4],
     /// Ground speed of each wheel's contact point along its own path.
     pub wheel_ground_speed_mps: [f64; 4],
+    /// Service-brake torque on each wheel, signed like the wheel's speed
+    /// (it opposes the rotation).
+    pub brake_torque_nm: [f64; 4],
+    /// Heat the service brakes take in (all wheels, never negative).
+    pub brake_power_w: f64,
 }

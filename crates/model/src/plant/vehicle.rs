@@ -31,13 +31,16 @@ pub(super) trait Vehicle {
     /// How many wheels the model tells apart: the simplified model turns all
     /// four alike, so per-wheel work is done once and copied.
     const DISTINCT_WHEELS: usize;
-    /// Advances the wheels and the body by `dt`.
+    /// Advances the wheels and the body by `dt`; `brake_nm` is the
+    /// service-brake torque applied to each wheel (a magnitude).
+    #[allow(clippy::too_many_arguments)]
     fn advance(
         v: &VehicleParams,
         x: &PlantState,
         u: &PlantInput,
         loads: &Loads,
         motor_torque: &[f64; 4],
+        brake_nm: &[f64; 4],
         ratios: &[f64; 4],
         dt: f64,
     ) -> VehicleStep;
@@ -51,6 +54,21 @@ pub(super) struct VehicleStep {
     pub(super) tire_force_n: [f64; 4],
     pub(super) normal_force_n: [f64; 4],
     pub(super) wheel_ground_speed_mps: [f64; 4],
+    /// Service-brake torque on each wheel over the step, signed like the
+    /// wheel's speed.
+    pub(super) brake_torque_nm: [f64; 4],
+}
+
+/// A friction brake of `torque_nm` on a wheel turning at `w` (rim speed
+/// `w·r`): its torque, signed like `w`, and that torque's derivative by `w`.
+/// It is a smooth Coulomb friction, built up over the same speed as the
+/// rolling resistance, so the wheel equation stays linearly implicit where
+/// a stopping wheel makes it stiff; a braked machine on a slope creeps at
+/// a small fraction of that speed instead of sticking.
+#[inline]
+fn brake_friction(torque_nm: f64, w: f64, r: f64, smoothing_mps: f64) -> (f64, f64) {
+    let (sg, dsg) = smooth_sign(w * r, smoothing_mps);
+    (torque_nm * sg, torque_nm * dsg * r)
 }
 
 /// Terrain and body forces common to both vehicle models.
@@ -77,6 +95,7 @@ impl Vehicle for OneWheel {
         _u: &PlantInput,
         loads: &Loads,
         motor_torque: &[f64; 4],
+        brake_nm: &[f64; 4],
         _ratios: &[f64; 4],
         dt: f64,
     ) -> VehicleStep {
@@ -86,7 +105,17 @@ impl Vehicle for OneWheel {
         let rolling = v.rolling_resistance * loads.mg * loads.cos_p * sg;
         let torque: f64 = motor_torque.iter().sum();
         let w = x.wheel_speed_rad_s[0];
-        let w_new = w + dt / j_eq * (torque - r * (loads.grade_force + rolling + loads.drag));
+        let driven = torque - r * (loads.grade_force + rolling + loads.drag);
+        let brake: f64 = brake_nm.iter().sum();
+        let (w_new, brake_torque) = if brake > 0.0 {
+            // Linearly implicit in the brake, the stiff term near standstill.
+            let (t_b, dt_b) = brake_friction(brake, w, r, v.rolling_smoothing_speed_mps);
+            let k = dt / j_eq;
+            let w_new = (w + k * (driven - t_b + dt_b * w)) / (1.0 + k * dt_b);
+            (w_new, t_b + dt_b * (w_new - w))
+        } else {
+            (w + dt / j_eq * driven, 0.0)
+        };
         let speed = r * w_new;
         VehicleStep {
             speed_mps: speed,
@@ -95,6 +124,7 @@ impl Vehicle for OneWheel {
             tire_force_n: [(torque / r - rolling) / 4.0; 4],
             normal_force_n: [loads.mg * loads.cos_p / 4.0; 4],
             wheel_ground_speed_mps: [speed; 4],
+            brake_torque_nm: [0.25 * brake_torque; 4],
         }
     }
 }
@@ -113,6 +143,7 @@ impl Vehicle for FourWheels {
         u: &PlantInput,
         loads: &Loads,
         motor_torque: &[f64; 4],
+        brake_nm: &[f64; 4],
         ratios: &[f64; 4],
         dt: f64,
     ) -> VehicleStep {
@@ -135,6 +166,7 @@ impl Vehicle for FourWheels {
         let mut slip = [0.0; 4];
         let (mut alpha, mut beta) = ([0.0; 4], [0.0; 4]);
         let (mut f0, mut df, mut dv0) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+        let (mut t_brake, mut dt_brake) = ([0.0; 4], [0.0; 4]);
         for i in 0..4 {
             let ground = ratios[i] * x.speed_mps;
             let slip_dv = r * x.wheel_speed_rad_s[i] - ground;
@@ -151,8 +183,20 @@ impl Vehicle for FourWheels {
             dv0[i] = slip_dv;
             slip[i] = s;
             let (sg, dsg) = smooth_sign(x.wheel_speed_rad_s[i] * r, v.rolling_smoothing_speed_mps);
-            let t_roll = r * v.rolling_resistance * fz[i] * sg;
-            let dt_roll = r * v.rolling_resistance * fz[i] * dsg * r;
+            let mut t_roll = r * v.rolling_resistance * fz[i] * sg;
+            let mut dt_roll = r * v.rolling_resistance * fz[i] * dsg * r;
+            if brake_nm[i] > 0.0 {
+                // The brake is a friction like the rolling resistance,
+                // linearly implicit with it.
+                (t_brake[i], dt_brake[i]) = brake_friction(
+                    brake_nm[i],
+                    x.wheel_speed_rad_s[i],
+                    r,
+                    v.rolling_smoothing_speed_mps,
+                );
+                t_roll += t_brake[i];
+                dt_roll += dt_brake[i];
+            }
             let den = jw_dt + dt_roll + r * r * df[i];
             alpha[i] =
                 ((jw_dt + dt_roll) * x.wheel_speed_rad_s[i] + motor_torque[i] - t_roll - r * f0[i]
@@ -170,11 +214,13 @@ impl Vehicle for FourWheels {
         let speed = rhs / lhs;
         let mut wheel_speed = [0.0; 4];
         let (mut tire_force, mut ground_speed) = ([0.0; 4], [0.0; 4]);
+        let mut brake_torque = [0.0; 4];
         for i in 0..4 {
             wheel_speed[i] = alpha[i] + beta[i] * speed;
             let dv_new = r * wheel_speed[i] - ratios[i] * speed;
             tire_force[i] = f0[i] + df[i] * (dv_new - dv0[i]);
             ground_speed[i] = ratios[i] * speed;
+            brake_torque[i] = t_brake[i] + dt_brake[i] * (wheel_speed[i] - x.wheel_speed_rad_s[i]);
         }
         VehicleStep {
             speed_mps: speed,
@@ -183,6 +229,7 @@ impl Vehicle for FourWheels {
             tire_force_n: tire_force,
             normal_force_n: fz,
             wheel_ground_speed_mps: ground_speed,
+            brake_torque_nm: brake_torque,
         }
     }
 }

@@ -172,6 +172,7 @@ pub fn joint_states(w: &PlantSnapshot) -> JointState {
         o.pump_torque_nm,
     );
     push(joints::HYDROSTAT, f64::NAN, o.q_pump_a_m3_s, o.dp_pa);
+    push(joints::SERVICE_BRAKE, f64::NAN, f64::NAN, x.brake_torque_nm);
     js
 }
 
@@ -213,27 +214,40 @@ pub fn plant_reading(js: &JointState, pitch_rad: f64) -> Option<PlantReading> {
 }
 
 /// A drive command as a `JointState` (as topic_based_ros2_control uses it):
-/// `pump_swash` position = stroke, `engine` velocity = engine speed; the
-/// interfaces not commanded are NaN. The stamp is the answered state's, exactly.
+/// `pump_swash` position = stroke, `engine` velocity = engine speed,
+/// `service_brake` effort = brake torque (N·m, the four wheels together);
+/// the interfaces not commanded are NaN. The stamp is the answered state's,
+/// exactly.
 pub fn command(c: &DriveCommand) -> JointState {
     JointState {
         header: Header::new(time(c.stamp), ""),
-        name: vec![joints::PUMP_SWASH.into(), joints::ENGINE.into()],
-        position: vec![c.stroke, f64::NAN],
-        velocity: vec![f64::NAN, c.engine_speed_rad_s],
-        effort: vec![],
+        name: vec![
+            joints::PUMP_SWASH.into(),
+            joints::ENGINE.into(),
+            joints::SERVICE_BRAKE.into(),
+        ],
+        position: vec![c.stroke, f64::NAN, f64::NAN],
+        velocity: vec![f64::NAN, c.engine_speed_rad_s, f64::NAN],
+        effort: vec![f64::NAN, f64::NAN, c.service_brake_nm],
     }
 }
 
 /// A drive command read back; `None` when a joint is missing or a value
-/// is not finite.
+/// is not finite. A command without a `service_brake` joint (a peer that
+/// commands only the pump and the engine) leaves the brake released; one
+/// with it must give a finite effort.
 pub fn drive_command(js: &JointState) -> Option<DriveCommand> {
     let stroke = at(&js.position, joint(js, joints::PUMP_SWASH)?)?;
     let engine = at(&js.velocity, joint(js, joints::ENGINE)?)?;
-    (stroke.is_finite() && engine.is_finite()).then_some(DriveCommand {
+    let brake = match joint(js, joints::SERVICE_BRAKE) {
+        Some(i) => at(&js.effort, i)?,
+        None => 0.0,
+    };
+    (stroke.is_finite() && engine.is_finite() && brake.is_finite()).then_some(DriveCommand {
         stamp: stamp_of(&js.header),
         stroke,
         engine_speed_rad_s: engine,
+        service_brake_nm: brake,
     })
 }
 
@@ -401,9 +415,28 @@ mod tests {
             stamp: Stamp(1_250_000_001),
             stroke: 0.4,
             engine_speed_rad_s: 150.0,
+            service_brake_nm: 2500.0,
         };
         let c = command(&d);
         assert_eq!(drive_command(&c), Some(d), "the stamp to the nanosecond");
+        assert_eq!(
+            c.effort.len(),
+            c.name.len(),
+            "every array as long as the names"
+        );
+        let mut no_brake = c.clone();
+        no_brake.name.truncate(2);
+        no_brake.position.truncate(2);
+        no_brake.velocity.truncate(2);
+        no_brake.effort.clear();
+        assert_eq!(
+            drive_command(&no_brake).map(|d| d.service_brake_nm),
+            Some(0.0),
+            "a peer's command without the brake joint leaves it released"
+        );
+        let mut bad_brake = c.clone();
+        bad_brake.effort[2] = f64::NAN;
+        assert_eq!(drive_command(&bad_brake), None);
         let mut bad = c.clone();
         bad.position[0] = f64::NAN;
         assert_eq!(drive_command(&bad), None);

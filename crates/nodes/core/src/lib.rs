@@ -105,7 +105,7 @@ impl Rx {
 
 /// A drive command as it travels on `/power_optimizer/command` and
 /// `/cruise_controller/command`: the stamp of the state it answers, the pump
-/// stroke and the engine speed.
+/// stroke, the engine speed and the service brake.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DriveCommand {
     /// The stamp of the state it answers.
@@ -114,6 +114,9 @@ pub struct DriveCommand {
     pub stroke: f64,
     /// Engine speed setpoint.
     pub engine_speed_rad_s: f64,
+    /// Service-brake torque, all four wheels together (0: released; the
+    /// optimiser's command never brakes).
+    pub service_brake_nm: f64,
 }
 
 /// The operator's input as it travels on `/cmd_vel`.

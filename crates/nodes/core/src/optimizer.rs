@@ -245,6 +245,7 @@ impl OptimizerCore {
                 stamp: js.stamp,
                 stroke: self.last.stroke,
                 engine_speed_rad_s: self.last.engine_speed_rad_s,
+                service_brake_nm: 0.0,
             });
         }
     }

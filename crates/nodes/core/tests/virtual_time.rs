@@ -218,10 +218,13 @@ fn cruising(c: MachineConfig, v: f64) -> Bench {
     b
 }
 
+/// The node cores in lockstep, in memory: the batch run, bit for bit; on
+/// the descents too (the 10° one held by hydrostatic braking, the 22° one
+/// by the service brake, which the command carries to the plant core).
 #[test]
 fn lockstep_in_memory_is_the_batch_simulator_bit_for_bit() {
     let c = config();
-    for name in ["ramp_10deg", "flat_steps"] {
+    for name in ["ramp_10deg", "flat_steps", "descent_10deg", "descent_22deg"] {
         let scn = scenario(name);
         let run = scripted_run(&c, &scn, true);
         let started = std::time::Instant::now();
@@ -268,6 +271,10 @@ fn lockstep_in_memory_is_the_batch_simulator_bit_for_bit() {
         assert_eq!(trace.samples.len(), batch.samples.len(), "{name}: rows");
         for (a, b) in trace.samples.iter().zip(&batch.samples) {
             assert_eq!(a, b, "{name}: lockstep in memory differs from the batch");
+        }
+        if name == "descent_22deg" {
+            let heat = trace.samples.last().map_or(0.0, |s| s.brake_energy_j);
+            assert!(heat > 1e5, "{name}: the service brake took {heat} J");
         }
     }
 }
@@ -649,6 +656,7 @@ fn lockstep_pairs_by_stamp_and_waits_for_the_answer_to_the_state_out_now() {
         stamp: sample.stamp,
         stroke: 0.3,
         engine_speed_rad_s: 150.0,
+        service_brake_nm: 0.0,
     };
     let rx = Rx::at(Duration::ZERO);
     ctl.on_optimizer_command(rx, Some(cmd));
@@ -824,6 +832,7 @@ fn a_second_command_writer_is_refused_and_named_and_a_restarted_controller_takes
                     stamp,
                     stroke,
                     engine_speed_rad_s: rpm2000,
+                    service_brake_nm: 0.0,
                 };
                 set.plant.on_command(rogue(now), Some(c));
             }
@@ -953,6 +962,7 @@ fn a_second_optimizer_command_writer_is_refused_and_named() {
                 stamp: Stamp(next),
                 stroke: 1.0,
                 engine_speed_rad_s: rpm2000,
+                service_brake_nm: 0.0,
             };
             set.controller.on_optimizer_command(rogue(now), Some(c));
         }

@@ -398,6 +398,7 @@ impl SummaryBuilder {
             relief_open_s: self.relief as f64 * out_dt,
             engine_energy_mj: last.map_or(0.0, |s| s.engine_energy_j * 1e-6),
             relief_energy_kj: last.map_or(0.0, |s| s.relief_energy_j * 1e-3),
+            brake_energy_kj: last.map_or(0.0, |s| s.brake_energy_j * 1e-3),
             fuel_g: last.map_or(0.0, |s| s.fuel_g),
             distance_m: last.map_or(0.0, |s| s.state.distance_m),
             final_speed_kmh: last.map_or(0.0, |s| mps_to_kmh(s.state.speed_mps)),

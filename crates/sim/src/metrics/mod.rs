@@ -129,6 +129,8 @@ pub struct Summary {
     pub engine_energy_mj: f64,
     /// Energy burnt in the relief valves.
     pub relief_energy_kj: f64,
+    /// Heat the service brakes took in.
+    pub brake_energy_kj: f64,
     /// Fuel burnt (engine BSFC map, `machine.engine.bsfc`).
     pub fuel_g: f64,
     /// Distance travelled.

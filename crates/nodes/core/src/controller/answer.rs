@@ -16,6 +16,7 @@ impl ControllerCore {
             stamp,
             stroke: cmd.stroke,
             engine_speed_rad_s: cmd.engine_speed_rad_s,
+            service_brake_nm: cmd.service_brake_nm,
         }));
         self.last = Some((t_s, cmd));
     }

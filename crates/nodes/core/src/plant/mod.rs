@@ -197,6 +197,7 @@ impl PlantCore {
         let cmd = Command {
             engine_speed_rad_s: c.engine_speed_rad_s,
             stroke: c.stroke,
+            service_brake_nm: c.service_brake_nm,
             terms: ControlTerms::default(),
         };
         if self.run.lockstep {
