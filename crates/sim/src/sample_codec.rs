@@ -386,6 +386,14 @@ impl TraceJoiner {
         self.samples.is_empty()
     }
 
+    /// Samples answered by a command whose terms have not come (yet).
+    pub fn terms_awaited(&self) -> usize {
+        self.samples
+            .values()
+            .filter(|(_, stamp)| stamp.is_finite() && !self.terms.contains_key(&key(*stamp)))
+            .count()
+    }
+
     /// Time of the latest sample.
     pub fn last_time_s(&self) -> Option<f64> {
         self.samples.values().next_back().map(|s| s.0.state.t_s)
@@ -505,7 +513,10 @@ mod tests {
         late.state.t_s = 1.26;
         r.add_sample(late, f64::NAN);
         r.add_sample(sample(), 1.24);
+        // A sample without a command has no terms to wait for.
+        assert_eq!(r.terms_awaited(), 1);
         r.add_terms(1.240_000_000_1, terms);
+        assert_eq!(r.terms_awaited(), 0);
         assert_eq!(r.last_time_s(), Some(1.26));
         let (trace, missing) = r.into_trace(1e-3, 0.01);
         assert_eq!(missing, 1);

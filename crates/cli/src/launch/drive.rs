@@ -136,12 +136,16 @@ impl RecorderNode {
     /// replay), records until the plant reaches the scenario's end, and
     /// writes the outputs; a node's death or a stall ends it with an error.
     pub(super) async fn drive(
-        self,
+        mut self,
         s: &crate::simulate::ScenarioSetup,
         replay: Option<&crate::replay::Replay>,
         procs: &mut [Proc],
         a: &Args,
     ) -> Result<()> {
+        if let Err(e) = self.open_cmd_vel(procs).await {
+            self.shutdown().await;
+            return Err(e);
+        }
         let scn = &s.scenario;
         let period = s.config.cruise.period_s;
         let twist = |t: f64| Twist {
@@ -185,8 +189,8 @@ impl RecorderNode {
                                 rec.add_sample(sample, stamp);
                                 // The next tick's setpoint, before its state goes out
                                 // (in lockstep the controllers read the scenario's).
-                                if !a.lockstep {
-                                    publish(&self.vel, twist(last_t + period), &topics::CMD_VEL).await;
+                                if let Some(vel) = self.vel.as_ref().filter(|_| !a.lockstep) {
+                                    publish(vel, twist(last_t + period), &topics::CMD_VEL).await;
                                 }
                                 done = last_t >= scn.duration_s - 0.5 * scn.output_period_s;
                             }
@@ -200,10 +204,10 @@ impl RecorderNode {
                         (Some(_), _) => {}
                         (None, _) => break,
                     },
-                    _ = keepalive.tick(), if replay.is_none() => {
+                    _ = keepalive.tick(), if replay.is_none() => if let Some(vel) = &self.vel {
                         let t = if rec.is_empty() { 0.0 } else { last_t + period };
-                        publish(&self.vel, twist(t), &topics::CMD_VEL).await;
-                    }
+                        publish(vel, twist(t), &topics::CMD_VEL).await;
+                    },
                     _ = check.tick() => {
                         if let Some(d) = driver.as_mut() {
                             d.on_check().await;

@@ -49,7 +49,7 @@ pub(crate) use args::parse_namespace;
 pub use args::Args;
 
 use anyhow::{Context as _, Result};
-use domain_check::refuse_a_domain_with_a_plant;
+use domain_check::{refuse_a_domain_with_a_plant, refuse_on_own_participant};
 use isolated::{run_isolated, INSIDE_ENV};
 use recorder::RecorderNode;
 use secure::{enclave_of, secure_keystore};
@@ -113,22 +113,33 @@ async fn launch(a: &Args) -> Result<()> {
     let own_security = security
         .as_ref()
         .map_or_else(SecurityEnv::from_env, |(s, _)| s.clone());
-    if starts_a_plant {
-        refuse_a_domain_with_a_plant(domain, &a.namespace, &own_security).await?;
-    }
-    let _bridge = match a.foxglove {
-        Some(addr) => Some(crate::bridge::start_background(
-            addr,
-            std::env::var_os(crate::bridge::forward::SOCKET_ENV).map(PathBuf::from),
-        )?),
-        None => None,
-    };
-    // The recorder joins first, so the plant's wait for the graph sees it.
+    // The recorder joins first, so the plant's wait for the graph sees it;
+    // it is also (without a scenario: a participant of its own) what
+    // listens for another node set before anything starts.
     let recorder = match &setup {
         Some(_) => Some(RecorderNode::new(
             replay.is_some(),
             &a.namespace,
             &own_security,
+        )?),
+        None => None,
+    };
+    if starts_a_plant {
+        let verdict = match &recorder {
+            Some(r) => refuse_a_domain_with_a_plant(&r.ros, &own_security).await,
+            None => refuse_on_own_participant(domain, &a.namespace, &own_security).await,
+        };
+        if let Err(e) = verdict {
+            if let Some(r) = recorder {
+                r.shutdown().await;
+            }
+            return Err(e);
+        }
+    }
+    let _bridge = match a.foxglove {
+        Some(addr) => Some(crate::bridge::start_background(
+            addr,
+            std::env::var_os(crate::bridge::forward::SOCKET_ENV).map(PathBuf::from),
         )?),
         None => None,
     };

@@ -29,6 +29,9 @@ struct Books {
     /// Remote writers discovery reported gone since the last take (at
     /// most [`MAX_LOST`]).
     lost_writers: Vec<GUID>,
+    /// Participants discovery has announced (our own too) and not lost,
+    /// by their GUIDs (whose prefix their endpoints share).
+    participants: BTreeSet<GUID>,
 }
 
 /// Lost writers kept between two takes (more are dropped: a lock then
@@ -71,6 +74,13 @@ impl Graph {
             .collect()
     }
 
+    /// The participants discovered on the domain and not lost since (this
+    /// one's own included): what has answered, whether or not its
+    /// endpoints are known yet.
+    pub fn participants(&self) -> Vec<GUID> {
+        self.books().participants.iter().copied().collect()
+    }
+
     fn apply(&self, event: &DomainParticipantStatusEvent) {
         use DomainParticipantStatusEvent as E;
         let mut b = self.books();
@@ -106,7 +116,11 @@ impl Graph {
             }
             // A participant gone (disposed, or its lease ran out): every
             // writer of it our readers matched.
+            E::ParticipantDiscovered { dpd } => {
+                b.participants.insert(dpd.guid);
+            }
             E::ParticipantLost { id, .. } => {
+                b.participants.retain(|g| g.prefix != *id);
                 let gone: BTreeSet<GUID> = b
                     .readers
                     .values()

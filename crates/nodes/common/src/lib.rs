@@ -25,7 +25,9 @@ pub mod shell;
 
 pub use args::{AppArgs, ArgsError, NodeArgs, RosArgs};
 pub use graph::Graph;
-pub use ros::{domain_id, parse_domain_id, publish, DomainIdError, Recording, Ros, StampedWriter};
+pub use ros::{
+    domain_id, parse_domain_id, publish, DomainIdError, Recording, Ros, StampedWriter, Writer,
+};
 pub use wl_node_core as core;
 
 use anyhow::{Context as _, Result};

@@ -137,7 +137,9 @@ pub async fn run(args: NodeArgs) -> Result<()> {
         if lockstep { ", lockstep" } else { "" }
     );
     if args.app.wait_for_graph {
-        // The launcher's recorder and operator.
+        // The launcher's recorder and operator. The recorder makes its
+        // `/cmd_vel` writer once its readers have matched these writers, so
+        // seeing that writer means both sides are matched: no sleep after.
         let ctl_graph = ctl.ros.graph().clone();
         let ready = plant
             .ros
@@ -150,7 +152,6 @@ pub async fn run(args: NodeArgs) -> Result<()> {
         if !ready {
             anyhow::bail!("the recorder did not match within 60 s");
         }
-        tokio::time::sleep(Duration::from_millis(500)).await;
         log::info!("graph ready; starting the clock");
     }
 

@@ -30,11 +30,11 @@ use wl_node::core::controller::{ControllerCore, ControllerMsg};
 use wl_node::core::report::Out;
 use wl_node::param_services::ParamServer;
 use wl_node::shell::{input, Input, Reporter};
-use wl_node::{convert, next_or_pending, publish, NodeArgs, NodeSetup, Ros};
+use wl_node::{convert, next_or_pending, NodeArgs, NodeSetup, Ros};
 
 /// The controller's writers (also the node container's).
 pub struct Pubs {
-    cmd: ros2_client::Publisher<JointState>,
+    cmd: wl_node::Writer<JointState>,
     terms: wl_node::Recording<Float64MultiArray>,
     report: Reporter,
 }
@@ -44,7 +44,7 @@ impl Pubs {
     /// acknowledgements can be awaited, [`wl_node::Recording`]).
     pub fn new(ros: &mut Ros, acked: bool) -> Result<Self> {
         Ok(Self {
-            cmd: ros.publisher(&topics::CRUISE_COMMAND)?,
+            cmd: ros.writer(&topics::CRUISE_COMMAND)?,
             terms: ros.recording_writer(&topics::CRUISE_TERMS, acked)?,
             report: Reporter::new(ros, nodes::CRUISE_CONTROLLER)?,
         })
@@ -53,9 +53,7 @@ impl Pubs {
     /// One thing the core said, encoded and published (or logged).
     pub async fn send(&self, o: Out<ControllerMsg>) {
         match self.report.say(o).await {
-            Some(ControllerMsg::Command(c)) => {
-                publish(&self.cmd, convert::command(&c), &topics::CRUISE_COMMAND).await
-            }
+            Some(ControllerMsg::Command(c)) => self.cmd.publish_with(|| convert::command(&c)).await,
             Some(ControllerMsg::Terms(v)) => {
                 let m = convert::array("terms", v);
                 self.terms.publish(m, &topics::CRUISE_TERMS).await

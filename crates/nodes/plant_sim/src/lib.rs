@@ -43,14 +43,14 @@ use wl_node::core::plant::{PlantCore, PlantMsg, PlantSnapshot};
 use wl_node::core::report::Out;
 use wl_node::param_services::ParamServer;
 use wl_node::shell::{input, Input, Reporter};
-use wl_node::{convert, publish, NodeArgs, NodeSetup, Ros};
+use wl_node::{convert, NodeArgs, NodeSetup, Ros};
 use wl_sim::sample_codec::encode_sample;
 
 /// The plant's writers (also the node container's).
 pub struct Pubs {
-    clock: ros2_client::Publisher<Clock>,
-    odom: ros2_client::Publisher<Odometry>,
-    js: ros2_client::Publisher<JointState>,
+    clock: wl_node::Writer<Clock>,
+    odom: wl_node::Writer<Odometry>,
+    js: wl_node::Writer<JointState>,
     sample: wl_node::Recording<Float64MultiArray>,
     report: Reporter,
     sim_time: bool,
@@ -63,9 +63,9 @@ impl Pubs {
     /// awaited, [`wl_node::Recording`]).
     pub fn new(ros: &mut Ros, sim_time: bool, acked: bool) -> Result<Self> {
         Ok(Self {
-            clock: ros.publisher(&topics::CLOCK)?,
-            odom: ros.publisher(&topics::ODOM)?,
-            js: ros.publisher(&topics::JOINT_STATES)?,
+            clock: ros.writer(&topics::CLOCK)?,
+            odom: ros.writer(&topics::ODOM)?,
+            js: ros.writer(&topics::JOINT_STATES)?,
             sample: ros.recording_writer(&topics::PLANT_SAMPLE, acked)?,
             report: Reporter::new(ros, nodes::PLANT_SIM)?,
             sim_time,
@@ -109,17 +109,25 @@ impl Pubs {
         if self.sim_time {
             wl_node::logging::set_sim_time((t * 1e9).round() as i64);
         }
-        let clock = Clock {
+        let clock = || Clock {
             clock: convert::stamp(t),
         };
-        publish(&self.clock, clock, &topics::CLOCK).await;
-        let mut odom = convert::odometry(world);
-        self.frames.header(&mut odom.header);
-        odom.child_frame_id = self.frames.name(&odom.child_frame_id);
-        publish(&self.odom, odom, &topics::ODOM).await;
-        let mut js = convert::joint_states(world);
-        self.frames.header(&mut js.header);
-        publish(&self.js, js, &topics::JOINT_STATES).await;
+        self.clock.publish_with(clock).await;
+        self.odom
+            .publish_with(|| {
+                let mut odom = convert::odometry(world);
+                self.frames.header(&mut odom.header);
+                odom.child_frame_id = self.frames.name(&odom.child_frame_id);
+                odom
+            })
+            .await;
+        self.js
+            .publish_with(|| {
+                let mut js = convert::joint_states(world);
+                self.frames.header(&mut js.header);
+                js
+            })
+            .await;
         for r in recorded {
             let v = encode_sample(&r.sample, r.command_stamp_s);
             let m = convert::array("sample", v);
@@ -240,8 +248,8 @@ async fn wait_for_graph(
     let (js_pub, odom_pub, sample_pub) = (&pubs.js, &pubs.odom, &pubs.sample);
     let ready = ros
         .wait_until(Duration::from_secs(60), |n| {
-            n.subscription_count(js_pub) >= 2
-                && n.subscription_count(odom_pub) >= 1
+            js_pub.readers() >= 2
+                && odom_pub.readers() >= 1
                 && sample_pub.subscription_count(n) >= 1
                 && n.publisher_count(cmd_sub) >= 1
                 && n.publisher_count(vel_sub) >= 1
@@ -250,8 +258,8 @@ async fn wait_for_graph(
     if !ready {
         anyhow::bail!(
             "the node set did not come up within 60 s (joint_states readers {}, odom readers {}, sample readers {}, command writers {}, cmd_vel writers {})",
-            node.subscription_count(js_pub),
-            node.subscription_count(odom_pub),
+            js_pub.readers(),
+            odom_pub.readers(),
             sample_pub.subscription_count(node),
             node.publisher_count(cmd_sub),
             node.publisher_count(vel_sub)

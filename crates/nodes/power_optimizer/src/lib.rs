@@ -22,7 +22,7 @@ use wl_node::core::report::Out;
 use wl_node::core::DriveCommand;
 use wl_node::param_services::{GuardFollower, ParamServer};
 use wl_node::shell::{input, Input, Reporter};
-use wl_node::{convert, publish, NodeArgs, NodeSetup, Ros};
+use wl_node::{convert, NodeArgs, NodeSetup, Ros};
 
 /// Runs the node until SIGINT/SIGTERM.
 pub async fn run(args: NodeArgs) -> Result<()> {
@@ -94,7 +94,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
 
 /// The optimiser's writers (also the node container's).
 pub struct Pubs {
-    cmd: ros2_client::Publisher<JointState>,
+    cmd: wl_node::Writer<JointState>,
     report: Reporter,
 }
 
@@ -102,7 +102,7 @@ impl Pubs {
     /// The optimiser's writers on `ros`.
     pub fn new(ros: &mut Ros) -> Result<Self> {
         Ok(Self {
-            cmd: ros.publisher(&topics::OPTIMIZER_COMMAND)?,
+            cmd: ros.writer(&topics::OPTIMIZER_COMMAND)?,
             report: Reporter::new(ros, nodes::POWER_OPTIMIZER)?,
         })
     }
@@ -110,7 +110,7 @@ impl Pubs {
     /// One thing the core said, encoded and published (or logged).
     pub async fn send(&self, o: Out<DriveCommand>) {
         if let Some(c) = self.report.say(o).await {
-            publish(&self.cmd, convert::command(&c), &topics::OPTIMIZER_COMMAND).await;
+            self.cmd.publish_with(|| convert::command(&c)).await;
         }
     }
 

@@ -19,7 +19,7 @@ use wl_node::core::pitch::{PitchCore, PitchMsg};
 use wl_node::core::report::Out;
 use wl_node::param_services::ParamServer;
 use wl_node::shell::{input, Input, Reporter};
-use wl_node::{convert, publish, NodeArgs, NodeSetup, Ros};
+use wl_node::{convert, NodeArgs, NodeSetup, Ros};
 
 /// Runs the node until SIGINT/SIGTERM.
 pub async fn run(args: NodeArgs) -> Result<()> {
@@ -85,8 +85,8 @@ pub async fn run(args: NodeArgs) -> Result<()> {
 
 /// terrain_pitch's writers (also the node container's).
 pub struct Pubs {
-    imu: ros2_client::Publisher<Imu>,
-    path: ros2_client::Publisher<Path>,
+    imu: wl_node::Writer<Imu>,
+    path: wl_node::Writer<Path>,
     report: Reporter,
     frames: convert::Frames,
 }
@@ -95,8 +95,8 @@ impl Pubs {
     /// terrain_pitch's writers on `ros`.
     pub fn new(ros: &mut Ros) -> Result<Self> {
         Ok(Self {
-            imu: ros.publisher(&topics::IMU)?,
-            path: ros.publisher(&topics::TERRAIN_AHEAD)?,
+            imu: ros.writer(&topics::IMU)?,
+            path: ros.writer(&topics::TERRAIN_AHEAD)?,
             report: Reporter::new(ros, nodes::TERRAIN_PITCH)?,
             frames: convert::Frames::for_namespace(ros.namespace()),
         })
@@ -112,9 +112,13 @@ impl Pubs {
                 yaw_rad,
                 noise_std_rad,
             }) => {
-                let mut m = convert::imu(convert::time(stamp), grade_rad, yaw_rad, noise_std_rad);
-                self.frames.header(&mut m.header);
-                publish(&self.imu, m, &topics::IMU).await;
+                let imu = || {
+                    let t = convert::time(stamp);
+                    let mut m = convert::imu(t, grade_rad, yaw_rad, noise_std_rad);
+                    self.frames.header(&mut m.header);
+                    m
+                };
+                self.imu.publish_with(imu).await;
             }
             Some(PitchMsg::TerrainAhead {
                 stamp_s,
@@ -122,12 +126,15 @@ impl Pubs {
                 horizon_m,
                 spacing_m,
             }) => {
-                let mut m = convert::terrain_path(map, from_m, horizon_m, spacing_m, stamp_s);
-                self.frames.header(&mut m.header);
-                for p in &mut m.poses {
-                    self.frames.header(&mut p.header);
-                }
-                publish(&self.path, m, &topics::TERRAIN_AHEAD).await;
+                let path = || {
+                    let mut m = convert::terrain_path(map, from_m, horizon_m, spacing_m, stamp_s);
+                    self.frames.header(&mut m.header);
+                    for p in &mut m.poses {
+                        self.frames.header(&mut p.header);
+                    }
+                    m
+                };
+                self.path.publish_with(path).await;
             }
             None => {}
         }

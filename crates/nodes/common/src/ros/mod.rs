@@ -18,7 +18,7 @@ mod writers;
 
 pub use domain::{domain_id, parse_domain_id, DomainIdError};
 use participant::context;
-pub use writers::{publish, Recording, StampedWriter};
+pub use writers::{publish, Recording, StampedWriter, Writer};
 
 /// A node on its own context, with its graph watcher.
 pub struct Ros {

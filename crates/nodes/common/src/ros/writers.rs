@@ -7,13 +7,42 @@ use anyhow::{anyhow, Result};
 use ros2_client::Publisher;
 use serde::Serialize;
 use std::time::Duration;
-use wl_msgs::topics::Topic;
+use wl_msgs::topics::{Durability, Topic};
 use wl_msgs::RosType;
 
 /// Publishes `m` on `t`; a failure (a full reliable window) is logged, not fatal.
 pub async fn publish<M: Serialize>(p: &Publisher<M>, m: M, t: &Topic) {
     if let Err(e) = p.async_publish(m).await {
         crate::logging::warn_limited(t.name, &format!("cannot publish {}: {e}", t.name));
+    }
+}
+
+/// A node's publisher that hands a message to DDS only while a reader is
+/// matched, as rclcpp's intra-process publisher goes to the middleware only
+/// when a subscription outside the process exists. A volatile sample that
+/// no reader has matched reaches no one, so skipping it changes nothing a
+/// reader can see (one that matches gets the messages from then on, as
+/// before) and saves its encoding and the writer's work: most of a
+/// composed lockstep run's time (docs/measurements.md, "Lockstep").
+/// Latched (transient-local) topics are always written, for the readers
+/// that join later.
+pub struct Writer<M: Serialize> {
+    p: Publisher<M>,
+    topic: Topic,
+    graph: crate::Graph,
+}
+
+impl<M: Serialize> Writer<M> {
+    /// Readers matched (as the participant's graph counts them).
+    pub fn readers(&self) -> usize {
+        self.graph.subscription_count(&self.p)
+    }
+
+    /// Publishes what `make` builds, when anyone can receive it.
+    pub async fn publish_with(&self, make: impl FnOnce() -> M) {
+        if self.topic.qos.durability == Durability::TransientLocal || self.readers() > 0 {
+            publish(&self.p, make(), &self.topic).await;
+        }
     }
 }
 
@@ -99,6 +128,16 @@ fn timestamp_ticks(t_s: f64) -> u64 {
 }
 
 impl Ros {
+    /// A [`Writer`] on `t` with the table's writer QoS (its matches are
+    /// known once [`Ros::spin`] runs).
+    pub fn writer<M: RosType + Serialize>(&mut self, t: &Topic) -> Result<Writer<M>> {
+        Ok(Writer {
+            p: self.publisher(t)?,
+            topic: *t,
+            graph: self.graph().clone(),
+        })
+    }
+
     /// A writer on `t` whose samples carry a DDS source timestamp of our
     /// choosing (the simulated time they are for): ros2-client's publishers
     /// stamp the wall clock. Not listed in `ros_discovery_info`.
