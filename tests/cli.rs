@@ -78,6 +78,68 @@ fn bad_scenario_exits_2_naming_file_and_key() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A bad `--model` or `--mode` is refused before anything runs, naming the
+/// option and listing the names it takes (clap's `ValueEnum` over the
+/// model's and mode's own names); a valid one goes through.
+#[test]
+fn a_bad_model_or_mode_exits_2_listing_the_values_it_takes() {
+    let out = scratch("badvalue");
+    let refused = |args: &[&str]| {
+        let o = wheel_loader().args(args).output().expect("runs");
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(!out.exists(), "{args:?} wrote outputs");
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let scn = "config/scenarios/ramp_10deg.yaml";
+    let o = out.to_str().expect("utf-8 path");
+    let err = refused(&["simulate", scn, "--out", o, "--model", "fast"]);
+    assert!(
+        err.contains("invalid value 'fast' for '--model <MODEL>'")
+            && err.contains("[possible values: simplified, elaborated]"),
+        "{err}"
+    );
+    let err = refused(&["compare", scn, "--out", o, "--modes", "feedback,cruise"]);
+    assert!(
+        err.contains("invalid value 'cruise'")
+            && err
+                .contains("[possible values: fixed, open_loop, feedback, feedback_ff, predictive]"),
+        "{err}"
+    );
+    // `fixed` has no controller: the node set does not take it.
+    let err = refused(&["launch", "--mode", "fixed"]);
+    assert!(
+        err.contains("invalid value 'fixed' for '--mode <MODE>'")
+            && err.contains("[possible values: open_loop, feedback, feedback_ff, predictive]"),
+        "{err}"
+    );
+    let ok = wheel_loader()
+        .args([
+            "simulate",
+            scn,
+            "--quiet",
+            "--out",
+            o,
+            "--model",
+            "elaborated",
+            "--mode",
+            "open_loop",
+        ])
+        .output()
+        .expect("runs");
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let summary = std::fs::read_to_string(out.join("summary.json")).expect("summary");
+    assert!(
+        summary.contains("\"model\": \"elaborated\"")
+            && summary.contains("\"mode\": \"open_loop\""),
+        "{summary}"
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}
+
 #[test]
 fn bad_parameter_file_exits_2_naming_line_and_key() {
     let dir = scratch("badparams");

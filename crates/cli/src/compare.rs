@@ -22,17 +22,9 @@ pub struct Args {
         value_delimiter = ',',
         default_value = "open_loop,feedback,feedback_ff,predictive"
     )]
-    pub modes: Vec<String>,
-    /// ROS 2 parameter file.
-    #[arg(long, default_value = "config/iha_machine.yaml")]
-    pub params: PathBuf,
-    /// Further parameter files whose values override `--params` (repeatable;
-    /// later wins), e.g. config/fuel/min_fuel.yaml.
-    #[arg(long)]
-    pub overlay: Vec<PathBuf>,
-    /// Vehicle model override.
-    #[arg(long, value_parser = ["simplified", "elaborated"])]
-    pub model: Option<String>,
+    pub modes: Vec<crate::args::ModeArg>,
+    #[command(flatten)]
+    pub machine: crate::args::Machine,
     /// Output directory (created).
     #[arg(long)]
     pub out: PathBuf,
@@ -145,19 +137,14 @@ pub fn run(a: &Args) -> Result<()> {
     let mut rows = Vec::new();
     let mut runs = Vec::new();
     let mut name = String::new();
-    for mode in &a.modes {
-        let s = setup_with(
-            &a.scenario,
-            &a.params,
-            &a.overlay,
-            a.model.as_deref(),
-            Some(mode),
-        )?;
+    let m = &a.machine;
+    for mode in a.modes.iter().map(|m| m.0) {
+        let s = setup_with(&a.scenario, &m.params, &m.overlay, m.model(), Some(mode))?;
         let trace = execute(&s, &mut |_| {})?;
         let sum = summary(&s, &trace);
-        rows.push(row(mode, &s.scenario, &sum, &trace));
+        rows.push(row(mode.name(), &s.scenario, &sum, &trace));
         name = s.scenario.name.clone();
-        runs.push((mode.clone(), trace, sum));
+        runs.push((mode.name(), trace, sum));
     }
     let table = markdown(&name, &rows);
     fs::write(a.out.join("compare.md"), &table)?;
@@ -170,11 +157,7 @@ pub fn run(a: &Args) -> Result<()> {
         let mut p = Panel::new(title, unit);
         for (mode, trace, _) in &runs {
             let x = trace.samples.iter().map(|s| s.state.t_s).collect();
-            p = p.with_series(Series::new(
-                mode.as_str(),
-                x,
-                trace.samples.iter().map(f).collect(),
-            ));
+            p = p.with_series(Series::new(*mode, x, trace.samples.iter().map(f).collect()));
         }
         p
     };

@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 mod analyze;
+mod args;
 mod bag;
 mod bag_plot;
 mod bridge;

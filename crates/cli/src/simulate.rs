@@ -16,19 +16,11 @@ use wl_sim::{Mode, RunInfo, SampleSink, Scenario, Stack, Summary, SummaryBuilder
 pub struct Args {
     /// Scenario YAML (see config/scenarios/).
     pub scenario: PathBuf,
-    /// ROS 2 parameter file with the machine and every node's settings.
-    #[arg(long, default_value = "config/iha_machine.yaml")]
-    pub params: PathBuf,
-    /// Further parameter files whose values override `--params` (repeatable;
-    /// later wins), e.g. the variants in config/appendix_c/.
-    #[arg(long)]
-    pub overlay: Vec<PathBuf>,
-    /// Vehicle model, overriding the scenario and the parameter file.
-    #[arg(long, value_parser = ["simplified", "elaborated"])]
-    pub model: Option<String>,
+    #[command(flatten)]
+    pub machine: crate::args::Machine,
     /// Drive mode, overriding the scenario.
-    #[arg(long, value_parser = ["fixed", "open_loop", "feedback", "feedback_ff", "predictive"])]
-    pub mode: Option<String>,
+    #[arg(long)]
+    pub mode: Option<crate::args::ModeArg>,
     /// Output directory (created).
     #[arg(long)]
     pub out: PathBuf,
@@ -61,8 +53,8 @@ pub struct ScenarioSetup {
 pub fn setup(
     scenario: &Path,
     params: &Path,
-    model: Option<&str>,
-    mode: Option<&str>,
+    model: Option<VehicleModel>,
+    mode: Option<Mode>,
 ) -> Result<ScenarioSetup> {
     setup_with(scenario, params, &[], model, mode)
 }
@@ -72,8 +64,8 @@ pub fn setup_with(
     scenario: &Path,
     params: &Path,
     overlays: &[PathBuf],
-    model: Option<&str>,
-    mode: Option<&str>,
+    model: Option<VehicleModel>,
+    mode: Option<Mode>,
 ) -> Result<ScenarioSetup> {
     let text = fs::read_to_string(scenario)
         .with_context(|| format!("cannot read scenario {}", scenario.display()))?;
@@ -87,22 +79,14 @@ pub fn setup_with(
 pub fn setup_from(
     scenario: Scenario,
     mut config: MachineConfig,
-    model: Option<&str>,
-    mode: Option<&str>,
+    model: Option<VehicleModel>,
+    mode: Option<Mode>,
     params: &Path,
 ) -> Result<ScenarioSetup> {
-    let model = match model {
-        Some("simplified") => Some(VehicleModel::Simplified),
-        Some(_) => Some(VehicleModel::Elaborated),
-        None => scenario.model,
-    };
-    if let Some(m) = model {
+    if let Some(m) = model.or(scenario.model) {
         config.plant.plant.model = m;
     }
-    let mode = match mode {
-        Some(m) => Mode::from_name(m).with_context(|| format!("unknown mode {m}"))?,
-        None => scenario.mode,
-    };
+    let mode = mode.unwrap_or(scenario.mode);
     if mode != Mode::Fixed && (config.optimizer.period_s - config.cruise.period_s).abs() > 1e-12 {
         bail!(
             "{}: power_optimizer.period_s and cruise_controller.period_s must be equal",
@@ -290,10 +274,7 @@ impl SampleSink for OutputThread {
 
 /// The model's name as summaries give it.
 pub fn model_name(s: &ScenarioSetup) -> &'static str {
-    match s.config.plant.plant.model {
-        VehicleModel::Simplified => "simplified",
-        VehicleModel::Elaborated => "elaborated",
-    }
+    s.config.plant.plant.model.name()
 }
 
 /// Runs `s`, streaming every sample into `sink` and into the summary it
@@ -337,13 +318,9 @@ pub fn finish_summary(s: &ScenarioSetup, b: &SummaryBuilder, info: &RunInfo) -> 
 
 /// `wheel-loader simulate`.
 pub fn run(a: &Args) -> Result<()> {
-    let mut s = setup_with(
-        &a.scenario,
-        &a.params,
-        &a.overlay,
-        a.model.as_deref(),
-        a.mode.as_deref(),
-    )?;
+    let m = &a.machine;
+    let mode = a.mode.map(|m| m.0);
+    let mut s = setup_with(&a.scenario, &m.params, &m.overlay, m.model(), mode)?;
     if let Some(bag) = &a.cmd_vel_bag {
         if s.replay_cmd_vel(bag, &a.namespace)?.steers() {
             eprintln!(

@@ -191,13 +191,7 @@ fn one_run(spec: &Spec, base: &ParamFile, point: &[f64], n_metrics: usize) -> Ou
         let mut f = base.clone();
         f.overlay(overlay);
         let config = MachineConfig::from_file(&f)?;
-        let s = crate::simulate::setup_from(
-            scn,
-            config,
-            spec.model.as_deref(),
-            spec.mode.as_deref(),
-            &spec.params,
-        )?;
+        let s = crate::simulate::setup_from(scn, config, spec.model, spec.mode, &spec.params)?;
         let (b, info) = crate::simulate::execute_into(&s, &mut NoSink, &mut |_| {})?;
         let summary = crate::simulate::finish_summary(&s, &b, &info);
         Ok(table::metrics(

@@ -15,6 +15,24 @@ pub enum VehicleModel {
     Elaborated,
 }
 
+impl VehicleModel {
+    /// Both models.
+    pub const ALL: [VehicleModel; 2] = [VehicleModel::Simplified, VehicleModel::Elaborated];
+
+    /// Name as written in parameter files, scenarios and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            VehicleModel::Simplified => "simplified",
+            VehicleModel::Elaborated => "elaborated",
+        }
+    }
+
+    /// Parses a name.
+    pub fn from_name(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.name() == s)
+    }
+}
+
 /// How volumetric losses are accounted for. The two describe the same
 /// leakage, so exactly one is used.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

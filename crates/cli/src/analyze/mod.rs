@@ -26,7 +26,6 @@ use wl_analysis::thesis_plant::{self, ContinuousPid, RecoveredPlant};
 use wl_control::optimizer;
 use wl_control::{MachineFacts, OptimizerState};
 use wl_model::units::{mps_to_kmh, pa_to_bar, rad_s_to_rpm};
-use wl_model::VehicleModel;
 use wl_params::{MachineConfig, REGION_NAMES};
 
 /// Arguments of `analyze`.
@@ -44,8 +43,8 @@ pub struct Args {
     #[arg(long, default_value = "config/thesis_reference.yaml")]
     pub reference: PathBuf,
     /// Vehicle model to linearise (default: the parameter file's).
-    #[arg(long, value_parser = ["simplified", "elaborated"])]
-    pub model: Option<String>,
+    #[arg(long)]
+    pub model: Option<crate::args::ModelArg>,
     /// Output directory (created).
     #[arg(long)]
     pub out: PathBuf,
@@ -135,10 +134,8 @@ fn implemented_loop(
 pub fn run(a: &Args) -> Result<()> {
     let base = MachineConfig::load(&a.params)?;
     let mut c = MachineConfig::load_with(&a.params, &a.overlay)?;
-    match a.model.as_deref() {
-        Some("simplified") => c.plant.plant.model = VehicleModel::Simplified,
-        Some(_) => c.plant.plant.model = VehicleModel::Elaborated,
-        None => {}
+    if let Some(m) = a.model {
+        c.plant.plant.model = m.0;
     }
     let text = fs::read_to_string(&a.reference)
         .with_context(|| format!("cannot read {}", a.reference.display()))?;

@@ -20,8 +20,8 @@ pub struct Args {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Drive mode of the controller when there is no scenario.
-    #[arg(long, default_value = "feedback_ff", value_parser = ["open_loop", "feedback", "feedback_ff", "predictive"])]
-    pub mode: String,
+    #[arg(long, default_value = "feedback_ff")]
+    pub mode: crate::args::ControllerMode,
     /// Lockstep (`-p lockstep:=true` on every node): the plant advances
     /// `/clock` one control period only once the command for the current
     /// one has arrived, so the run goes as fast as the node set answers and

@@ -168,7 +168,7 @@ impl CommandLine {
                 std::path::absolute(s).with_context(|| format!("bad path {}", s.display()))?;
             app.extend(["--scenario".into(), abs.display().to_string()]);
         } else {
-            app.extend(["--mode".into(), a.mode.clone()]);
+            app.extend(["--mode".into(), a.mode.0.name().to_owned()]);
         }
         let mut ros = vec![
             "--ros-args".to_string(),

@@ -135,9 +135,9 @@ pub struct Spec {
     /// Overlays on it.
     pub overlays: Vec<PathBuf>,
     /// Model override.
-    pub model: Option<String>,
+    pub model: Option<wl_model::VehicleModel>,
     /// Mode override.
-    pub mode: Option<String>,
+    pub mode: Option<wl_sim::Mode>,
     /// How the runs are drawn.
     pub sampling: Sampling,
     /// Swept axes, parameters first.
@@ -211,18 +211,20 @@ impl Spec {
             |p| resolve(dir, p),
         );
         let overlays: Vec<PathBuf> = raw.overlays.iter().map(|p| resolve(dir, p)).collect();
-        if let Some(m) = &raw.model {
-            ensure!(
-                m == "simplified" || m == "elaborated",
-                "model `{m}`: simplified | elaborated"
-            );
-        }
-        if let Some(m) = &raw.mode {
-            ensure!(
-                wl_sim::Mode::from_name(m).is_some(),
-                "mode `{m}`: fixed | open_loop | feedback | feedback_ff | predictive"
-            );
-        }
+        let model = match &raw.model {
+            Some(m) => Some(wl_model::VehicleModel::from_name(m).with_context(|| {
+                let names = wl_model::VehicleModel::ALL.map(|v| v.name());
+                format!("model `{m}`: {}", names.join(" | "))
+            })?),
+            None => None,
+        };
+        let mode = match &raw.mode {
+            Some(m) => Some(wl_sim::Mode::from_name(m).with_context(|| {
+                let names = wl_sim::Mode::ALL.map(|v| v.name());
+                format!("mode `{m}`: {}", names.join(" | "))
+            })?),
+            None => None,
+        };
         let base = base_file(&params, &overlays)?;
         let doc = load_yaml(&scenario_text, &scenario)?;
         let mut axes = Vec::new();
@@ -316,8 +318,8 @@ impl Spec {
             scenario_text,
             params,
             overlays,
-            model: raw.model,
-            mode: raw.mode,
+            model,
+            mode,
             sampling,
             axes,
             plots: raw.plots,

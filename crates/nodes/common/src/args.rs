@@ -17,6 +17,7 @@
 use log::LevelFilter;
 use std::path::PathBuf;
 use wl_params::{parse_value, ParamValue};
+use wl_sim::Mode;
 
 /// Where the parameters come from when no `--params-file` is given.
 pub const DEFAULT_PARAMS_FILE: &str = "config/iha_machine.yaml";
@@ -32,8 +33,8 @@ pub struct AppArgs {
     #[arg(long)]
     pub scenario: Option<PathBuf>,
     /// Drive mode of cruise_controller when there is no scenario.
-    #[arg(long, default_value = "feedback_ff", value_parser = ["open_loop", "feedback", "feedback_ff", "predictive"])]
-    pub mode: String,
+    #[arg(long, default_value = "feedback_ff")]
+    pub mode: ControllerMode,
     /// plant_sim: hold the world at t = 0 until every endpoint of the node
     /// set (and the launcher's recorder) is matched (the launcher sets it).
     #[arg(long)]
@@ -41,6 +42,52 @@ pub struct AppArgs {
     /// plant_sim: write every state-to-command latency (µs, one a line) here on exit.
     #[arg(long)]
     pub latency_out: Option<PathBuf>,
+}
+
+/// A drive mode on a command line, by its name in scenarios
+/// ([`Mode::name`]): every mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ModeArg(pub Mode);
+
+impl clap::ValueEnum for ModeArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        const ALL: [ModeArg; 5] = {
+            let m = Mode::ALL;
+            [
+                ModeArg(m[0]),
+                ModeArg(m[1]),
+                ModeArg(m[2]),
+                ModeArg(m[3]),
+                ModeArg(m[4]),
+            ]
+        };
+        &ALL
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        Some(clap::builder::PossibleValue::new(self.0.name()))
+    }
+}
+
+/// A controller's drive mode on a command line: every mode but `fixed`
+/// (the scenario's own commands, no controller).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ControllerMode(pub Mode);
+
+impl clap::ValueEnum for ControllerMode {
+    fn value_variants<'a>() -> &'a [Self] {
+        const ALL: [ControllerMode; 4] = [
+            ControllerMode(Mode::OpenLoop),
+            ControllerMode(Mode::Feedback),
+            ControllerMode(Mode::FeedbackFf),
+            ControllerMode(Mode::Predictive),
+        ];
+        &ALL
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        Some(clap::builder::PossibleValue::new(self.0.name()))
+    }
 }
 
 /// The ROS arguments.
@@ -360,7 +407,7 @@ mod tests {
              --log-level debug --log-level rustdds:=warn --disable-rosout-logs --enclave /fleet/plant -- --latency-out l.txt",
         )
         .unwrap();
-        assert_eq!(a.app.mode, "feedback");
+        assert_eq!(a.app.mode, ControllerMode(Mode::Feedback));
         assert_eq!(a.app.latency_out, Some("l.txt".into()));
         let r = &a.ros;
         assert_eq!(

@@ -133,8 +133,7 @@ impl NodeSetup {
         let mode = if scripted {
             scenario.mode
         } else {
-            Mode::from_name(&args.app.mode)
-                .with_context(|| format!("unknown mode {:?}", args.app.mode))?
+            args.app.mode.0
         };
         if mode == Mode::Fixed {
             anyhow::bail!(

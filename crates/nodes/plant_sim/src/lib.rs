@@ -215,10 +215,7 @@ fn describe(setup: &NodeSetup) -> String {
     let pc = &setup.config.plant;
     format!(
         "{} model, step {} s, {} Hz{}, {}",
-        match pc.plant.model {
-            wl_model::VehicleModel::Simplified => "simplified",
-            wl_model::VehicleModel::Elaborated => "elaborated",
-        },
+        pc.plant.model.name(),
         pc.step_s,
         1.0 / setup.period_s(),
         if setup.node_ros().lockstep {
@@ -265,7 +262,10 @@ async fn wait_for_graph(
             node.publisher_count(vel_sub)
         );
     }
-    // Let the other nodes finish matching each other.
+    // The recorder's side is matched (it makes its /cmd_vel writer only
+    // then); the other nodes matching each other (optimiser → controller,
+    // terrain_pitch → controller) the plant cannot see: a lockstep run whose
+    // first command was lost to an unmatched writer would wait for ever.
     tokio::time::sleep(Duration::from_millis(500)).await;
     log::info!("graph ready; starting the clock");
     Ok(())

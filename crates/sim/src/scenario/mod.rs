@@ -30,6 +30,15 @@ pub enum Mode {
 }
 
 impl Mode {
+    /// Every mode, in the order the docs list them.
+    pub const ALL: [Mode; 5] = [
+        Mode::Fixed,
+        Mode::OpenLoop,
+        Mode::Feedback,
+        Mode::FeedbackFf,
+        Mode::Predictive,
+    ];
+
     /// Name as written in scenarios and on the command line.
     pub fn name(self) -> &'static str {
         match self {
@@ -42,15 +51,7 @@ impl Mode {
     }
     /// Parses a name.
     pub fn from_name(s: &str) -> Option<Self> {
-        [
-            Mode::Fixed,
-            Mode::OpenLoop,
-            Mode::Feedback,
-            Mode::FeedbackFf,
-            Mode::Predictive,
-        ]
-        .into_iter()
-        .find(|m| m.name() == s)
+        Self::ALL.into_iter().find(|m| m.name() == s)
     }
 }
 
