@@ -229,7 +229,7 @@ impl Runs {
             scn.clone(),
             c.clone(),
             None,
-            Some(mode.name()),
+            Some(mode),
             Path::new("(inverse fit)"),
         )?;
         let (b, info) = execute_into(&s, &mut Discard, &mut |_| ())?;
