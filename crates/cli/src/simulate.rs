@@ -208,70 +208,6 @@ impl SampleSink for Outputs {
     }
 }
 
-/// Samples handed to the output thread at a time.
-const OUTPUT_BATCH: usize = 256;
-
-/// [`Outputs`] on a thread of their own: the run hands its samples over in
-/// batches and steps on while the second core formats trace.csv and
-/// decimates the plots' curves (a fifth of the process's time, profiled).
-/// The channel holds a few batches, so memory stays bounded; the files are
-/// the same bytes as written in line.
-pub struct OutputThread {
-    batch: Vec<wl_sim::Sample>,
-    tx: Option<std::sync::mpsc::SyncSender<Vec<wl_sim::Sample>>>,
-    worker: std::thread::JoinHandle<Outputs>,
-}
-
-impl OutputThread {
-    /// Starts the thread that writes into `outputs`.
-    pub fn start(mut outputs: Outputs) -> Self {
-        let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<wl_sim::Sample>>(8);
-        let worker = std::thread::spawn(move || {
-            for batch in rx {
-                for s in &batch {
-                    outputs.sample(s);
-                }
-            }
-            outputs
-        });
-        Self {
-            batch: Vec::with_capacity(OUTPUT_BATCH),
-            tx: Some(tx),
-            worker,
-        }
-    }
-
-    fn send(&mut self) {
-        if self.batch.is_empty() {
-            return;
-        }
-        let full = std::mem::replace(&mut self.batch, Vec::with_capacity(OUTPUT_BATCH));
-        // A thread that stopped has panicked: `finish` says so.
-        if self.tx.as_ref().is_some_and(|tx| tx.send(full).is_err()) {
-            self.tx = None;
-        }
-    }
-
-    /// Hands over what is left and waits for the thread: the outputs, with
-    /// every sample in them.
-    pub fn finish(mut self) -> Result<Outputs> {
-        self.send();
-        drop(self.tx.take());
-        self.worker
-            .join()
-            .map_err(|_| anyhow::anyhow!("the thread writing trace.csv and the plots panicked"))
-    }
-}
-
-impl SampleSink for OutputThread {
-    fn sample(&mut self, s: &wl_sim::Sample) {
-        self.batch.push(s.clone());
-        if self.batch.len() >= OUTPUT_BATCH {
-            self.send();
-        }
-    }
-}
-
 /// The model's name as summaries give it.
 pub fn model_name(s: &ScenarioSetup) -> &'static str {
     s.config.plant.plant.model.name()
@@ -341,7 +277,7 @@ pub fn run(a: &Args) -> Result<()> {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
     let duration = s.scenario.duration_s;
-    let mut outputs = OutputThread::start(Outputs::create(&s.scenario, &a.out)?);
+    let mut outputs = Outputs::create(&s.scenario, &a.out)?;
     let (b, info) = execute_into(&s, &mut outputs, &mut |f| {
         // Only show the bar once a run has taken over a second.
         if started.elapsed().as_secs_f64() > 1.0 {
@@ -351,7 +287,7 @@ pub fn run(a: &Args) -> Result<()> {
     })?;
     bar.finish_and_clear();
     let summary = finish_summary(&s, &b, &info);
-    outputs.finish()?.finish(&summary)?;
+    outputs.finish(&summary)?;
     eprintln!(
         "{}: {} s simulated ({}, {}) in {:.2} s; outputs in {} (trace.csv, summary.json, plots/*.svg)",
         s.scenario.name,
