@@ -14,6 +14,7 @@ mod params;
 mod safety;
 mod scenario_braking;
 mod scenario_control;
+mod scenario_cycle;
 mod scenario_facts;
 mod scenario_pid_forms;
 mod scenario_predictive;

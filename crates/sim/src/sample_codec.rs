@@ -89,6 +89,7 @@ pub fn sample_fields() -> Vec<String> {
     per_wheel(&mut f, "friction");
     for n in [
         "service_brake_cmd_nm",
+        "resistance_n",
         "setpoint_mps",
         "command_engine_speed_rad_s",
         "command_stroke",
@@ -171,6 +172,7 @@ pub fn encode_sample(s: &Sample, command_stamp_s: f64) -> Vec<f64> {
     v.extend_from_slice(&i.friction);
     v.extend_from_slice(&[
         i.service_brake_nm,
+        i.resistance_n,
         s.setpoint_mps,
         s.command.engine_speed_rad_s,
         s.command.stroke,
@@ -270,6 +272,7 @@ pub fn decode_sample(v: &[f64]) -> Option<(Sample, f64)> {
         pitch_rad: c.f()?,
         friction: c.four()?,
         service_brake_nm: c.f()?,
+        resistance_n: c.f()?,
     };
     let setpoint_mps = c.f()?;
     let command = Command {
@@ -453,6 +456,7 @@ mod tests {
         input.motor_setting = MotorSetting::Half;
         input.friction = [0.8, 0.05, 0.8, 0.8];
         input.service_brake_nm = 1600.0;
+        input.resistance_n = 7500.0;
         Sample {
             state: x,
             out,

@@ -17,7 +17,7 @@ use std::io::{self, Write};
 use wl_model::WHEEL_NAMES;
 
 /// Column names (unit in the suffix: `_s`, `_m`, `_mps`, `_rad_s`, `_pa`,
-/// `_m3_s`, `_nm`, `_w`, `_j`; `stroke` is a fraction, flags are 0/1).
+/// `_m3_s`, `_n`, `_nm`, `_w`, `_j`; `stroke` is a fraction, flags are 0/1).
 pub fn columns() -> Vec<String> {
     let mut c: Vec<String> = [
         "t_s",
@@ -62,6 +62,7 @@ pub fn columns() -> Vec<String> {
         "engine_power_w",
         "engine_energy_j",
         "relief_energy_j",
+        "resistance_n",
         "service_brake_cmd_nm",
         "brake_torque_nm",
         "brake_power_w",
@@ -123,6 +124,7 @@ pub fn row(s: &Sample) -> Vec<f64> {
         o.engine_power_w,
         s.engine_energy_j,
         s.relief_energy_j,
+        s.input.resistance_n,
         s.input.service_brake_nm,
         x.brake_torque_nm,
         o.brake_power_w,

@@ -93,6 +93,9 @@ pub struct World {
     wheel_angle_rad: [f64; 4],
     articulation_rate_rad_s: f64,
     swash_rate_per_s: f64,
+    /// The loading cycle's pile phase in progress: (cycle, phase) and the
+    /// path position where it began (how far the machine has pushed in).
+    pile_from: Option<((usize, usize), f64)>,
     recorded: Vec<Recorded>,
 }
 
@@ -139,6 +142,7 @@ impl World {
             wheel_angle_rad: [0.0; 4],
             articulation_rate_rad_s: 0.0,
             swash_rate_per_s: 0.0,
+            pile_from: None,
             recorded: Vec::new(),
         }
     }
@@ -305,6 +309,8 @@ impl World {
             want
         };
         self.steer_rad = steer;
+        let resistance_n = self.pile_resistance_n(t);
+        let x = &self.x;
         let input = PlantInput {
             engine_speed_cmd_rad_s: self.cmd.engine_speed_rad_s,
             stroke_cmd: self.cmd.stroke,
@@ -313,6 +319,7 @@ impl World {
             pitch_rad: pitch,
             friction: self.scn.friction_at(x.distance_m, ahead, behind),
             service_brake_nm: self.cmd.service_brake_nm,
+            resistance_n,
         };
         let (nx, o) = step(&self.plant, x, &input, self.dt);
         self.engine_energy_j += o.engine_power_w * self.dt;
@@ -350,6 +357,32 @@ impl World {
             });
         }
         self.last_input = input;
+    }
+
+    /// The resistance of the loading cycle's pile at `t_s`: in a pile phase
+    /// it builds with how far the machine has pushed in since the phase
+    /// began (`Pile::resistance_n`); elsewhere there is none.
+    fn pile_resistance_n(&mut self, t_s: f64) -> f64 {
+        let Some(c) = &self.scn.cycle else {
+            return 0.0;
+        };
+        let Some(at) = c.at(t_s) else {
+            self.pile_from = None;
+            return 0.0;
+        };
+        let Some(pile) = c.phases[at.1].pile else {
+            self.pile_from = None;
+            return 0.0;
+        };
+        let d = self.x.distance_m;
+        let from = match self.pile_from {
+            Some((k, from)) if k == at => from,
+            _ => {
+                self.pile_from = Some((at, d));
+                d
+            }
+        };
+        pile.resistance_n(d - from)
     }
 
     /// Steps until simulated time reaches `t_s` (never backwards); returns

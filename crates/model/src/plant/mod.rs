@@ -56,6 +56,21 @@ fn smooth_sign(x: f64, width: f64) -> (f64, f64) {
     (x / r, width * width / (r2 * r))
 }
 
+/// An external resistance of `force_n` (a pile) at speed `v`: it opposes
+/// the motion as a friction does, built up over the rolling resistance's
+/// speed so it does not chatter at standstill. Explicit, as the air drag
+/// it is added to (a pile of some tens of kN is soft beside the body's
+/// mass over a millisecond step).
+#[inline]
+fn resistance(force_n: f64, v: f64, smoothing_mps: f64) -> f64 {
+    let f = finite_or(force_n, 0.0).max(0.0);
+    if f == 0.0 {
+        0.0
+    } else {
+        f * smooth_sign(v, smoothing_mps).0
+    }
+}
+
 /// Advances the plant by `dt_s`. Never fails: a non-positive or non-finite
 /// `dt_s` returns the state unchanged, non-finite commands are treated as
 /// "hold" (engine) and "zero stroke" (pump).
@@ -186,7 +201,8 @@ fn step_with<V: Vehicle>(
         mg,
         cos_p,
         grade_force: mg * sin_p,
-        drag: 0.5 * v.air_density_kg_m3 * v.drag_area_m2 * x.speed_mps * x.speed_mps.abs(),
+        drag: 0.5 * v.air_density_kg_m3 * v.drag_area_m2 * x.speed_mps * x.speed_mps.abs()
+            + resistance(u.resistance_n, x.speed_mps, v.rolling_smoothing_speed_mps),
     };
     let veh = V::advance(v, x, u, &loads, &motor_torque, &brake_nm, &ratios, dt);
     let speed = veh.speed_mps;

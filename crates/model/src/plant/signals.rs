@@ -138,6 +138,9 @@ pub struct PlantInput {
     /// negative and non-finite values release, more than the brakes hold
     /// is held at their capacity).
     pub service_brake_nm: f64,
+    /// A resistance along the path besides grade, rolling and air (a pile
+    /// the bucket is pushed into), opposing the motion; 0 without one.
+    pub resistance_n: f64,
 }
 
 impl PlantInput {
@@ -151,6 +154,7 @@ impl PlantInput {
             pitch_rad: 0.0,
             friction: [0.8; 4],
             service_brake_nm: 0.0,
+            resistance_n: 0.0,
         }
     }
 }

@@ -78,7 +78,7 @@ pub(super) struct Loads {
     pub(super) cos_p: f64,
     /// Weight component along the path, uphill positive.
     pub(super) grade_force: f64,
-    /// Aerodynamic drag at the old speed.
+    /// Aerodynamic drag and any external resistance (a pile), at the old speed.
     pub(super) drag: f64,
 }
 

@@ -224,7 +224,13 @@ fn cruising(c: MachineConfig, v: f64) -> Bench {
 #[test]
 fn lockstep_in_memory_is_the_batch_simulator_bit_for_bit() {
     let c = config();
-    for name in ["ramp_10deg", "flat_steps", "descent_10deg", "descent_22deg"] {
+    for name in [
+        "ramp_10deg",
+        "flat_steps",
+        "descent_10deg",
+        "descent_22deg",
+        "loading_cycle",
+    ] {
         let scn = scenario(name);
         let run = scripted_run(&c, &scn, true);
         let started = std::time::Instant::now();

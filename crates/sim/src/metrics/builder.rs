@@ -1,7 +1,9 @@
 //! [`SummaryBuilder`]: the summary made sample by sample, with the
 //! accumulators of its phases, steps and segments.
 
-use super::{GradeMetrics, Phase, SegmentMetric, StepMetric, Summary};
+use super::{
+    CycleMetric, CyclePhaseMetric, GradeMetrics, Phase, SegmentMetric, StepMetric, Summary,
+};
 use crate::runner::SampleSink;
 use crate::scenario::Scenario;
 use crate::signals::Sample;
@@ -71,6 +73,31 @@ struct SegmentAcc {
     exit_overshoot: Option<f64>,
 }
 
+/// One phase of a loading cycle: its tracking error.
+#[derive(Debug, Clone, Default)]
+struct CyclePhaseAcc {
+    n: u64,
+    err: f64,
+    err_max: f64,
+}
+
+/// One loading cycle and what happened in it. The energies and the fuel
+/// are the run's totals at its first and last sample, so the cycle gets
+/// what was spent between the last sample before it and its last one.
+#[derive(Debug, Clone)]
+struct CycleAcc {
+    start_s: f64,
+    end_s: f64,
+    /// Totals (fuel g, engine energy J, path m) at the sample before the cycle.
+    before: Option<(f64, f64, f64)>,
+    /// The same at its last sample.
+    last: Option<(f64, f64, f64)>,
+    distance_m: f64,
+    dp_max: f64,
+    relief: u64,
+    phases: Vec<CyclePhaseAcc>,
+}
+
 /// Walks disjoint windows sorted in time with a cursor: samples come in
 /// time order, so each sample is offered to the one window that can hold it.
 fn window_at<'a, T>(
@@ -111,6 +138,11 @@ pub struct SummaryBuilder {
     grade_dip: Option<f64>,
     all_abs_err: f64,
     n: u64,
+    cycle: Option<crate::scenario::Cycle>,
+    cycles: Vec<CycleAcc>,
+    /// Totals (fuel g, engine energy J, path m) and time of the last sample.
+    totals: (f64, f64, f64),
+    last_t: Option<f64>,
 }
 
 impl SummaryBuilder {
@@ -203,6 +235,55 @@ impl SummaryBuilder {
             grade_dip: None,
             all_abs_err: 0.0,
             n: 0,
+            cycles: scn.cycle.as_ref().map_or_else(Vec::new, |c| {
+                (0..c.count)
+                    .map(|k| CycleAcc {
+                        start_s: c.phase_start_s(k, 0),
+                        end_s: c.phase_start_s(k + 1, 0),
+                        before: None,
+                        last: None,
+                        distance_m: 0.0,
+                        dp_max: 0.0,
+                        relief: 0,
+                        phases: vec![CyclePhaseAcc::default(); c.phases.len()],
+                    })
+                    .collect()
+            }),
+            cycle: scn.cycle.clone(),
+            totals: (0.0, 0.0, 0.0),
+            last_t: None,
+        }
+    }
+
+    /// A sample's share of its loading cycle (the cycle at the time it
+    /// was recorded, less one output period: the sample at a phase's end
+    /// belongs to it, as a step's state does to the step).
+    fn push_cycle(&mut self, s: &Sample) {
+        let t = s.state.t_s;
+        let dt = self.last_t.map_or(0.0, |l| t - l);
+        let before = self.totals;
+        self.totals = (s.fuel_g, s.engine_energy_j, s.state.distance_m);
+        self.last_t = Some(t);
+        let Some((k, j)) = self
+            .cycle
+            .as_ref()
+            .and_then(|c| c.at(t - 0.5 * self.output_period_s))
+        else {
+            return;
+        };
+        let Some(acc) = self.cycles.get_mut(k) else {
+            return;
+        };
+        acc.before.get_or_insert(before);
+        acc.last = Some(self.totals);
+        acc.distance_m += s.state.speed_mps.abs() * dt;
+        acc.dp_max = acc.dp_max.max(s.state.dp_pa().abs());
+        acc.relief += u64::from(s.out.relief_open);
+        if let Some(p) = acc.phases.get_mut(j) {
+            let e = mps_to_kmh((s.command.terms.reference_mps - s.state.speed_mps).abs());
+            p.n += 1;
+            p.err += e;
+            p.err_max = p.err_max.max(e);
         }
     }
 
@@ -291,6 +372,7 @@ impl SummaryBuilder {
         self.engine_max = self.engine_max.max(s.state.engine_speed_rad_s);
         self.saturated += u64::from(s.input.stroke_cmd.abs() >= 0.999);
         self.relief += u64::from(s.out.relief_open);
+        self.push_cycle(s);
         match &mut self.last {
             Some(l) => l.clone_from(s),
             None => self.last = Some(s.clone()),
@@ -376,6 +458,39 @@ impl SummaryBuilder {
             [Some(a), Some(b)] => b - a,
             _ => step_s,
         };
+        let cycles = match &self.cycle {
+            None => Vec::new(),
+            Some(c) => self
+                .cycles
+                .iter()
+                .enumerate()
+                .filter_map(|(k, acc)| {
+                    let (b, l) = (acc.before?, acc.last?);
+                    Some(CycleMetric {
+                        index: k,
+                        start_s: acc.start_s,
+                        end_s: acc.end_s,
+                        time_s: acc.end_s - acc.start_s,
+                        distance_m: acc.distance_m,
+                        net_distance_m: l.2 - b.2,
+                        fuel_g: l.0 - b.0,
+                        engine_energy_kj: (l.1 - b.1) * 1e-3,
+                        peak_dp_bar: pa_to_bar(acc.dp_max),
+                        relief_open_s: acc.relief as f64 * out_dt,
+                        phases: c
+                            .phases
+                            .iter()
+                            .zip(&acc.phases)
+                            .map(|(p, a)| CyclePhaseMetric {
+                                name: p.name.clone(),
+                                mean_abs_tracking_error_kmh: mean(a.err, a.n),
+                                max_abs_tracking_error_kmh: a.err_max,
+                            })
+                            .collect(),
+                    })
+                })
+                .collect(),
+        };
         let last = self.last.as_ref();
         Summary {
             scenario: self.scenario.clone(),
@@ -403,6 +518,7 @@ impl SummaryBuilder {
             distance_m: last.map_or(0.0, |s| s.state.distance_m),
             final_speed_kmh: last.map_or(0.0, |s| mps_to_kmh(s.state.speed_mps)),
             engine_stalled: last.is_some_and(|s| s.state.engine_stalled),
+            cycles,
         }
     }
 }

@@ -87,6 +87,45 @@ pub struct SegmentMetric {
     pub exit_overshoot_percent: Option<f64>,
 }
 
+/// How the machine tracked its reference in one phase of a loading cycle.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CyclePhaseMetric {
+    /// Phase name (as the scenario's cycle names it).
+    pub name: String,
+    /// Mean |reference − speed| over the phase.
+    pub mean_abs_tracking_error_kmh: f64,
+    /// Largest |reference − speed| in the phase.
+    pub max_abs_tracking_error_kmh: f64,
+}
+
+/// One loading cycle (the scenario's `cycle`): its time, path, fuel and
+/// energy, pressure, and the tracking in each phase.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CycleMetric {
+    /// Which cycle (0 first).
+    pub index: usize,
+    /// Start time.
+    pub start_s: f64,
+    /// End time.
+    pub end_s: f64,
+    /// `end_s − start_s` (the operator's cycle: the phases' times).
+    pub time_s: f64,
+    /// Distance driven, forwards and backwards (|speed| integrated).
+    pub distance_m: f64,
+    /// Path position at the end less at the start (0: back where it began).
+    pub net_distance_m: f64,
+    /// Fuel burnt in the cycle.
+    pub fuel_g: f64,
+    /// Energy the engine delivered in the cycle.
+    pub engine_energy_kj: f64,
+    /// Highest |differential pressure| in the cycle.
+    pub peak_dp_bar: f64,
+    /// Time a relief valve was open in the cycle.
+    pub relief_open_s: f64,
+    /// Each phase's tracking, in the cycle's order.
+    pub phases: Vec<CyclePhaseMetric>,
+}
+
 /// Everything `summary.json` reports.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Summary {
@@ -139,6 +178,9 @@ pub struct Summary {
     pub final_speed_kmh: f64,
     /// The engine stalled.
     pub engine_stalled: bool,
+    /// Each loading cycle (scenarios with a `cycle`; absent otherwise).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub cycles: Vec<CycleMetric>,
 }
 
 /// Computes the summary of `trace` for `scn`.

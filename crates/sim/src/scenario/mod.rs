@@ -124,6 +124,86 @@ pub struct Commands {
     pub stroke: Profile,
 }
 
+/// The resistance a pile puts up while the bucket is pushed into it
+/// (penetration): it builds from zero in proportion to how far the machine
+/// has pushed in since the phase began, up to `force_n` at `fill_m` (the
+/// bucket full), and holds there.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Pile {
+    /// Resistance with the bucket full.
+    pub force_n: f64,
+    /// How far the machine pushes in to fill the bucket.
+    pub fill_m: f64,
+}
+
+impl Pile {
+    /// The resistance after pushing in `depth_m` (none before the pile).
+    pub fn resistance_n(&self, depth_m: f64) -> f64 {
+        self.force_n * (depth_m / self.fill_m).clamp(0.0, 1.0)
+    }
+}
+
+/// One phase of a loading cycle: a speed held for a time, maybe in a pile.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct CyclePhase {
+    /// Name (`to_pile`, `penetrate`, ...), as the summary reports it.
+    pub name: String,
+    /// The operator's speed setpoint (negative: reversing).
+    pub setpoint_mps: f64,
+    /// How long the phase lasts.
+    pub duration_s: f64,
+    /// The pile pushed into during the phase, if any.
+    pub pile: Option<Pile>,
+}
+
+/// A short loading cycle (the V-cycle wheel loaders are judged by), run
+/// `count` times from t = 0: its phases give the setpoint profile, and the
+/// pile phases a resistance. The summary reports each cycle.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Cycle {
+    /// How many cycles are run, one after the other.
+    pub count: usize,
+    /// The phases of one cycle, in order.
+    pub phases: Vec<CyclePhase>,
+}
+
+impl Cycle {
+    /// Length of one cycle.
+    pub fn period_s(&self) -> f64 {
+        self.phases.iter().map(|p| p.duration_s).sum()
+    }
+
+    /// Start of phase `phase` of cycle `cycle`.
+    pub fn phase_start_s(&self, cycle: usize, phase: usize) -> f64 {
+        cycle as f64 * self.period_s()
+            + self.phases[..phase.min(self.phases.len())]
+                .iter()
+                .map(|p| p.duration_s)
+                .sum::<f64>()
+    }
+
+    /// (cycle, phase) in force at `t_s`; `None` before 0 and after the last cycle.
+    pub fn at(&self, t_s: f64) -> Option<(usize, usize)> {
+        let period = self.period_s();
+        if t_s.is_nan() || t_s < 0.0 || period <= 0.0 {
+            return None;
+        }
+        let cycle = (t_s / period).floor() as usize;
+        if cycle >= self.count {
+            return None;
+        }
+        let mut end = cycle as f64 * period;
+        for (j, p) in self.phases.iter().enumerate() {
+            end += p.duration_s;
+            if t_s < end {
+                return Some((cycle, j));
+            }
+        }
+        // Rounding at the cycle's end: its last phase.
+        Some((cycle, self.phases.len() - 1))
+    }
+}
+
 /// A checked scenario, in SI.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
@@ -160,6 +240,8 @@ pub struct Scenario {
     pub motor_setting: MotorSetting,
     /// Injected faults (see [`crate::faults`]).
     pub faults: Vec<FaultWindow>,
+    /// The loading cycle the setpoint comes from, if the scenario is one.
+    pub cycle: Option<Cycle>,
 }
 
 impl Scenario {
@@ -184,6 +266,7 @@ impl Scenario {
             articulation_rad: Profile::constant(0.0),
             motor_setting: MotorSetting::default(),
             faults: Vec::new(),
+            cycle: None,
         }
     }
 

@@ -1,7 +1,9 @@
 //! Scenario files read: the raw shapes serde fills from the YAML, and the
 //! checks that turn them into a [`Scenario`] in SI, naming file and key.
 
-use super::{Commands, FrictionPatch, Mode, Profile, Scenario, ScenarioError};
+use super::{
+    Commands, Cycle, CyclePhase, FrictionPatch, Mode, Pile, Profile, Scenario, ScenarioError,
+};
 use crate::faults::{FaultKind, FaultWindow};
 use crate::terrain::Terrain;
 use serde::Deserialize;
@@ -76,6 +78,29 @@ struct RawFault {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
+struct RawPile {
+    force_kn: f64,
+    fill_m: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCyclePhase {
+    name: String,
+    speed_kmh: f64,
+    duration_s: f64,
+    pile: Option<RawPile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCycle {
+    count: usize,
+    phases: Vec<RawCyclePhase>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
 struct RawScenario {
     name: String,
     #[serde(default)]
@@ -96,6 +121,7 @@ struct RawScenario {
     controller_map: Option<RawMapError>,
     #[serde(default)]
     faults: Vec<RawFault>,
+    cycle: Option<RawCycle>,
 }
 
 /// The controller's wrong map: every sloped segment `slope_error_rad`
@@ -187,6 +213,71 @@ impl Ctx<'_> {
     }
 }
 
+/// The setpoint profile of `count` cycles from t = 0, then standstill.
+fn cycle_setpoint(c: &Cycle) -> Profile {
+    let mut steps: Vec<(f64, f64)> = Vec::new();
+    for k in 0..c.count {
+        for (j, p) in c.phases.iter().enumerate() {
+            steps.push((c.phase_start_s(k, j), p.setpoint_mps));
+        }
+    }
+    steps.push((c.phase_start_s(c.count, 0), 0.0));
+    Profile { steps }
+}
+
+impl Ctx<'_> {
+    /// Checks a `cycle` section: at least one phase, each of a positive
+    /// duration and a speed in the setpoint's range, piles with a positive
+    /// force and fill; the cycles must fit in the run.
+    fn cycle(&self, c: &RawCycle, duration_s: f64) -> Result<Cycle, ScenarioError> {
+        if c.count == 0 {
+            return Err(self.err("cycle.count", "must be at least 1"));
+        }
+        if c.phases.is_empty() {
+            return Err(self.err("cycle.phases", "needs at least one phase"));
+        }
+        let mut phases = Vec::with_capacity(c.phases.len());
+        for (i, p) in c.phases.iter().enumerate() {
+            let key = format!("cycle.phases[{i}]");
+            if p.name.is_empty() {
+                return Err(self.err(format!("{key}.name"), "must not be empty"));
+            }
+            let speed = self.num(&format!("{key}.speed_kmh"), p.speed_kmh, -60.0, 60.0)?;
+            let duration = self.num(&format!("{key}.duration_s"), p.duration_s, 1e-3, 3600.0)?;
+            let pile = match &p.pile {
+                None => None,
+                Some(pl) => Some(Pile {
+                    force_n: 1e3
+                        * self.num(&format!("{key}.pile.force_kn"), pl.force_kn, 0.0, 1e3)?,
+                    fill_m: self.num(&format!("{key}.pile.fill_m"), pl.fill_m, 1e-3, 100.0)?,
+                }),
+            };
+            phases.push(CyclePhase {
+                name: p.name.clone(),
+                setpoint_mps: kmh_to_mps(speed),
+                duration_s: duration,
+                pile,
+            });
+        }
+        let cycle = Cycle {
+            count: c.count,
+            phases,
+        };
+        let total = cycle.phase_start_s(cycle.count, 0);
+        if total > duration_s {
+            return Err(self.err(
+                "cycle.count",
+                format!(
+                    "{} cycles of {:.3} s take {total:.3} s, more than duration_s {duration_s}",
+                    c.count,
+                    cycle.period_s()
+                ),
+            ));
+        }
+        Ok(cycle)
+    }
+}
+
 impl Scenario {
     /// Parses and checks scenario text; `file` names it in errors.
     pub fn parse(text: &str, file: &str) -> Result<Self, ScenarioError> {
@@ -262,9 +353,21 @@ impl Scenario {
             }
         };
 
+        let cycle = match &raw.cycle {
+            None => None,
+            Some(c) => Some(ctx.cycle(c, duration_s)?),
+        };
+        if cycle.is_some() && !raw.setpoint.is_empty() {
+            return Err(ctx.err(
+                "setpoint",
+                "a scenario with a `cycle` takes its setpoint from the cycle's phases: give one or the other",
+            ));
+        }
         // An empty setpoint stays empty: only the controller modes need one.
         let setpoint: Vec<(f64, f64)> = raw.setpoint.iter().map(|s| (s.t_s, s.speed_kmh)).collect();
-        let setpoint_mps = if setpoint.is_empty() {
+        let setpoint_mps = if let Some(c) = &cycle {
+            cycle_setpoint(c)
+        } else if setpoint.is_empty() {
             Profile { steps: Vec::new() }
         } else {
             ctx.profile(
@@ -404,6 +507,7 @@ impl Scenario {
             articulation_rad,
             motor_setting: raw.motor_setting.unwrap_or_default(),
             faults,
+            cycle,
         };
         scenario.check_mode(mode)?;
         Ok(scenario)
