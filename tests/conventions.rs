@@ -502,6 +502,27 @@ fn lockstep_trace(name: &str, out: &std::path::Path) -> Table {
     Table::parse(&launch_lockstep(&wheel_loader_bin(), &scn, out))
 }
 
+/// Scenario `name` through the four nodes in lockstep, held to the batch
+/// run: every column bit for bit but the feed-forward term and the stroke
+/// command, within 1e-12 (the pitch travels as an /odom quaternion).
+fn lockstep_equals_batch_but_the_pitchs_last_bits(name: &str, out: &std::path::Path) -> Table {
+    let started = Instant::now();
+    let ls = lockstep_trace(name, out);
+    eprintln!(
+        "{name}: lockstep run {:.1} s",
+        started.elapsed().as_secs_f64()
+    );
+    let diff = differences(&ls, &batch_trace(name));
+    eprintln!("{name}: lockstep vs batch differs in {diff:?}");
+    for (col, d) in &diff {
+        assert!(
+            (col == "ff_term" || col == "stroke_cmd") && *d <= 1e-12,
+            "{name}: {col} differs by {d}"
+        );
+    }
+    ls
+}
+
 /// Lockstep reproduces the batch simulator: every column bit for bit except
 /// the feed-forward term and the stroke command, which may differ in the
 /// last bits (≤ 1e-12) because the pitch travels to the controller as an
@@ -510,20 +531,7 @@ fn lockstep_trace(name: &str, out: &std::path::Path) -> Table {
 fn conventions_lockstep_through_the_four_nodes_reproduces_the_batch_simulator() {
     let base = std::env::temp_dir().join(format!("wl-conv-lockstep-{}", std::process::id()));
     for name in ["ramp_10deg", "flat_steps"] {
-        let started = Instant::now();
-        let ls = lockstep_trace(name, &base.join(name));
-        eprintln!(
-            "{name}: lockstep run {:.1} s",
-            started.elapsed().as_secs_f64()
-        );
-        let diff = differences(&ls, &batch_trace(name));
-        for (col, d) in &diff {
-            assert!(
-                (col == "ff_term" || col == "stroke_cmd") && *d <= 1e-12,
-                "{name}: {col} differs by {d}"
-            );
-        }
-        eprintln!("{name}: lockstep vs batch differs in {diff:?}");
+        lockstep_equals_batch_but_the_pitchs_last_bits(name, &base.join(name));
     }
     let again = lockstep_trace("ramp_10deg", &base.join("again"));
     let first = Table::parse(&std::fs::read_to_string(base.join("ramp_10deg/trace.csv")).unwrap());
@@ -546,20 +554,7 @@ fn conventions_lockstep_through_the_four_nodes_reproduces_the_batch_simulator() 
 fn conventions_descents_in_lockstep_through_the_four_nodes_equal_the_batch_run() {
     let base = std::env::temp_dir().join(format!("wl-conv-descent-{}", std::process::id()));
     for name in ["descent_10deg", "descent_22deg"] {
-        let started = Instant::now();
-        let ls = lockstep_trace(name, &base.join(name));
-        eprintln!(
-            "{name}: lockstep run {:.1} s",
-            started.elapsed().as_secs_f64()
-        );
-        let diff = differences(&ls, &batch_trace(name));
-        eprintln!("{name}: lockstep vs batch differs in {diff:?}");
-        for (col, d) in &diff {
-            assert!(
-                (col == "ff_term" || col == "stroke_cmd") && *d <= 1e-12,
-                "{name}: {col} differs by {d}"
-            );
-        }
+        let ls = lockstep_equals_batch_but_the_pitchs_last_bits(name, &base.join(name));
         let heat = ls.rows.last().map_or(0.0, |r| r[ls.col("brake_energy_j")]);
         if name == "descent_22deg" {
             assert!(heat > 1e5, "{name}: the service brake took {heat} J");
