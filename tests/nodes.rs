@@ -1201,10 +1201,41 @@ fn check_bumpless_restart(s: &Seen, t_kill: f64, t_new: f64) {
     let e = &c.plant.plant.engine;
     let droop = e.droop * e.speed_max_rad_s;
     let mut max_ds = ds;
+    let mut worst_at = 0;
     let mut prev = **first;
-    for n in new.iter().take_while(|n| n.1 < first.1 + 1.0) {
-        max_ds = max_ds.max((n.2 - prev.2).abs());
+    for (k, n) in new.iter().take_while(|n| n.1 < first.1 + 1.0).enumerate() {
+        if (n.2 - prev.2).abs() > max_ds {
+            (max_ds, worst_at) = ((n.2 - prev.2).abs(), k);
+        }
         prev = **n;
+    }
+    if max_ds >= 0.02 || dn >= droop {
+        // What a failure needs: the commands around the step (arrival,
+        // stamp, stroke), the /rosout lines and the speed then.
+        let around = &new[worst_at.saturating_sub(8)..(worst_at + 4).min(new.len())];
+        let before: Vec<_> = s
+            .cmds
+            .iter()
+            .filter(|c| c.0 < t_kill)
+            .rev()
+            .take(5)
+            .collect();
+        eprintln!("last commands before the kill: {before:?}");
+        eprintln!("commands around the step: {around:?}");
+        let t = new[worst_at].0;
+        let logs: Vec<_> = s
+            .logs
+            .iter()
+            .filter(|l| l.0 > t_new - 0.5 && l.0 < t + 1.0)
+            .collect();
+        eprintln!("rosout then: {logs:?}");
+        let odom: Vec<_> = s
+            .odom
+            .iter()
+            .filter(|o| (o.0 - t).abs() < 0.1)
+            .map(|o| (o.1, o.2))
+            .collect();
+        eprintln!("odom then: {odom:?}");
     }
     eprintln!(
         "restart: stroke in force {:.4}, first new {:.4} (step {ds:.4}; largest in 1 s {max_ds:.4}); engine command step {dn:.3} rad/s (droop {droop:.1})",

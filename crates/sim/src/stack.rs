@@ -17,6 +17,7 @@ pub struct ControlStack {
     cruise: CruiseHalf,
     guard: GuardParams,
     setpoint: SetpointGuard,
+    wheel_radius_m: f64,
     log: Vec<(f64, Faults)>,
 }
 
@@ -34,6 +35,7 @@ impl ControlStack {
             cruise: CruiseHalf::new(mode, plant, opt, cruise, period_s),
             guard: cruise.guard.clone(),
             setpoint: SetpointGuard::default(),
+            wheel_radius_m: cruise.wheel_radius_m,
             log: Vec::new(),
         }
     }
@@ -60,11 +62,13 @@ impl ControlStack {
 /// as observed; and why the setpoint was refused, if it was (the guard
 /// counts and reports it; a node also logs it). The batch stack and the
 /// controller nodes in lockstep (after the same [`crate::FaultInjector`])
-/// both read their inputs through it.
+/// both read their inputs through it. `wheel_radius_m` turns the measured
+/// motor speed into the speed a guard that has heard nothing yet holds.
 pub fn guarded_input(
     setpoint: &mut SetpointGuard,
     g: &GuardParams,
     obs: &Observation,
+    wheel_radius_m: f64,
 ) -> (StackInput, Option<SetpointRejected>) {
     let refused = if obs.setpoint.received {
         setpoint.receive(g, obs.setpoint.mps, obs.t_s).err()
@@ -72,14 +76,18 @@ pub fn guarded_input(
         None
     };
     let guarded = GuardedSetpoint {
-        mps: setpoint.tick(g, obs.t_s),
+        mps: setpoint.tick(
+            g,
+            obs.t_s,
+            Some(obs.mean_motor_speed_rad_s() * wheel_radius_m),
+        ),
     };
     (obs.with_setpoint(guarded), refused)
 }
 
 impl Driver for ControlStack {
     fn command(&mut self, obs: &Observation) -> Command {
-        let (u, _) = guarded_input(&mut self.setpoint, &self.guard, obs);
+        let (u, _) = guarded_input(&mut self.setpoint, &self.guard, obs, self.wheel_radius_m);
         let oo = self.optimizer.step(&u);
         let mut c = self.cruise.step(&u, &oo);
         let f = self.setpoint.take_faults().union(c.terms.faults);

@@ -1,6 +1,10 @@
 //! The setpoint's guard: values not finite or outside the limits are
 //! rejected (the last valid one stands), and the deadman stops the machine
-//! when no valid setpoint comes for `deadman_timeout_s`.
+//! when no valid setpoint comes for `deadman_timeout_s`. A controller that
+//! starts before the operator's first setpoint reaches it (a respawned
+//! node, whose reader has not yet discovered the operator's writer) holds
+//! the speed it measured at its first tick for one deadman timeout, as if
+//! the operator had just spoken, instead of braking towards 0.
 
 use super::{Fault, Faults, GuardParams};
 
@@ -30,6 +34,8 @@ pub struct SetpointGuard {
     tripped: bool,
     rejected: u64,
     rejected_since_tick: bool,
+    /// Before any setpoint: (first tick's time, measured speed held).
+    unheard: Option<(f64, f64)>,
 }
 
 impl SetpointGuard {
@@ -52,17 +58,40 @@ impl SetpointGuard {
     }
 
     /// The setpoint the controller acts on at `now_s`: the last valid one,
-    /// or 0 while the deadman is tripped (and before any setpoint came).
-    pub fn tick(&mut self, p: &GuardParams, now_s: f64) -> f64 {
-        if let Some(t) = self.last_valid_s {
-            if now_s - t > p.deadman_timeout_s {
-                self.tripped = true;
+    /// or 0 while the deadman is tripped. Before any setpoint came: the
+    /// speed `measured_mps` at the first tick that gave one (inside the
+    /// limits) until one deadman timeout has passed, then 0 (not a trip:
+    /// nobody has spoken yet). `None` reads without starting that hold (a
+    /// diagnostic's look).
+    pub fn tick(&mut self, p: &GuardParams, now_s: f64, measured_mps: Option<f64>) -> f64 {
+        let Some(t) = self.last_valid_s else {
+            if self.unheard.is_none() {
+                self.unheard = measured_mps.map(|v| (now_s, hold_speed(p, v)));
             }
+            return match self.unheard {
+                Some((t0, v)) if now_s - t0 <= p.deadman_timeout_s => v,
+                _ => 0.0,
+            };
+        };
+        if now_s - t > p.deadman_timeout_s {
+            self.tripped = true;
         }
-        if self.tripped || self.last_valid_s.is_none() {
+        if self.tripped {
             0.0
         } else {
             self.valid_mps
+        }
+    }
+
+    /// The plant's clock was taken anew at `now_s` (a node's first state, or
+    /// a restarted plant's new timeline): a setpoint heard before counts as
+    /// heard now. Its time was on no clock or on the old one, where the
+    /// deadman would trip at once (a respawned controller braked for its
+    /// first 50 ms of commands) or stay blind until the new clock caught up.
+    /// A tripped deadman stays tripped.
+    pub fn rebase(&mut self, now_s: f64) {
+        if let (Some(t), false) = (self.last_valid_s.as_mut(), self.tripped) {
+            *t = now_s;
         }
     }
 
@@ -94,6 +123,16 @@ impl SetpointGuard {
     /// Setpoints rejected so far.
     pub fn rejected(&self) -> u64 {
         self.rejected
+    }
+}
+
+/// The measured speed `v` as a setpoint to hold: inside the limits, 0 if
+/// it is not finite.
+fn hold_speed(p: &GuardParams, v: f64) -> f64 {
+    if v.is_finite() {
+        v.clamp(p.setpoint_min_mps, p.setpoint_max_mps)
+    } else {
+        0.0
     }
 }
 

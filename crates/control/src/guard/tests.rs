@@ -41,15 +41,68 @@ fn healthy(now_s: f64) -> GuardInput {
 fn bad_setpoints_are_rejected_and_the_last_valid_one_stands() {
     let p = params();
     let mut g = SetpointGuard::default();
-    assert_eq!(g.tick(&p, 0.0), 0.0, "nothing received: standstill");
+    assert_eq!(
+        g.tick(&p, 0.0, Some(0.0)),
+        0.0,
+        "nothing received: standstill"
+    );
     g.receive(&p, 3.0, 0.0).expect("valid");
     for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -0.1, 7.1, 1e300] {
         assert!(g.receive(&p, bad, 0.1).is_err(), "{bad} accepted");
     }
-    assert_eq!(g.tick(&p, 0.2), 3.0);
+    assert_eq!(g.tick(&p, 0.2, Some(0.0)), 3.0);
     assert_eq!(g.rejected(), 6);
     assert!(g.take_faults().has(Fault::SetpointRejected));
     assert!(!g.take_faults().has(Fault::SetpointRejected), "cleared");
+}
+
+#[test]
+fn before_any_setpoint_the_measured_speed_is_held_for_one_deadman_timeout() {
+    let p = params();
+    let mut g = SetpointGuard::default();
+    // A look (a diagnostic) starts nothing.
+    assert_eq!(g.tick(&p, 10.0, None), 0.0);
+    // The first tick: a restarted controller on a moving machine.
+    assert_eq!(g.tick(&p, 10.0, Some(2.5)), 2.5);
+    assert_eq!(g.tick(&p, 10.5, Some(9.0)), 2.5, "held from the first tick");
+    assert_eq!(g.tick(&p, 10.51, Some(2.5)), 0.0, "nobody spoke: stop");
+    assert!(!g.deadman(), "not a trip: nothing was ever heard");
+    // Outside the limits or not finite, the hold is inside them.
+    let mut g = SetpointGuard::default();
+    assert_eq!(g.tick(&p, 0.0, Some(8.0)), 7.0);
+    let mut g = SetpointGuard::default();
+    assert_eq!(g.tick(&p, 0.0, Some(f64::NAN)), 0.0);
+    // Heard: the setpoint, whatever was held.
+    let mut g = SetpointGuard::default();
+    g.tick(&p, 0.0, Some(2.5));
+    g.receive(&p, 1.0, 0.2).expect("valid");
+    assert_eq!(g.tick(&p, 0.3, Some(2.5)), 1.0);
+}
+
+#[test]
+fn a_setpoint_heard_before_the_clock_was_taken_counts_from_it() {
+    let p = params();
+    // Heard at time 0 (no state yet), the first state at 15.5 s.
+    let mut g = SetpointGuard::default();
+    g.receive(&p, 2.5, 0.0).expect("valid");
+    g.rebase(15.5);
+    assert_eq!(g.tick(&p, 15.5, Some(2.5)), 2.5, "not tripped at once");
+    assert_eq!(
+        g.tick(&p, 16.01, Some(2.5)),
+        0.0,
+        "and trips on the new clock"
+    );
+    // A restarted plant's clock (back from 15 s to 0): the deadman counts
+    // there, not from 15 s.
+    let mut g = SetpointGuard::default();
+    g.receive(&p, 2.0, 15.0).expect("valid");
+    g.rebase(0.2);
+    assert_eq!(g.tick(&p, 0.7, Some(0.0)), 2.0);
+    assert_eq!(g.tick(&p, 0.71, Some(0.0)), 0.0);
+    assert!(g.deadman());
+    // A tripped deadman stays tripped.
+    g.rebase(1.0);
+    assert_eq!(g.tick(&p, 1.0, Some(0.0)), 0.0);
 }
 
 #[test]
@@ -57,14 +110,18 @@ fn deadman_stops_and_only_a_fresh_setpoint_recovers() {
     let p = params();
     let mut g = SetpointGuard::default();
     g.receive(&p, 3.0, 0.0).expect("valid");
-    assert_eq!(g.tick(&p, 0.5), 3.0, "at the timeout: still valid");
-    assert_eq!(g.tick(&p, 0.51), 0.0);
+    assert_eq!(
+        g.tick(&p, 0.5, Some(0.0)),
+        3.0,
+        "at the timeout: still valid"
+    );
+    assert_eq!(g.tick(&p, 0.51, Some(0.0)), 0.0);
     assert!(g.take_faults().has(Fault::Deadman));
     // A rejected message does not recover it.
     let _ = g.receive(&p, f64::NAN, 0.6);
-    assert_eq!(g.tick(&p, 0.6), 0.0);
+    assert_eq!(g.tick(&p, 0.6, Some(0.0)), 0.0);
     g.receive(&p, 2.0, 0.7).expect("valid");
-    assert_eq!(g.tick(&p, 0.7), 2.0);
+    assert_eq!(g.tick(&p, 0.7, Some(0.0)), 2.0);
     assert!(!g.take_faults().has(Fault::Deadman));
 }
 
@@ -75,11 +132,15 @@ fn new_limits_hold_at_once_for_new_and_standing_setpoints() {
     g.receive(&p, 5.0, 0.0).expect("valid");
     p.setpoint_max_mps = 3.0;
     g.retune(&p);
-    assert_eq!(g.tick(&p, 0.1), 3.0, "standing setpoint brought inside");
+    assert_eq!(
+        g.tick(&p, 0.1, Some(0.0)),
+        3.0,
+        "standing setpoint brought inside"
+    );
     assert!(g.receive(&p, 4.0, 0.2).is_err(), "above the new max");
-    assert_eq!(g.tick(&p, 0.3), 3.0);
+    assert_eq!(g.tick(&p, 0.3, Some(0.0)), 3.0);
     p.deadman_timeout_s = 0.1;
-    assert_eq!(g.tick(&p, 0.35), 0.0, "the new timeout, at once");
+    assert_eq!(g.tick(&p, 0.35, Some(0.0)), 0.0, "the new timeout, at once");
 }
 
 #[test]

@@ -168,10 +168,11 @@ pub fn operator_input(
     faults: &mut wl_sim::FaultInjector,
     setpoint: &mut wl_control::SetpointGuard,
     g: &wl_control::GuardParams,
+    wheel_radius_m: f64,
 ) -> (wl_sim::StackInput, Option<String>) {
     match operator {
         LockstepSetpoint::Value(sp) => {
-            let (u, refused) = lockstep_input(&u, sp, faults, setpoint, g);
+            let (u, refused) = lockstep_input(&u, sp, faults, setpoint, g, wheel_radius_m);
             (
                 u,
                 refused.map(|e| format!("lockstep setpoint refused: {e}")),
@@ -179,7 +180,7 @@ pub fn operator_input(
         }
         _ => (
             u.with_setpoint(wl_sim::GuardedSetpoint {
-                mps: setpoint.tick(g, u.t_s),
+                mps: setpoint.tick(g, u.t_s, Some(u.mean_motor_speed_rad_s() * wheel_radius_m)),
             }),
             None,
         ),
@@ -199,6 +200,7 @@ pub fn lockstep_input(
     faults: &mut wl_sim::FaultInjector,
     setpoint: &mut wl_control::SetpointGuard,
     g: &wl_control::GuardParams,
+    wheel_radius_m: f64,
 ) -> (
     wl_sim::StackInput,
     Option<wl_control::guard::SetpointRejected>,
@@ -207,7 +209,7 @@ pub fn lockstep_input(
         mps: setpoint_mps,
         received: true,
     }));
-    wl_sim::guarded_input(setpoint, g, &obs)
+    wl_sim::guarded_input(setpoint, g, &obs, wheel_radius_m)
 }
 
 /// The operator's side of a controller core (both halves have one): the
@@ -223,6 +225,9 @@ pub struct Operator {
     paired: Option<PairedOperator>,
     injector: wl_sim::FaultInjector,
     warn: Throttle,
+    wheel_radius_m: f64,
+    /// The plant time of the last state read; `None` before the first.
+    clock_s: Option<f64>,
 }
 
 impl Operator {
@@ -234,6 +239,8 @@ impl Operator {
             paired: run.paired_operator(),
             injector: wl_sim::FaultInjector::new(&run.scenario.faults),
             warn: Throttle::per_second(),
+            wheel_radius_m: run.config.cruise.params.wheel_radius_m,
+            clock_s: None,
         }
     }
 
@@ -281,12 +288,19 @@ impl Operator {
         out: &mut crate::Outbox<M>,
         now: std::time::Duration,
     ) -> wl_sim::StackInput {
+        // A first state, or a restarted plant's (its clock a second or more
+        // behind): the setpoint heard so far is heard on this clock.
+        if self.clock_s.is_none_or(|c| u.t_s < c - 1.0) {
+            self.setpoint.rebase(u.t_s);
+        }
+        self.clock_s = Some(u.t_s);
         let (u, refused) = operator_input(
             u,
             operator,
             &mut self.injector,
             &mut self.setpoint,
             &self.guard,
+            self.wheel_radius_m,
         );
         if let Some(e) = refused {
             out.warn_limited(&mut self.warn, now, &e);
@@ -296,7 +310,7 @@ impl Operator {
 
     /// The standing setpoint at the plant's time `t_s`.
     pub fn setpoint_mps(&mut self, t_s: f64) -> f64 {
-        self.setpoint.tick(&self.guard, t_s)
+        self.setpoint.tick(&self.guard, t_s, None)
     }
 }
 

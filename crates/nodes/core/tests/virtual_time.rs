@@ -1174,3 +1174,131 @@ fn the_plant_refuses_a_wild_yaw_rate_and_steers_no_faster_than_the_steering() {
     assert!(max_rate <= pc.max_articulation_rate_rad_s * (1.0 + 1e-9) + 1e-9);
     assert!(prev > 0.0 && prev <= pc.max_articulation_rad + 1e-9);
 }
+
+/// The largest stroke step from the stroke in force before `t_kill` through
+/// the first second of commands after `t_new`.
+fn worst_restart_step(b: &Bench, t_kill: Duration, t_new: Duration) -> (f64, f64) {
+    let old = b
+        .cmds
+        .iter()
+        .rfind(|c| c.0 < t_kill)
+        .expect("commands before the kill")
+        .1
+        .stroke;
+    let new: Vec<_> = b.commands_since(t_new);
+    assert!(new.len() > 90, "the new controller commands: {}", new.len());
+    let first = new[0].1.stroke;
+    let mut prev = old;
+    let mut worst: f64 = 0.0;
+    for n in new.iter().take(100) {
+        worst = worst.max((n.1.stroke - prev).abs());
+        prev = n.1.stroke;
+    }
+    (first - old, worst)
+}
+
+/// A controller killed and started again (`launch --respawn`) while the
+/// machine cruises on the thesis's gains commands the stroke in force, and
+/// goes on commanding it: the operator's `/cmd_vel` it hears before its
+/// first state counts from that state (before: it was timed on no clock,
+/// the deadman tripped at once and the new controller braked for its first
+/// 50 ms, stroke steps up to 0.0153 and a swing from 0.736 to 0.677 and
+/// 0.777 here; on DDS, where the next `/cmd_vel` comes later, steps of
+/// 0.026-0.035 in tests/nodes.rs's respawn test); and when the operator's
+/// first `/cmd_vel` reaches it only 300 ms after its first state (its
+/// reader had not yet discovered the operator's writer), it holds the
+/// speed it measured instead of braking towards 0 (before: steps up to
+/// 0.031, the size of the DDS test's).
+#[test]
+fn a_restarted_controller_holds_the_stroke_in_force_until_the_operator_speaks() {
+    let c = config();
+    for silent_ms in [0, 300] {
+        let mut b = cruising(c.clone(), 2.5);
+        let t_kill = b.now;
+        b.set.paused.push(Node::Controller);
+        b.run_for(Duration::from_millis(500));
+        b.set.controller = ControllerCore::new(cmd_vel_run(c.clone()));
+        b.set.sources[Node::Controller as usize] = SourceId(Some([0xc2; 16]));
+        b.set.paused.clear();
+        let t_new = b.now;
+        if silent_ms > 0 {
+            // One /cmd_vel the old controller would have heard, then none
+            // for `silent_ms` (the operator sends every 50 ms).
+            b.operator = None;
+            b.run_for(ms(silent_ms));
+            b.operator = Some(2.5);
+        }
+        b.run_for(Duration::from_secs(3));
+        let (first, worst) = worst_restart_step(&b, t_kill, t_new);
+        eprintln!("operator silent {silent_ms} ms: first stroke off the one in force by {first:.5}, largest step in 1 s {worst:.5}");
+        assert!(
+            first.abs() < 1e-9,
+            "{silent_ms} ms: first stroke jumps by {first}"
+        );
+        assert!(
+            worst < 0.002,
+            "{silent_ms} ms: stroke step {worst} in the first second"
+        );
+        assert!(
+            (b.speed() - 2.5).abs() < 0.05,
+            "{silent_ms} ms: {}",
+            b.speed()
+        );
+    }
+}
+
+/// A plant restarted (t = 0, standstill) after its operator fell silent:
+/// the deadman counts on the new clock and stops the machine there (before:
+/// the last `/cmd_vel`, heard at plant time 15 s, held the deadman blind
+/// until the new clock passed 15.5 s, and the new plant drove off to 2 m/s
+/// with nobody commanding it).
+#[test]
+fn a_restarted_plant_is_not_driven_on_a_setpoint_from_before_it() {
+    let c = config();
+    let mut b = cruising(c.clone(), 2.0);
+    b.operator = None;
+    b.set.paused.push(Node::Plant);
+    b.run_for(Duration::from_secs(1));
+    b.set.plant = wl_node_core::plant::PlantCore::new(cmd_vel_run(c.clone()));
+    b.set.plant.on_start(b.now);
+    b.set.sources[Node::Plant as usize] = SourceId(Some([0x51; 16]));
+    b.set.paused.clear();
+    let t_new = b.now;
+    b.run_for(Duration::from_secs(5));
+    let fastest = b
+        .states
+        .iter()
+        .filter(|s| s.0 >= t_new)
+        .fold(0.0f64, |m, s| m.max(s.2.abs()));
+    // The controllers take the new timeline (their first command stamped
+    // on it) once its stamps pass the refusal's window; until then the
+    // controller's lost-state ramp from the old stroke reaches the new plant.
+    let taken = b
+        .commands_since(t_new)
+        .into_iter()
+        .find(|c| c.1.stamp.secs() < 5.0)
+        .expect("the new timeline answered")
+        .0;
+    let g = &c.cruise.params.guard;
+    let deadman_at = b
+        .diags
+        .iter()
+        .find(|d| {
+            d.0 > t_new
+                && d.1 == Node::Controller
+                && d.2.value("faults").is_some_and(|f| f.contains("deadman"))
+        })
+        .map(|d| d.0);
+    let end = b.speed();
+    eprintln!(
+        "restarted plant, silent operator: timeline taken after {:?}, deadman reported after {:?}, fastest {fastest:.3} m/s, {end:.3} m/s after 5 s",
+        taken - t_new,
+        deadman_at.map(|t| t - t_new)
+    );
+    // Reports come every second: the deadman (0.5 s) on the first after it.
+    assert!(
+        deadman_at.is_some_and(|t| t <= taken + Duration::from_secs_f64(g.deadman_timeout_s + 1.0)),
+        "no deadman on the new clock"
+    );
+    assert!(end < 0.1, "the new plant is driven on: {end} m/s");
+}
