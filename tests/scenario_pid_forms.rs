@@ -237,3 +237,44 @@ fn scenario_the_derivative_acts_on_the_error_in_both_forms() {
         );
     }
 }
+
+/// A transfer (here a retune; a region switch is the same) that needs the
+/// integrator beyond the feedback authority: the feedback was saturated at
+/// −0.2 while D, large and positive (Table 4's Kd on a machine that stops
+/// braking), pulls the other way. What the transfer put there stays and
+/// fades over the tracking time: before, the anti-windup's clamp took it
+/// out on the next tick, a step of 0.128 here (0.19 in the node set when
+/// the operator spoke again after a deadman stop).
+#[test]
+fn scenario_a_transfer_beyond_the_authority_is_not_undone_on_the_next_tick() {
+    let inv = SteadyInverse::new(&config().plant.plant);
+    for (name, p) in forms() {
+        assert_eq!(p.anti_windup, AntiWindup::BackCalculation);
+        let a = p.feedback_authority;
+        let v = 2.0;
+        let x0 = CruiseState::bumpless(&p, v, 0.5, 0.5 - a);
+        let mut x = CruiseState {
+            derivative: 0.2,
+            retuned: true,
+            ..x0
+        };
+        let mut last = None;
+        for k in 0..600 {
+            let (n, o) = cruise::step(&p, &inv, &x, &input(v, v, &p), 0.01);
+            if k == 0 {
+                assert!(n.integral < -a - 0.1, "{name}: no excess: {n:?}");
+            }
+            if let Some(s) = last {
+                let step: f64 = o.stroke - s;
+                assert!(step.abs() < 0.01, "{name}: tick {k} stepped by {step}");
+            }
+            last = Some(o.stroke);
+            x = n;
+        }
+        assert!(
+            x.integral.abs() <= a + 0.01,
+            "{name}: the excess did not fade: {}",
+            x.integral
+        );
+    }
+}

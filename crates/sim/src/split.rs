@@ -20,6 +20,11 @@ use wl_control::{
 };
 use wl_model::PlantParams;
 
+/// A machine slower than this is at rest for a restarting controller (the
+/// batch run and a cold start begin at exactly 0): its reference needs no
+/// acceleration taken up.
+const MOVING_MPS: f64 = 0.01;
+
 /// When the state comes back after more than the timeout (or at the first
 /// tick), both halves restart from the measured state; they apply the same
 /// rule to the same stamps, so they restart on the same tick. A state from
@@ -149,6 +154,9 @@ pub struct CruiseHalf {
     last: Option<Command>,
     faults: Faults,
     resuming: bool,
+    /// The tick after a restart on a moving machine: the reference takes up
+    /// the measured acceleration (see [`CruiseHalf::step`]).
+    reseat: bool,
     /// The last tick's inputs, replayed (stale) by [`CruiseHalf::step_without_state`].
     last_input: Option<(StackInput, OptimizerOutput)>,
 }
@@ -182,6 +190,7 @@ impl CruiseHalf {
             last: None,
             faults: Faults::default(),
             resuming: false,
+            reseat: false,
             last_input: None,
         }
     }
@@ -267,11 +276,30 @@ impl CruiseHalf {
             return c;
         }
         let speed_mps = u.mean_motor_speed_rad_s() * self.cruise.wheel_radius_m;
+        let reseat = std::mem::take(&mut self.reseat) && !d.restart;
+        if reseat {
+            // A restarted reference starts at the machine's speed but at
+            // rest; on a machine that brakes or accelerates (a respawned
+            // controller taking over from one whose deadman had tripped)
+            // the rate of error that leaves, through Table 4's Kd, stepped
+            // the stroke by 0.09-0.15 a tick in the first 50 ms. The second
+            // tick knows the acceleration: the reference takes it up, the
+            // derivative starts again and the integrator is set below, as at
+            // the restart, so the error and its rate are zero.
+            let accel = (speed_mps - self.state.last_speed_mps) / self.period_s;
+            let r = cruise::restarted_reference(u.setpoint.mps, speed_mps, accel);
+            self.state.reference_mps = r.reference_mps;
+            self.state.reference_accel_mps2 = r.reference_accel_mps2;
+            self.state.derivative = 0.0;
+        }
         if d.restart {
             // After a loss the stroke also moves from the one in force at
             // the safe-stroke rate, where the feedback's authority cannot
             // bridge the gap to the restarted controller's.
             self.resuming = self.last.is_some();
+            // On a moving machine the next tick, with two states, gives its
+            // acceleration, and the reference takes it up.
+            self.reseat = speed_mps.abs() > MOVING_MPS;
             self.state = CruiseState::bumpless(&self.cruise, speed_mps, opt.stroke, in_force);
             // The reference restarts at the measured speed, as the optimiser's does.
             self.state.started = false;
@@ -355,7 +383,7 @@ impl CruiseHalf {
                 steady + compress - opt.stroke
             }),
         };
-        if d.restart && input.feedback {
+        if (d.restart || reseat) && input.feedback {
             // Bumpless: the integrator takes what the first command's P, D
             // and feed-forward leave to reach the stroke in force (as far as
             // the feedback authority reaches), found by a trial tick.

@@ -108,6 +108,12 @@ pub struct CruiseState {
     /// bumplessly, as across a region switch.
     #[serde(default)]
     pub retuned: bool,
+    /// What the last bumpless transfer needed of the integrator beyond the
+    /// feedback authority (signed; fading over `tracking_time_s`): the
+    /// integrator may hold that much more, so the transfer is not undone
+    /// by the anti-windup's clamp on the next tick.
+    #[serde(default)]
+    pub transfer_excess: f64,
 }
 
 /// One tick's inputs.
@@ -177,6 +183,7 @@ impl CruiseState {
             started: true,
             direction: if speed_mps < 0.0 { -1.0 } else { 1.0 },
             retuned: false,
+            transfer_excess: 0.0,
         }
     }
 }

@@ -118,15 +118,26 @@ pub fn step(
     } else {
         0.0
     };
+    let a = p.feedback_authority;
     let mut integral = x.integral;
+    let mut transfer_excess = if p.tracking_time_s > 0.0 {
+        x.transfer_excess * (-dt_s / p.tracking_time_s).exp()
+    } else {
+        0.0
+    };
     if region_now != x.region || x.retuned {
         // Bumpless transfer: the integrator absorbs the change of P and D so
         // the feedback output is continuous across the switch (of region,
-        // or of the gains themselves).
+        // or of the gains themselves). Where that takes it beyond the
+        // authority (Table 4's P and D, large and opposed while the machine
+        // brakes or reverses), the excess is let through and fades: clamped
+        // at once, the transfer was undone a tick later (a step of 0.19
+        // when the operator spoke again after a deadman stop).
         integral = x.last_feedback - prop - d;
+        transfer_excess = integral - integral.clamp(-a, a);
     }
     let unsat_fb = prop + integral + d;
-    let fb = unsat_fb.clamp(-p.feedback_authority, p.feedback_authority);
+    let fb = unsat_fb.clamp(-a, a);
     let total = u.open_loop_stroke + fb + ff;
     let stroke = total.max(lo).min(hi);
     let saturated = fb != unsat_fb || stroke != total;
@@ -150,8 +161,9 @@ pub fn step(
     // (against the error) and leave a long tail after the saturation.
     n.integral = match p.anti_windup {
         AntiWindup::None => integral,
-        _ => integral.clamp(-p.feedback_authority, p.feedback_authority),
+        _ => integral.clamp(-a + transfer_excess.min(0.0), a + transfer_excess.max(0.0)),
     };
+    n.transfer_excess = transfer_excess;
     n.derivative = d;
     n.last_speed_mps = speed;
     n.region = region_now;

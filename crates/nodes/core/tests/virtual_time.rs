@@ -1302,3 +1302,51 @@ fn a_restarted_plant_is_not_driven_on_a_setpoint_from_before_it() {
     );
     assert!(end < 0.1, "the new plant is driven on: {end} m/s");
 }
+
+/// The operator falls silent for `silent` (the deadman trips: the machine
+/// brakes, the feedback saturates), then, if `respawn`, the controller is
+/// killed and a new one started 0.5 s later; the operator speaks again as
+/// the new one starts. The largest stroke step in the next second.
+fn deadman_then(c: &MachineConfig, silent: Duration, respawn: bool) -> f64 {
+    let mut b = cruising(c.clone(), 2.5);
+    b.operator = None;
+    b.run_for(silent);
+    let t_kill = b.now;
+    if respawn {
+        b.set.paused.push(Node::Controller);
+        b.run_for(ms(500));
+        b.set.controller = ControllerCore::new(cmd_vel_run(c.clone()));
+        b.set.sources[Node::Controller as usize] = SourceId(Some([0xc2; 16]));
+        b.set.paused.clear();
+    }
+    let t_new = b.now;
+    b.operator = Some(2.5);
+    b.run_for(Duration::from_secs(3));
+    let (first, worst) = worst_restart_step(&b, t_kill, t_new);
+    if respawn {
+        assert!(first.abs() < 0.001, "first stroke jumps by {first}");
+    }
+    worst
+}
+
+/// A controller respawned while the machine brakes (its predecessor's
+/// deadman had tripped) takes up the machine's acceleration on its second
+/// tick: it steps the stroke no more than the running controller does when
+/// the operator speaks again (Table 4's gains step it by 0.03-0.05 then).
+/// Before, its reference started at rest and the rate of error that left
+/// stepped the stroke by 0.08-0.15 in its first 50 ms.
+#[test]
+fn a_controller_respawned_on_a_braking_machine_takes_up_its_acceleration() {
+    let c = config();
+    for silent in [ms(700), ms(1500)] {
+        let running = deadman_then(&c, silent, false);
+        let respawned = deadman_then(&c, silent, true);
+        eprintln!(
+            "deadman for {silent:?}, then the operator: largest stroke step {running:.4} (running controller), {respawned:.4} (respawned)"
+        );
+        assert!(
+            respawned <= running,
+            "{silent:?}: the respawned controller steps by {respawned}, the running one by {running}"
+        );
+    }
+}
