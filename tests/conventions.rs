@@ -7,8 +7,8 @@
 #![allow(clippy::unwrap_used)]
 
 use crate::util::lockstep::{
-    batch_trace, differences, fresh_domain, launch_lockstep, launch_lockstep_with, wheel_loader,
-    wheel_loader_bin, Logged, Table,
+    assert_within_the_pitchs_last_bits, batch_trace, differences, fresh_domain, launch_lockstep,
+    launch_lockstep_with, wheel_loader, wheel_loader_bin, Logged, Table,
 };
 use crate::util::{config, root, scenario};
 use futures::StreamExt;
@@ -512,21 +512,17 @@ fn lockstep_equals_batch_but_the_pitchs_last_bits(name: &str, out: &std::path::P
         "{name}: lockstep run {:.1} s",
         started.elapsed().as_secs_f64()
     );
-    let diff = differences(&ls, &batch_trace(name));
+    let batch = batch_trace(name);
+    let diff = differences(&ls, &batch);
     eprintln!("{name}: lockstep vs batch differs in {diff:?}");
-    for (col, d) in &diff {
-        assert!(
-            (col == "ff_term" || col == "stroke_cmd") && *d <= 1e-12,
-            "{name}: {col} differs by {d}"
-        );
-    }
+    assert_within_the_pitchs_last_bits(name, &diff, &batch);
     ls
 }
 
-/// Lockstep reproduces the batch simulator: every column bit for bit except
-/// the feed-forward term and the stroke command, which may differ in the
-/// last bits (≤ 1e-12) because the pitch travels to the controller as an
-/// /odom quaternion; twice the same run gives the same trace exactly.
+/// Lockstep reproduces the batch simulator: every column but for the last
+/// bits the pitch's /odom quaternion leaves in the feed-forward and carries
+/// on to the stroke (within 1e-12 of each column's scale); twice the same
+/// run gives the same trace exactly.
 #[test]
 fn conventions_lockstep_through_the_four_nodes_reproduces_the_batch_simulator() {
     let base = std::env::temp_dir().join(format!("wl-conv-lockstep-{}", std::process::id()));
@@ -547,9 +543,8 @@ fn conventions_lockstep_through_the_four_nodes_reproduces_the_batch_simulator() 
 /// held by hydrostatic braking, the 22° one by the service brake, whose
 /// torque travels as the `service_brake` joint's effort in
 /// `/cruise_controller/command` to plant_sim and back in `/joint_states`.
-/// Each reproduces the batch run as the ramp does: every column bit for bit
-/// but the feed-forward and the stroke command, within 1e-12 (the pitch's
-/// /odom quaternion).
+/// Each reproduces the batch run as the ramp does: every column but for the
+/// pitch's last bits (its /odom quaternion), within 1e-12 of its scale.
 #[test]
 fn conventions_descents_in_lockstep_through_the_four_nodes_equal_the_batch_run() {
     let base = std::env::temp_dir().join(format!("wl-conv-descent-{}", std::process::id()));
@@ -723,12 +718,7 @@ fn conventions_a_recorded_cmd_vel_replayed_in_lockstep_reproduces_the_batch_repl
         "the NaN was not refused:\n{log}"
     );
     let diff = differences(&ls, &batch);
-    for (col, d) in &diff {
-        assert!(
-            (col == "ff_term" || col == "stroke_cmd") && *d <= 1e-12,
-            "{col} differs by {d}"
-        );
-    }
+    assert_within_the_pitchs_last_bits("replay", &diff, &batch);
     eprintln!("replay: lockstep vs batch differs in {diff:?}");
     // The operator was the bag, not the scenario's 20 km/h: the setpoint
     // column follows the recorded steps (from the tick after the message).

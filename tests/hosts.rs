@@ -15,7 +15,10 @@
 // Helpers below panic on failure, as the tests they serve.
 #![allow(clippy::unwrap_used)]
 
-use crate::util::lockstep::{batch_trace, differences, fresh_domain, wheel_loader_bin, Table};
+use crate::util::lockstep::{
+    assert_within_the_pitchs_last_bits, batch_trace, differences, fresh_domain, wheel_loader_bin,
+    Table,
+};
 use crate::util::root;
 use std::io::Read;
 use std::process::{Child, Command, Stdio};
@@ -205,13 +208,9 @@ fn split_across_hosts(multicast: bool) {
         "{err}"
     );
     let ls = Table::parse(&std::fs::read_to_string(out.join("trace.csv")).unwrap());
-    let diff = differences(&ls, &batch_trace(name));
-    for (col, d) in &diff {
-        assert!(
-            (col == "ff_term" || col == "stroke_cmd") && *d <= 1e-12,
-            "{name} across hosts: {col} differs by {d}"
-        );
-    }
+    let batch = batch_trace(name);
+    let diff = differences(&ls, &batch);
+    assert_within_the_pitchs_last_bits(&format!("{name} across hosts"), &diff, &batch);
     let periods = ls.rows.len() as f64;
     eprintln!(
         "{err}\n{name} across two hosts (multicast {multicast}): lockstep run {wall_s:.1} s, {:.2} ms per control period \
