@@ -16,8 +16,9 @@ use wl_model::PlantParams;
 /// pressure (η_vp rises steeply with stroke) and is still 0.02 off after
 /// six passes.
 pub fn stroke_for_flow(eta_vp: &Table2, dp_pa: f64, ratio: f64) -> f64 {
-    let dp = dp_pa.abs();
-    stroke_passing(|eps| eps * eta_vp.eval(dp, eps), ratio)
+    // One pressure throughout: the table's row is found once.
+    let at_dp = eta_vp.row(dp_pa.abs());
+    stroke_passing(|eps| eps * at_dp.eval(eps), ratio)
 }
 
 /// The stroke in [0, 1] at which `passed` (rising with the stroke) reaches
@@ -82,8 +83,9 @@ impl SteadyInverse {
             / self.plant.pump.hydromechanical_efficiency;
         let torque = |w: f64| self.steady_stroke(v_mps, w, pitch_rad) * per_stroke;
         let ok = |w: f64| {
-            self.steady_stroke(v_mps, w, pitch_rad) <= stroke_max
-                && torque(w) <= reserve * e.torque_curve_nm.eval(w)
+            // One inverse for both limits (the torque is the stroke's).
+            let stroke = self.steady_stroke(v_mps, w, pitch_rad);
+            stroke <= stroke_max && stroke * per_stroke <= reserve * e.torque_curve_nm.eval(w)
         };
         let (lo, hi) = (e.speed_min_rad_s, e.speed_max_rad_s);
         let w = if ok(lo) {
@@ -190,10 +192,8 @@ impl SteadyInverse {
         // first 20 bar, so nothing steps where the load crosses zero.
         let delivered = 4.0 * p.motor.displacement_m3_per_rad * w * (2.0 - 1.0 / eta_m);
         let ratio = delivered / ideal_per_stroke;
-        let braking = stroke_passing(
-            |e| e * (2.0 - p.pump.volumetric_efficiency.eval(dp, e)),
-            ratio,
-        );
+        let at_dp = p.pump.volumetric_efficiency.row(dp);
+        let braking = stroke_passing(|e| e * (2.0 - at_dp.eval(e)), ratio);
         driving + w_brake * (braking - driving)
     }
 

@@ -78,13 +78,12 @@ impl Axis {
         if x >= p[last] {
             return (last - 1, 1.0);
         }
-        // Tables here have 4-6 points: a linear scan beats a binary search.
-        // A point equal to `x` starts the next interval (weight 0), so a
-        // lookup on a breakpoint returns its value exactly.
-        let mut i = 0;
-        while x >= p[i + 1] {
-            i += 1;
-        }
+        // The interval starts at the last point at or below `x` (so a
+        // lookup on a breakpoint returns its value exactly): with rising
+        // points that is the count of inner points at or below it. Tables
+        // here have 4-7 points; counting has no branch to mispredict,
+        // where a scan or binary search stops at a data-dependent place.
+        let i = p[1..last].iter().filter(|&&q| q <= x).count();
         (i, (x - p[i]) * self.inv_step[i])
     }
 }
@@ -216,16 +215,23 @@ impl Table2 {
     /// Bilinear value at (`row_x`, `col_x`).
     #[inline]
     pub fn eval(&self, row_x: f64, col_x: f64) -> f64 {
+        self.row(row_x).eval(col_x)
+    }
+
+    /// The table at `row_x`, to be read at many columns: a bisection over
+    /// the column input at one row input finds the row interval once.
+    /// `t.row(r).eval(c)` is `t.eval(r, c)`, bit for bit.
+    #[inline]
+    pub fn row(&self, row_x: f64) -> TableRow<'_> {
         let (i, wi) = self.rows.bracket(row_x);
-        let (j, wj) = self.cols.bracket(col_x);
         let nc = self.cols.len();
-        let v00 = self.values[i * nc + j];
-        let v01 = self.values[i * nc + j + 1];
-        let v10 = self.values[(i + 1) * nc + j];
-        let v11 = self.values[(i + 1) * nc + j + 1];
-        let a = v00 * (1.0 - wj) + v01 * wj;
-        let b = v10 * (1.0 - wj) + v11 * wj;
-        a * (1.0 - wi) + b * wi
+        let (lower, upper) = self.values[i * nc..(i + 2) * nc].split_at(nc);
+        TableRow {
+            cols: &self.cols,
+            lower,
+            upper,
+            wi,
+        }
     }
     /// Smallest and largest entry.
     pub fn value_range(&self) -> (f64, f64) {
@@ -234,6 +240,28 @@ impl Table2 {
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
                 (lo.min(v), hi.max(v))
             })
+    }
+}
+
+/// A [`Table2`] at one row input ([`Table2::row`]): the two rows around
+/// it and its weight between them.
+#[derive(Debug, Clone, Copy)]
+pub struct TableRow<'a> {
+    cols: &'a Axis,
+    lower: &'a [f64],
+    upper: &'a [f64],
+    wi: f64,
+}
+
+impl TableRow<'_> {
+    /// Bilinear value at `col_x` (the same arithmetic as [`Table2::eval`]).
+    #[inline]
+    pub fn eval(&self, col_x: f64) -> f64 {
+        let (j, wj) = self.cols.bracket(col_x);
+        let (l, u) = (&self.lower[j..j + 2], &self.upper[j..j + 2]);
+        let a = l[0] * (1.0 - wj) + l[1] * wj;
+        let b = u[0] * (1.0 - wj) + u[1] * wj;
+        a * (1.0 - self.wi) + b * self.wi
     }
 }
 
@@ -337,6 +365,53 @@ mod tests {
         assert_eq!(t.eval(0.0, -10.0), 0.90);
         assert_eq!(t.eval(1000.0, 1000.0), 0.9581);
         assert_eq!(t.eval(f64::NAN, 0.0), 0.90);
+    }
+
+    /// The lookups the bisections and the plant make through one row
+    /// ([`Table2::row`]) equal the plain bilinear lookup bit for bit, on
+    /// breakpoints, between them, outside the table and for NaN; and the
+    /// counted interval equals the one a scan from the first point finds.
+    #[test]
+    fn a_row_reads_bit_for_bit_as_the_table() {
+        let t = table1();
+        let probe = |k: i32, lo: f64, hi: f64| lo + (hi - lo) * f64::from(k) / 97.0;
+        let mut inputs: Vec<f64> = (-10..=107).map(|k| probe(k, 20.0, 400.0)).collect();
+        inputs.extend([20.0, 100.0, 200.0, 300.0, 400.0, f64::NAN, f64::INFINITY]);
+        let mut cols: Vec<f64> = (-10..=107).map(|k| probe(k, 0.0, 100.0)).collect();
+        cols.extend([0.0, 25.0, 50.0, 100.0, f64::NAN, f64::NEG_INFINITY]);
+        for &r in &inputs {
+            let row = t.row(r);
+            for &c in &cols {
+                let plain = {
+                    // The lookup as first written: a scan for the interval.
+                    let scan = |p: &[f64], x: f64| {
+                        if x.is_nan() || x <= p[0] {
+                            return (0, 0.0);
+                        }
+                        let last = p.len() - 1;
+                        if x >= p[last] {
+                            return (last - 1, 1.0);
+                        }
+                        let mut i = 0;
+                        while x >= p[i + 1] {
+                            i += 1;
+                        }
+                        (i, (x - p[i]) * (1.0 / (p[i + 1] - p[i])))
+                    };
+                    let (i, wi) = scan(&[20.0, 100.0, 200.0, 300.0, 400.0], r);
+                    let (j, wj) = scan(&[0.0, 25.0, 50.0, 100.0], c);
+                    let v = |a: usize, b: usize| t.values[a * 4 + b];
+                    let a = v(i, j) * (1.0 - wj) + v(i, j + 1) * wj;
+                    let b = v(i + 1, j) * (1.0 - wj) + v(i + 1, j + 1) * wj;
+                    (i, j, a * (1.0 - wi) + b * wi)
+                };
+                let (i, _) = t.rows.bracket(r);
+                let (j, _) = t.cols.bracket(c);
+                assert_eq!((i, j), (plain.0, plain.1), "interval at ({r}, {c})");
+                assert_eq!(row.eval(c).to_bits(), t.eval(r, c).to_bits(), "({r}, {c})");
+                assert_eq!(t.eval(r, c).to_bits(), plain.2.to_bits(), "({r}, {c})");
+            }
+        }
     }
 
     #[test]

@@ -27,15 +27,18 @@ pub(super) fn efficiencies<V: Vehicle>(
     };
     let mut mv = [1.0; 4];
     let mut mh = [1.0; 4];
+    // One pressure for every motor: each table's row is found once.
+    let volumetric = p.motor.volumetric_efficiency.row(dp_abs);
+    let hydromechanical = p.motor.hydromechanical_efficiency.row(dp_abs);
     for i in 0..V::DISTINCT_WHEELS {
         let n = wheel[i].abs();
         if !lumped {
-            mv[i] = p.motor.volumetric_efficiency.eval(dp_abs, n);
+            mv[i] = volumetric.eval(n);
         }
         mh[i] = if bands {
             p.motor.hydromechanical_efficiency_bands.eval(n, dp_abs)
         } else {
-            p.motor.hydromechanical_efficiency.eval(dp_abs, n)
+            hydromechanical.eval(n)
         };
     }
     // The simplified model turns all four wheels alike: copy the one lookup.

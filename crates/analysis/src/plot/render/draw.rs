@@ -11,6 +11,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::layout::{shade_span, Layout, PanelLayout};
+use super::lines::Fragments;
 use super::spec::{PanelSpec, SeriesSpec, Spec};
 use super::style::{
     draw_err, fit_text, style, text_width, BOX_EDGE, BOX_FILL, FIG_TITLE_PX, FRAME, GRID_MAJOR,
@@ -24,6 +25,7 @@ use crate::plot::{LineStyle, PlotError};
 /// Draws the figure into an SVG document.
 pub(super) fn figure(spec: &Spec, layout: &Layout) -> Result<String, PlotError> {
     let mut buf = String::new();
+    let mut lines = Fragments::default();
     {
         let root = SVGBackend::with_string(&mut buf, (spec.width, layout.page.height as u32))
             .into_drawing_area();
@@ -36,13 +38,13 @@ pub(super) fn figure(spec: &Spec, layout: &Layout) -> Result<String, PlotError> 
         draw_title(&ctx)?;
         let n = spec.panels.len();
         for (i, (p, l)) in spec.panels.iter().zip(&layout.panels).enumerate() {
-            draw_panel(&ctx, p, l, i + 1 == n)?;
+            draw_panel(&ctx, p, l, i + 1 == n, &mut lines)?;
         }
         draw_strip(&ctx)?;
         draw_x_label(&ctx)?;
         root.present().map_err(draw_err)?;
     }
-    Ok(buf)
+    lines.splice(&buf)
 }
 
 /// What every drawing step needs.
@@ -148,7 +150,13 @@ type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<Axis, Axis>>;
 
 /// One panel: its plot in layers from back to front, then its titles and
 /// the column right of it.
-fn draw_panel(ctx: &Ctx, p: &PanelSpec, l: &PanelLayout, bottom: bool) -> Result<(), PlotError> {
+fn draw_panel(
+    ctx: &Ctx,
+    p: &PanelSpec,
+    l: &PanelLayout,
+    bottom: bool,
+    lines: &mut Fragments,
+) -> Result<(), PlotError> {
     let xa = &ctx.layout.x;
     let c = &ctx.layout.columns;
     let (xlo, xhi) = xa.range();
@@ -177,7 +185,7 @@ fn draw_panel(ctx: &Ctx, p: &PanelSpec, l: &PanelLayout, bottom: bool) -> Result
     draw_shading(ctx, &mut chart, &rect)?;
     draw_grid(&mut chart, &xa.ticks, &l.y_ticks)?;
     draw_guides(ctx, &mut chart, p, &rect)?;
-    draw_data(&mut chart, p, l, &rect)?;
+    draw_data(&mut chart, p, l, &rect, lines)?;
     draw_stems(ctx, &mut chart, p, &rect)?;
     let plot_right = draw_frame(ctx, &chart)?;
     draw_titles(ctx, p, l)?;
@@ -261,6 +269,7 @@ fn draw_data(
     p: &PanelSpec,
     l: &PanelLayout,
     rect: &Rect,
+    lines: &mut Fragments,
 ) -> Result<(), PlotError> {
     // References (dashed, dotted) go over measured lines so a signal that
     // tracks well does not hide its setpoint; markers go over both.
@@ -273,7 +282,7 @@ fn draw_data(
     order.sort_by_key(|&i| layer(&p.series[i]));
     for i in order {
         if let (Some(s), Some(d)) = (p.series.get(i), l.data.get(i)) {
-            draw_series(chart, s, data::clip_runs(&d.x, &d.y, rect))?;
+            draw_series(chart, s, data::clip_runs(&d.x, &d.y, rect), lines)?;
         }
     }
     Ok(())
@@ -324,15 +333,16 @@ fn draw_series(
     chart: &mut Chart,
     s: &SeriesSpec,
     runs: Vec<Vec<(f64, f64)>>,
+    lines: &mut Fragments,
 ) -> Result<(), PlotError> {
     let line = s.color.stroke_width(2);
     let dot = |p: (f64, f64), r: u32| Circle::new(p, r, s.color.filled());
     for run in runs {
-        let lines = matches!(
+        let drawn_as_line = matches!(
             s.style,
             LineStyle::Solid | LineStyle::Dashed | LineStyle::Dotted | LineStyle::LinePoints
         );
-        if lines && run.len() == 1 {
+        if drawn_as_line && run.len() == 1 {
             // An isolated sample between gaps: a dot, or it would vanish.
             chart
                 .draw_series(run.iter().map(|&p| dot(p, 2)))
@@ -340,20 +350,44 @@ fn draw_series(
             continue;
         }
         match s.style {
-            LineStyle::Solid => chart.draw_series(LineSeries::new(run, line)),
-            LineStyle::Dashed => chart.draw_series(DashedLineSeries::new(run, 7, 4, line)),
-            LineStyle::Dotted => chart.draw_series(DashedLineSeries::new(run, 2, 3, line)),
-            LineStyle::Points => chart.draw_series(run.into_iter().map(|p| dot(p, 3))),
-            LineStyle::LinePoints => {
+            LineStyle::Solid => curve(chart, &run, &line, None, lines)?,
+            LineStyle::Dashed => curve(chart, &run, &line, Some((7, 4)), lines)?,
+            LineStyle::Dotted => curve(chart, &run, &line, Some((2, 3)), lines)?,
+            LineStyle::Points => {
                 chart
-                    .draw_series(LineSeries::new(run.iter().copied(), line))
+                    .draw_series(run.into_iter().map(|p| dot(p, 3)))
                     .map_err(draw_err)?;
-                chart.draw_series(run.into_iter().map(|p| dot(p, 3)))
+            }
+            LineStyle::LinePoints => {
+                curve(chart, &run, &line, None, lines)?;
+                chart
+                    .draw_series(run.into_iter().map(|p| dot(p, 3)))
+                    .map_err(draw_err)?;
             }
         }
-        .map_err(draw_err)?;
     }
     Ok(())
+}
+
+/// A curve through `run`, solid or dashed (`on`, `off` pixels), as
+/// `LineSeries` or `DashedLineSeries` would draw it: written by
+/// [`Fragments`], with a placeholder drawn here for it.
+fn curve(
+    chart: &mut Chart,
+    run: &[(f64, f64)],
+    style: &ShapeStyle,
+    dash: Option<(i32, i32)>,
+    lines: &mut Fragments,
+) -> Result<(), PlotError> {
+    let Some(&first) = run.first() else {
+        return Ok(());
+    };
+    let px: Vec<(i32, i32)> = run.iter().map(|p| chart.backend_coord(p)).collect();
+    lines.push(&px, style, dash);
+    chart
+        .plotting_area()
+        .draw(&PathElement::new(vec![first], Fragments::mark()))
+        .map_err(draw_err)
 }
 
 fn draw_titles(ctx: &Ctx, p: &PanelSpec, l: &PanelLayout) -> Result<(), PlotError> {

@@ -7,6 +7,7 @@
 
 mod draw;
 mod layout;
+mod lines;
 mod spec;
 mod style;
 
