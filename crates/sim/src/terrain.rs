@@ -77,19 +77,41 @@ impl Terrain {
     /// Joints as (path position, sine of the grade before, after), the end
     /// of the last segment included (level ground after it).
     fn joints(&self) -> impl Iterator<Item = (f64, f64, f64)> + '_ {
-        let n = self.segments.len();
-        (0..=n).map(move |i| {
-            let before = if i == 0 {
-                0.0
-            } else {
-                self.segments[i - 1].slope_rad.sin()
-            };
-            let after = self.segments.get(i).map_or(0.0, |g| g.slope_rad.sin());
-            let at = self
-                .segments
-                .get(i)
-                .map_or_else(|| self.length_m(), |g| g.start_m);
-            (at, before, after)
+        (0..=self.segments.len()).map(move |i| {
+            let (before, after) = self.joint_sines(i);
+            (self.joint_at(i), before, after)
+        })
+    }
+
+    /// Where joint `i` is (the end of the last segment for the last joint).
+    fn joint_at(&self, i: usize) -> f64 {
+        self.segments
+            .get(i)
+            .map_or_else(|| self.length_m(), |g| g.start_m)
+    }
+
+    /// The sines of the grade before and after joint `i`.
+    fn joint_sines(&self, i: usize) -> (f64, f64) {
+        let before = if i == 0 {
+            0.0
+        } else {
+            self.segments[i - 1].slope_rad.sin()
+        };
+        let after = self.segments.get(i).map_or(0.0, |g| g.slope_rad.sin());
+        (before, after)
+    }
+
+    /// The joints whose curve holds `s_m` (`0 < u < transition`, `u` the
+    /// distance from the curve's start), with their `u`: the plant asks
+    /// twice a step, so the sines are taken only for those.
+    fn curves_at(&self, s_m: f64) -> impl Iterator<Item = (f64, f64, f64)> + '_ {
+        let l = self.transition_m;
+        (0..=self.segments.len()).filter_map(move |i| {
+            let u = s_m - (self.joint_at(i) - 0.5 * l);
+            (u > 0.0 && u < l).then(|| {
+                let (before, after) = self.joint_sines(i);
+                (u, before, after)
+            })
         })
     }
 
@@ -109,12 +131,9 @@ impl Terrain {
         let mut z = self.sharp_elevation_m(s_m);
         if l > 0.0 {
             // Inside a joint's curve: the parabola less the sharp corner.
-            for (at, before, after) in self.joints() {
-                let u = s_m - (at - 0.5 * l);
-                if u > 0.0 && u < l {
-                    let d = after - before;
-                    z += d * u * u / (2.0 * l) - d * (u - 0.5 * l).max(0.0);
-                }
+            for (u, before, after) in self.curves_at(s_m) {
+                let d = after - before;
+                z += d * u * u / (2.0 * l) - d * (u - 0.5 * l).max(0.0);
             }
         }
         z
@@ -141,11 +160,8 @@ impl Terrain {
             .segment_index(s_m)
             .map_or(0.0, |i| self.segments[i].slope_rad.sin());
         if l > 0.0 {
-            for (at, before, after) in self.joints() {
-                let u = s_m - (at - 0.5 * l);
-                if u > 0.0 && u < l {
-                    sine = before + (after - before) * u / l;
-                }
+            for (u, before, after) in self.curves_at(s_m) {
+                sine = before + (after - before) * u / l;
             }
         }
         sine.clamp(-1.0, 1.0).asin()

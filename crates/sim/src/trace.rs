@@ -86,9 +86,17 @@ pub fn columns() -> Vec<String> {
 
 /// A sample's values, in [`columns`] order (what a CSV row holds).
 pub fn row(s: &Sample) -> Vec<f64> {
+    let mut r = Vec::with_capacity(64);
+    row_into(s, &mut r);
+    r
+}
+
+/// [`row`] into `r` (cleared first), so a writer reuses one buffer.
+fn row_into(s: &Sample, r: &mut Vec<f64>) {
     let x = &s.state;
     let o = &s.out;
-    let mut r = vec![
+    r.clear();
+    r.extend_from_slice(&[
         x.t_s,
         x.distance_m,
         x.x_m,
@@ -107,7 +115,7 @@ pub fn row(s: &Sample) -> Vec<f64> {
         x.p_b_pa,
         s.input.pitch_rad,
         s.input.articulation_rad,
-    ];
+    ]);
     r.extend_from_slice(&x.wheel_speed_rad_s);
     r.extend_from_slice(&o.slip);
     r.extend_from_slice(&[
@@ -141,7 +149,6 @@ pub fn row(s: &Sample) -> Vec<f64> {
         f64::from(s.faults_injected.bits()),
         f64::from(s.command.terms.faults.bits()),
     ]);
-    r
 }
 
 /// One value as the CSV holds it: integers (flags, bit fields, whole
@@ -150,16 +157,22 @@ pub fn row(s: &Sample) -> Vec<f64> {
 /// `format!`). `-0` keeps its sign and `NaN`, `inf`, `-inf` are spelled as
 /// Rust and pandas read them, so every value reads back bit for bit.
 pub fn push_value(line: &mut String, v: f64, floats: &mut zmij::Buffer) {
-    // 2^53: every integer up to it is exact in an f64 and in an i64.
-    if v == v.trunc() && v.abs() < 9.007_199_254_740_992e15 {
-        if v == 0.0 && v.is_sign_negative() {
-            line.push_str("-0");
-        } else {
-            line.push_str(itoa::Buffer::new().format(v as i64));
-        }
-    } else {
-        line.push_str(floats.format(v));
+    if v == 0.0 {
+        // Many columns rest at zero (brake, resistance, flags).
+        line.push_str(if v.is_sign_negative() { "-0" } else { "0" });
+        return;
     }
+    // 2^53: every integer up to it is exact in an f64 and in an i64, so
+    // the round trip through i64 tells an integer (and costs no `trunc`
+    // call); NaN fails the bound.
+    if v.abs() < 9.007_199_254_740_992e15 {
+        let i = v as i64;
+        if i as f64 == v {
+            line.push_str(itoa::Buffer::new().format(i));
+            return;
+        }
+    }
+    line.push_str(floats.format(v));
 }
 
 /// Streams samples to CSV as they come (header first), so a run of any
@@ -168,6 +181,7 @@ pub fn push_value(line: &mut String, v: f64, floats: &mut zmij::Buffer) {
 pub struct CsvWriter<W: Write> {
     w: W,
     line: String,
+    values: Vec<f64>,
     floats: zmij::Buffer,
     error: Option<io::Error>,
     rows: u64,
@@ -179,7 +193,8 @@ impl<W: Write> CsvWriter<W> {
         let error = writeln!(w, "{}", columns().join(",")).err();
         Self {
             w,
-            line: String::with_capacity(1024),
+            line: String::with_capacity(2048),
+            values: Vec::with_capacity(64),
             floats: zmij::Buffer::new(),
             error,
             rows: 0,
@@ -192,7 +207,8 @@ impl<W: Write> CsvWriter<W> {
             return;
         }
         self.line.clear();
-        for (i, v) in row(s).iter().enumerate() {
+        row_into(s, &mut self.values);
+        for (i, v) in self.values.iter().enumerate() {
             if i > 0 {
                 self.line.push(',');
             }

@@ -170,23 +170,32 @@ impl ColumnDecimator {
     fn flush(&mut self, end: bool) {
         // The series' very first sample and its very last one are kept.
         let keep_first = self.out_x.is_empty();
-        let mut picks: Vec<(u64, f64, f64)> = Vec::with_capacity(5);
-        if keep_first {
-            picks.extend(self.first);
+        // At most five picks, on the stack: a column is written out once
+        // per pixel per curve, so a heap list here was a malloc each time.
+        let gap = self.gap.map(|g| (g, f64::NAN, f64::NAN));
+        let candidates = [
+            self.first.filter(|_| keep_first),
+            self.min,
+            self.max,
+            self.last.filter(|_| end),
+            gap,
+        ];
+        let mut picks = [(0u64, 0.0, 0.0); 5];
+        let mut n = 0;
+        for p in candidates.into_iter().flatten() {
+            picks[n] = p;
+            n += 1;
         }
-        picks.extend(self.min);
-        picks.extend(self.max);
-        if end {
-            picks.extend(self.last);
-        }
-        if let Some(g) = self.gap {
-            picks.push((g, f64::NAN, f64::NAN));
-        }
+        let picks = &mut picks[..n];
+        // Stable, so of two picks of one sample the first listed stays.
         picks.sort_by_key(|p| p.0);
-        picks.dedup_by_key(|p| p.0);
-        for (_, x, y) in picks {
-            self.out_x.push(x);
-            self.out_y.push(y);
+        let mut last_seq = None;
+        for &(seq, x, y) in picks.iter() {
+            if last_seq != Some(seq) {
+                self.out_x.push(x);
+                self.out_y.push(y);
+                last_seq = Some(seq);
+            }
         }
         self.first = None;
         self.last = None;
