@@ -347,6 +347,52 @@ fn batch_sweep_random_sample_repeats_with_its_seed_and_stays_in_range() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
+/// A node's parameter is swept where the shipped files set it (their
+/// sections are `/**/cruise_controller`, so namespaced machines find them)
+/// and reaches the run: the feedback's authority changes how the climb is
+/// held. The shipped specs run (their first run each).
+#[test]
+fn batch_sweep_varies_a_node_parameter_the_shipped_files_set() {
+    let d = scratch("sweep-node");
+    let axes = "parameters:\n  - {name: machine.vehicle.mass_kg, values: [4000]}\n  \
+                - {node: cruise_controller, name: feedback_authority, values: [0.02, 0.4]}";
+    let spec = spec(&d, "grid", axes);
+    let out = d.join("out");
+    ok(&sweep(&[
+        spec.to_str().expect("utf-8"),
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]));
+    let text = String::from_utf8(read(&out.join("runs.csv"))).expect("utf-8");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let axis = header
+        .iter()
+        .position(|c| *c == "cruise_controller/feedback_authority")
+        .unwrap_or_else(|| panic!("the node parameter's column: {header:?}"));
+    let rest = |l: &str| -> Vec<String> {
+        let mut v: Vec<String> = l.split(',').map(String::from).collect();
+        v.remove(axis);
+        v.remove(0); // the run's number
+        v
+    };
+    let rows: Vec<Vec<String>> = lines.map(rest).collect();
+    assert_eq!(rows.len(), 2, "{text}");
+    assert_ne!(rows[0], rows[1], "the authority changes the run: {text}");
+    for s in ["ramp_monte_carlo", "ramp_grid"] {
+        let out = d.join(s);
+        let spec = root().join(format!("config/sweeps/{s}.yaml"));
+        ok(&sweep(&[
+            spec.to_str().expect("utf-8"),
+            "--shard",
+            "1/1000",
+            "--out",
+            out.to_str().expect("utf-8"),
+        ]));
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
 /// Peak resident memory of process `pid` (`VmHWM`), bytes.
 fn peak_rss_bytes(pid: u32) -> Option<u64> {
     let s = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;

@@ -295,7 +295,6 @@ impl World {
         );
         let x = &self.x;
         let pitch = self.scn.terrain.machine_pitch(x.distance_m, ahead, behind);
-        let setpoint = self.setpoint_mps(t);
         let want = articulation_for_yaw_rate(
             &self.plant,
             self.yaw_rate_rad_s,
@@ -340,6 +339,8 @@ impl World {
         self.out = o;
         self.k += 1;
         if self.k.is_multiple_of(self.out_every) {
+            // Only the samples record the setpoint: looked up for them alone.
+            let setpoint = self.setpoint_mps(t);
             self.recorded.push(Recorded {
                 sample: Sample {
                     state: self.x.clone(),

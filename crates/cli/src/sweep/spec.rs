@@ -233,7 +233,7 @@ impl Spec {
             ensure!(
                 base.sections
                     .iter()
-                    .any(|s| same_node(&s.pattern, &node) && s.entries.contains_key(&a.name)),
+                    .any(|s| sets_for(&s.pattern, &node) && s.entries.contains_key(&a.name)),
                 "parameter `{}` of node `{node}` is not set in {} (a sweep varies values the file sets; see `wheel-loader simulate --params`)",
                 a.name,
                 params.display()
@@ -414,6 +414,16 @@ impl Spec {
 /// `cruise_controller` and `/cruise_controller` name the same section.
 fn same_node(a: &str, b: &str) -> bool {
     a.trim_start_matches('/') == b.trim_start_matches('/')
+}
+
+/// Does a section of `pattern` set parameters of `node`: the same pattern
+/// (`/**` for every node), or one that matches the node's name as the
+/// nodes read the file (the shipped files say `/**/cruise_controller`, so
+/// namespaced machines find their sections).
+fn sets_for(pattern: &str, node: &str) -> bool {
+    same_node(pattern, node)
+        || (!node.contains('*')
+            && wl_params::node_matches(pattern, &format!("/{}", node.trim_start_matches('/'))))
 }
 
 /// The base parameter file with its overlays.
