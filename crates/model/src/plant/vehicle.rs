@@ -168,6 +168,30 @@ impl Vehicle for FourWheels {
         let (mut f0, mut df, mut dv0) = ([0.0; 4], [0.0; 4], [0.0; 4]);
         let (mut t_brake, mut dt_brake) = ([0.0; 4], [0.0; 4]);
         for i in 0..4 {
+            // Driving straight, the two wheels of an axle see the same
+            // inputs bit for bit: the right one takes the left one's
+            // results (the tire curve's atan, sin and cos are most of this
+            // loop). Compared as bits, so a -0 or a NaN is never taken for
+            // its twin.
+            let same = |a: &[f64; 4]| a[i].to_bits() == a[i - 1].to_bits();
+            if i % 2 == 1
+                && same(ratios)
+                && same(&x.wheel_speed_rad_s)
+                && same(&u.friction)
+                && same(&fz)
+                && same(motor_torque)
+                && same(brake_nm)
+            {
+                slip[i] = slip[i - 1];
+                f0[i] = f0[i - 1];
+                df[i] = df[i - 1];
+                dv0[i] = dv0[i - 1];
+                t_brake[i] = t_brake[i - 1];
+                dt_brake[i] = dt_brake[i - 1];
+                alpha[i] = alpha[i - 1];
+                beta[i] = beta[i - 1];
+                continue;
+            }
             let ground = ratios[i] * x.speed_mps;
             let slip_dv = r * x.wheel_speed_rad_s[i] - ground;
             let denom = ground.abs().max(tire.slip_speed_floor_mps);
