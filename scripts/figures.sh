@@ -54,6 +54,16 @@ compare flat_steps feedback_ff,predictive flat_steps
 for scn in flat_steps ramp_10deg; do
   compare "$scn" feedback_ff,predictive "$scn-min_fuel" config/fuel/min_fuel.yaml
 done
+# The loading cycle (docs/control.md "The loading cycle"): one cycle drawn
+# (simulate's plots/cycle.svg) in three modes, and every mode with both
+# strategies compared, its per-cycle table spliced into docs/control.md.
+for mode in open_loop feedback_ff predictive; do
+  "$wl" simulate config/scenarios/loading_cycle.yaml --mode "$mode" --out "$work/loading_cycle-$mode" --quiet
+  cp "$work/loading_cycle-$mode/plots/cycle.svg" "$dest/loading_cycle-$mode-cycle.svg"
+done
+"$wl" compare config/scenarios/loading_cycle.yaml --modes "$all" --strategies lowest_rpm,min_fuel \
+  --update docs/control.md --out "$work/cmp-loading_cycle" > /dev/null
+for f in md json svg; do cp "$work/cmp-loading_cycle/compare.$f" "$dest/compare-loading_cycle.$f"; done
 # Linear analysis (docs/control.md "Linear analysis"): the thesis's gains,
 # then the tuned overlay (config/tuned/, "Tuned gains").
 "$wl" analyze --model simplified --out "$work/analyze" > /dev/null

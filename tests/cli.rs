@@ -172,30 +172,132 @@ fn bad_parameter_file_exits_2_naming_line_and_key() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-#[test]
-fn compare_runs_every_mode_on_the_same_scenario() {
-    let out = scratch("compare");
+/// `wheel-loader compare ARGS --out OUT`, and the rows of its compare.json.
+fn compare_rows(args: &[&str], out: &std::path::Path) -> Vec<serde_json::Value> {
     let o = wheel_loader()
-        .args([
-            "compare",
-            "config/scenarios/ramp_10deg.yaml",
-            "--modes",
-            "open_loop,feedback_ff",
-            "--out",
-        ])
-        .arg(&out)
+        .arg("compare")
+        .args(args)
+        .arg("--out")
+        .arg(out)
         .output()
         .expect("runs");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let rows: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).expect("json"))
-            .expect("parses");
-    let rows = rows.as_array().expect("rows");
+    let text = std::fs::read_to_string(out.join("compare.json")).expect("json");
+    let rows: serde_json::Value = serde_json::from_str(&text).expect("parses");
+    rows.as_array().expect("rows").clone()
+}
+
+#[test]
+fn compare_runs_every_mode_on_the_same_scenario() {
+    let out = scratch("compare");
+    let rows = compare_rows(
+        &[
+            "config/scenarios/ramp_10deg.yaml",
+            "--modes",
+            "open_loop,feedback_ff",
+        ],
+        &out,
+    );
     assert_eq!(rows.len(), 2);
     let dip = |i: usize| rows[i]["max_dip_on_grades_kmh"].as_f64().expect("dip");
     // The same table as the control tests see: feed-forward with feedback beats open loop.
     assert!(dip(1) < dip(0), "dips {} vs {}", dip(1), dip(0));
     assert!(out.join("compare.md").exists() && out.join("compare.svg").exists());
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// `compare` on the loading cycle, every mode with both optimiser
+/// strategies: one cycle's row per run, and docs/control.md's table is
+/// today's (scripts/figures.sh splices it in with `--update`). The open
+/// loop burns the least fuel because it tracks worst (docs/control.md).
+#[test]
+fn compare_the_loading_cycle_table_in_docs_control_is_todays() {
+    let out = scratch("compare-cycle");
+    let rows = compare_rows(
+        &[
+            "config/scenarios/loading_cycle.yaml",
+            "--modes",
+            "open_loop,feedback,feedback_ff,predictive",
+            "--strategies",
+            "lowest_rpm,min_fuel",
+        ],
+        &out,
+    );
+    assert_eq!(rows.len(), 8, "four modes × two strategies");
+    let fuel = |r: &serde_json::Value| r["cycle"]["fuel_g"].as_f64().expect("a cycle's fuel");
+    let tracking = |r: &serde_json::Value| -> f64 {
+        r["cycle"]["phases"]
+            .as_array()
+            .expect("phases")
+            .iter()
+            .map(|p| p["mean_abs_tracking_error_kmh"].as_f64().expect("error"))
+            .sum()
+    };
+    let open: Vec<_> = rows.iter().filter(|r| r["mode"] == "open_loop").collect();
+    for r in rows.iter().filter(|r| r["mode"] != "open_loop") {
+        for o in &open {
+            assert!(
+                fuel(o) < fuel(r) && tracking(o) > 2.0 * tracking(r),
+                "{o} / {r}"
+            );
+        }
+    }
+    let table = std::fs::read_to_string(out.join("cycles.md")).expect("cycles.md");
+    let doc = std::fs::read_to_string(root().join("docs/control.md")).expect("readable");
+    assert!(
+        doc.contains(&table),
+        "docs/control.md must contain the loading-cycle table of `wheel-loader compare` (scripts/figures.sh):\n{table}"
+    );
+    // Only a cycle scenario has a cycle table to splice.
+    let o = wheel_loader()
+        .args([
+            "compare",
+            "config/scenarios/flat_steps.yaml",
+            "--modes",
+            "open_loop",
+        ])
+        .args(["--update", "docs/control.md", "--out"])
+        .arg(out.join("flat"))
+        .output()
+        .expect("runs");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not a loading-cycle scenario"));
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// `simulate` draws one loading cycle on its own (`plots/cycle.svg`, the
+/// second cycle, its phases named), for cycle scenarios only.
+#[test]
+fn simulate_draws_one_loading_cycle_for_cycle_scenarios() {
+    let out = scratch("cycle-plot");
+    for (scn, drawn) in [("loading_cycle", true), ("flat_steps", false)] {
+        let st = wheel_loader()
+            .args([
+                "simulate",
+                &format!("config/scenarios/{scn}.yaml"),
+                "--quiet",
+                "--out",
+            ])
+            .arg(out.join(scn))
+            .status()
+            .expect("runs");
+        assert!(st.success());
+        let svg = std::fs::read_to_string(out.join(scn).join("plots/cycle.svg"));
+        assert_eq!(svg.is_ok(), drawn, "{scn}");
+        if let Ok(svg) = svg {
+            assert!(svg.contains("cycle 2 of 3"));
+            for phase in [
+                "to_pile",
+                "penetrate",
+                "reverse_out",
+                "to_truck",
+                "reverse_back",
+            ] {
+                assert!(svg.contains(phase), "{phase} not shaded");
+            }
+            assert!(svg.contains("resistance [kN]"));
+        }
+    }
     let _ = std::fs::remove_dir_all(&out);
 }
 

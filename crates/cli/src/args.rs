@@ -47,3 +47,34 @@ impl clap::ValueEnum for ModelArg {
         Some(clap::builder::PossibleValue::new(self.0.name()))
     }
 }
+
+/// The optimiser's engine-speed strategy on a command line, by its name in
+/// parameter files (`power_optimizer.strategy`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StrategyArg(pub wl_control::optimizer::Strategy);
+
+impl StrategyArg {
+    /// The name parameter files give it.
+    pub fn name(self) -> &'static str {
+        use wl_control::optimizer::Strategy;
+        match self.0 {
+            Strategy::LowestRpm => "lowest_rpm",
+            Strategy::MinFuel => "min_fuel",
+        }
+    }
+}
+
+impl clap::ValueEnum for StrategyArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        use wl_control::optimizer::Strategy;
+        const ALL: [StrategyArg; 2] = [
+            StrategyArg(Strategy::LowestRpm),
+            StrategyArg(Strategy::MinFuel),
+        ];
+        &ALL
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        Some(clap::builder::PossibleValue::new(self.name()))
+    }
+}

@@ -12,7 +12,7 @@ use wl_sim::{FaultKind, Sample, SampleSink, Scenario, Summary};
 const FIGURE_WIDTH_PX: usize = 1000;
 
 /// The curves the figures draw: what each one reads from a sample.
-const CHANNELS: [fn(&Sample) -> f64; 17] = [
+const CHANNELS: [fn(&Sample) -> f64; 18] = [
     |s| mps_to_kmh(s.setpoint_mps),
     |s| mps_to_kmh(s.state.speed_mps),
     |s| pa_to_bar(s.state.dp_pa()),
@@ -30,6 +30,7 @@ const CHANNELS: [fn(&Sample) -> f64; 17] = [
     |s| s.out.slip[1].clamp(-2.0, 2.0),
     |s| s.out.slip[2].clamp(-2.0, 2.0),
     |s| s.out.slip[3].clamp(-2.0, 2.0),
+    |s| s.input.resistance_n / 1000.0,
 ];
 
 /// Indices into [`CHANNELS`].
@@ -49,6 +50,49 @@ enum Ch {
 
 /// First slip channel.
 const SLIP0: usize = Ch::Wheel0Rpm as usize + 4;
+/// The pile's resistance (kN).
+const RESISTANCE: usize = SLIP0 + 4;
+
+/// One loading cycle drawn on its own (`plots/cycle.svg`): the curves
+/// gathered over its time alone, and its phases.
+struct CycleFigure {
+    index: usize,
+    from_s: f64,
+    phases: Vec<(f64, f64, String)>,
+    channels: Vec<ColumnDecimator>,
+}
+
+impl CycleFigure {
+    /// The cycle [`crate::compare::CYCLE_SHOWN`] of `scn` (its last when it
+    /// has fewer), if it has a cycle.
+    fn of(scn: &Scenario) -> Option<Self> {
+        let c = scn.cycle.as_ref().filter(|c| c.count > 0)?;
+        let k = crate::compare::CYCLE_SHOWN.min(c.count - 1);
+        let from_s = c.phase_start_s(k, 0);
+        let to_s = c.phase_start_s(k + 1, 0).min(scn.duration_s);
+        Some(Self {
+            index: k,
+            from_s,
+            phases: (0..c.phases.len())
+                .map(|j| {
+                    (
+                        c.phase_start_s(k, j),
+                        c.phase_start_s(k, j + 1).min(to_s),
+                        c.phases[j].name.clone(),
+                    )
+                })
+                .collect(),
+            channels: CHANNELS
+                .iter()
+                .map(|_| ColumnDecimator::new(from_s, to_s, FIGURE_WIDTH_PX))
+                .collect(),
+        })
+    }
+
+    fn to_s(&self) -> f64 {
+        self.phases.last().map_or(self.from_s, |p| p.1)
+    }
+}
 
 /// The run's figures, gathered while the samples stream by: every curve
 /// min/max-decimated to the figure's pixel columns over the scenario's
@@ -60,6 +104,7 @@ pub struct RunPlots {
     fault_from: [Option<f64>; 4],
     faults: Vec<(f64, f64, FaultKind)>,
     last_t: Option<f64>,
+    cycle: Option<CycleFigure>,
 }
 
 impl RunPlots {
@@ -74,6 +119,7 @@ impl RunPlots {
             fault_from: [None; 4],
             faults: Vec::new(),
             last_t: None,
+            cycle: CycleFigure::of(scn),
         }
     }
 
@@ -90,7 +136,11 @@ impl RunPlots {
         faults.sort_by_key(|f| FaultKind::ALL.iter().position(|k| *k == f.2));
         let curves: Vec<(Vec<f64>, Vec<f64>)> =
             self.channels.into_iter().map(|d| d.finish()).collect();
-        draw(scn, &curves, summary, &faults, out)
+        draw(scn, &curves, summary, &faults, out)?;
+        if let Some(c) = self.cycle {
+            draw_cycle(scn, c, summary, out)?;
+        }
+        Ok(())
     }
 }
 
@@ -99,6 +149,15 @@ impl SampleSink for RunPlots {
         let t = s.state.t_s;
         for (d, f) in self.channels.iter_mut().zip(CHANNELS) {
             d.push(t, f(s));
+        }
+        if let Some(c) = self
+            .cycle
+            .as_mut()
+            .filter(|c| t >= c.from_s && t <= c.to_s())
+        {
+            for (d, f) in c.channels.iter_mut().zip(CHANNELS) {
+                d.push(t, f(s));
+            }
         }
         for (i, k) in FaultKind::ALL.into_iter().enumerate() {
             match (s.faults_injected.has(k), self.fault_from[i]) {
@@ -114,6 +173,67 @@ impl SampleSink for RunPlots {
     }
 }
 
+/// The overview's four panels of `curves`: speed, pressure, stroke (the
+/// optimiser's too when a controller runs), engine.
+fn panels(curves: &[(Vec<f64>, Vec<f64>)], controlled: bool) -> [Panel; 4] {
+    let series = |label: &str, c: Ch| {
+        let (x, y) = &curves[c as usize];
+        Series::new(label, x.clone(), y.clone())
+    };
+    let mut stroke = Panel::new("Pump displacement setting", "stroke [%]")
+        .with_series(series("command", Ch::StrokeCmdPct).with_style(LineStyle::Dashed))
+        .with_series(series("swash plate", Ch::StrokePct));
+    if controlled {
+        stroke = stroke.with_series(
+            series("optimiser (open loop)", Ch::OpenLoopStrokePct).with_style(LineStyle::Dotted),
+        );
+    }
+    [
+        Panel::new("Machine speed", "speed [km/h]")
+            .with_series(series("setpoint", Ch::SetpointKmh).with_style(LineStyle::Dashed))
+            .with_series(series("speed", Ch::SpeedKmh)),
+        Panel::new("Differential pressure across the pump", "Δp [bar]")
+            .with_series(series("Δp", Ch::DpBar)),
+        stroke,
+        Panel::new("Diesel engine speed", "engine [rpm]")
+            .with_series(series("setpoint", Ch::EngineCmdRpm).with_style(LineStyle::Dashed))
+            .with_series(series("engine", Ch::EngineRpm)),
+    ]
+}
+
+/// `plots/cycle.svg`: one loading cycle, its phases shaded, the overview's
+/// panels and the pile's resistance.
+fn draw_cycle(scn: &Scenario, c: CycleFigure, summary: &Summary, out: &Path) -> Result<()> {
+    let curves: Vec<(Vec<f64>, Vec<f64>)> = c.channels.into_iter().map(|d| d.finish()).collect();
+    let mut fig = Figure::new(
+        format!(
+            "{}: cycle {} of {} ({} model, {})",
+            scn.name,
+            c.index + 1,
+            scn.cycle.as_ref().map_or(0, |k| k.count),
+            summary.model,
+            summary.mode
+        ),
+        "time [s]",
+    );
+    for (a, b, name) in &c.phases {
+        fig = fig.with_shade(*a, *b, name.clone());
+    }
+    for p in panels(&curves, summary.mode != "fixed") {
+        fig = fig.with_panel(p);
+    }
+    let (x, y) = &curves[RESISTANCE];
+    fig = fig.with_panel(
+        Panel::new("The pile's resistance", "resistance [kN]").with_series(Series::new(
+            "resistance",
+            x.clone(),
+            y.clone(),
+        )),
+    );
+    let path = out.join("plots").join("cycle.svg");
+    write_svg(&fig, &path).with_context(|| format!("cannot write {}", path.display()))
+}
+
 fn draw(
     scn: &Scenario,
     curves: &[(Vec<f64>, Vec<f64>)],
@@ -125,34 +245,8 @@ fn draw(
         let (x, y) = &curves[c as usize];
         Series::new(label, x.clone(), y.clone())
     };
-    let speed_panel = || {
-        Panel::new("Machine speed", "speed [km/h]")
-            .with_series(series("setpoint", Ch::SetpointKmh).with_style(LineStyle::Dashed))
-            .with_series(series("speed", Ch::SpeedKmh))
-    };
-    let pressure_panel = || {
-        Panel::new("Differential pressure across the pump", "Δp [bar]")
-            .with_series(series("Δp", Ch::DpBar))
-    };
     let controlled = summary.mode != "fixed";
-    let stroke_panel = || {
-        let mut p = Panel::new("Pump displacement setting", "stroke [%]")
-            .with_series(series("command", Ch::StrokeCmdPct).with_style(LineStyle::Dashed))
-            .with_series(series("swash plate", Ch::StrokePct));
-        if controlled {
-            p = p.with_series(
-                series("optimiser (open loop)", Ch::OpenLoopStrokePct)
-                    .with_style(LineStyle::Dotted),
-            );
-        }
-        p
-    };
-    let engine_panel = || {
-        Panel::new("Diesel engine speed", "engine [rpm]")
-            .with_series(series("setpoint", Ch::EngineCmdRpm).with_style(LineStyle::Dashed))
-            .with_series(series("engine", Ch::EngineRpm))
-    };
-
+    let [speed, pressure, stroke, engine] = panels(curves, controlled);
     let dir = out.join("plots");
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let title = format!(
@@ -163,20 +257,20 @@ fn draw(
     let fig = |t: &str| shaded(Figure::new(t, "time [s]"), summary, faults, end);
 
     let overview = fig(&title)
-        .with_panel(speed_panel())
-        .with_panel(pressure_panel())
-        .with_panel(stroke_panel())
-        .with_panel(engine_panel())
+        .with_panel(speed.clone())
+        .with_panel(pressure.clone())
+        .with_panel(stroke.clone())
+        .with_panel(engine.clone())
         .with_panel(
             Panel::new("Terrain pitch under the machine", "pitch [deg]")
                 .with_series(series("pitch", Ch::PitchDeg)),
         );
     let singles = [
         ("overview.svg", overview),
-        ("speed.svg", fig(&title).with_panel(speed_panel())),
-        ("pressure.svg", fig(&title).with_panel(pressure_panel())),
-        ("stroke.svg", fig(&title).with_panel(stroke_panel())),
-        ("engine.svg", fig(&title).with_panel(engine_panel())),
+        ("speed.svg", fig(&title).with_panel(speed)),
+        ("pressure.svg", fig(&title).with_panel(pressure)),
+        ("stroke.svg", fig(&title).with_panel(stroke)),
+        ("engine.svg", fig(&title).with_panel(engine)),
     ];
     for (name, f) in singles {
         write_svg(&f, &dir.join(name))
