@@ -560,6 +560,28 @@ fn conventions_descents_in_lockstep_through_the_four_nodes_equal_the_batch_run()
     let _ = std::fs::remove_dir_all(&base);
 }
 
+/// The loading cycle through the four nodes in lockstep (issue 14): three
+/// V-cycles, forwards into the pile (its resistance computed by plant_sim
+/// from the scenario), reverse out, to the truck, reverse back; the batch
+/// run as the ramp's, every column bit for bit but the last bits of the
+/// feed-forward and the stroke command.
+#[test]
+fn conventions_the_loading_cycle_in_lockstep_through_the_four_nodes_equals_the_batch_run() {
+    let base = std::env::temp_dir().join(format!("wl-conv-cycle-{}", std::process::id()));
+    let ls = lockstep_equals_batch_but_the_pitchs_last_bits("loading_cycle", &base);
+    let column = |c: &str| -> Vec<f64> {
+        let i = ls.col(c);
+        ls.rows.iter().map(|r| r[i]).collect()
+    };
+    let pile = column("resistance_n").into_iter().fold(0.0, f64::max);
+    let speed = column("speed_mps");
+    let back = speed.iter().copied().fold(0.0, f64::min);
+    let forth = speed.iter().copied().fold(0.0, f64::max);
+    assert!(pile > 5000.0, "the pile resisted with {pile} N at most");
+    assert!(back < -2.0 && forth > 2.0, "drove {back} .. {forth} m/s");
+    let _ = std::fs::remove_dir_all(&base);
+}
+
 /// The topic table names the terms' layout as the codec defines it.
 /// `launch --composed --lockstep`: the four cores in one process, their
 /// messages in memory (the pitch too, not an `/odom` quaternion), recorded
