@@ -102,11 +102,17 @@ struct Bench {
     operator: Option<f64>,
 }
 
+/// The set for `run`, its clock started at 0, and its control period.
+fn started(run: RunConfig) -> (NodeSet, Duration) {
+    let period = Duration::from_secs_f64(run.period_s());
+    let mut set = NodeSet::new(run);
+    set.start(Duration::ZERO);
+    (set, period)
+}
+
 impl Bench {
     fn new(run: RunConfig) -> Self {
-        let period = Duration::from_secs_f64(run.period_s());
-        let mut set = NodeSet::new(run);
-        set.start(Duration::ZERO);
+        let (set, period) = started(run);
         Self {
             set,
             now: Duration::ZERO,
@@ -1347,6 +1353,319 @@ fn a_controller_respawned_on_a_braking_machine_takes_up_its_acceleration() {
         assert!(
             respawned <= running,
             "{silent:?}: the respawned controller steps by {respawned}, the running one by {running}"
+        );
+    }
+}
+
+/// A message between the cores on its way (the links a loaded host delays).
+#[derive(Debug, Clone)]
+enum Transit {
+    /// `/joint_states` to the optimiser.
+    StateToOptimizer(StateSample),
+    /// `/joint_states` (and `/odom`) to the controller.
+    StateToController(StateSample, wl_node_core::plant::OdomSample),
+    /// `/odom` to terrain_pitch.
+    OdomToPitch(wl_node_core::plant::OdomSample),
+    /// `/imu` to the controller.
+    Imu(Stamp, f64),
+    /// `/power_optimizer/command`.
+    OptimizerCommand(DriveCommand),
+    /// `/cruise_controller/command`.
+    ControllerCommand(DriveCommand),
+    /// `/cmd_vel` to one node.
+    CmdVel(Node, Twist),
+}
+
+/// Which link a message takes (what a schedule delays).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Link {
+    StateToOptimizer,
+    StateToController,
+    OdomToPitch,
+    Imu,
+    OptimizerCommand,
+    ControllerCommand,
+    CmdVel(Node),
+}
+
+impl Transit {
+    fn link(&self) -> Link {
+        match self {
+            Transit::StateToOptimizer(_) => Link::StateToOptimizer,
+            Transit::StateToController(..) => Link::StateToController,
+            Transit::OdomToPitch(_) => Link::OdomToPitch,
+            Transit::Imu(..) => Link::Imu,
+            Transit::OptimizerCommand(_) => Link::OptimizerCommand,
+            Transit::ControllerCommand(_) => Link::ControllerCommand,
+            Transit::CmdVel(n, _) => Link::CmdVel(*n),
+        }
+    }
+}
+
+/// The four cores on a loaded host, on virtual time: every message between
+/// them waits as long as `delay` says for its link and its number on that
+/// link (a seeded schedule: the same every run), the plant's timer fires
+/// when `plant_late` lets it (a descheduled process ticks late, then
+/// catches up), and the operator's `/cmd_vel` comes every 100 ms (as
+/// `ros2 topic pub --rate 10`), its setpoint given by the time.
+struct LoadedBench {
+    set: NodeSet,
+    now: Duration,
+    period: Duration,
+    queue: Vec<(Duration, u64, Transit)>,
+    sent: u64,
+    counts: Vec<(Link, u64)>,
+    #[allow(clippy::type_complexity)]
+    delay: Box<dyn FnMut(Link, u64, Duration) -> Duration>,
+    /// Plant timer ticks due and not yet fired.
+    plant_due: u64,
+    #[allow(clippy::type_complexity)]
+    plant_late: Box<dyn FnMut(Duration) -> bool>,
+    /// The controller's commands, with the terms of each.
+    cmds: Vec<(Duration, DriveCommand, wl_sim::ControlTerms)>,
+    terms: Vec<(f64, wl_sim::ControlTerms)>,
+    lines: Vec<(Node, LogLevel, String)>,
+}
+
+impl LoadedBench {
+    fn new(run: RunConfig) -> Self {
+        let (set, period) = started(run);
+        Self {
+            set,
+            now: Duration::ZERO,
+            period,
+            queue: Vec::new(),
+            sent: 0,
+            counts: Vec::new(),
+            delay: Box::new(|_, _, _| Duration::ZERO),
+            plant_due: 0,
+            plant_late: Box::new(|_| false),
+            cmds: Vec::new(),
+            terms: Vec::new(),
+            lines: Vec::new(),
+        }
+    }
+
+    fn send(&mut self, m: Transit) {
+        let link = m.link();
+        let n = match self.counts.iter_mut().find(|c| c.0 == link) {
+            Some(c) => {
+                c.1 += 1;
+                c.1
+            }
+            None => {
+                self.counts.push((link, 0));
+                0
+            }
+        };
+        let at = self.now + (self.delay)(link, n, self.now);
+        self.sent += 1;
+        self.queue.push((at, self.sent, m));
+    }
+
+    /// What the cores said, put on their links.
+    fn collect(&mut self) {
+        let said: Vec<_> = self.set.plant.outbox().drain().collect();
+        for o in said {
+            if let Out::Publish(PlantMsg::State { sample, odom, .. }) = o {
+                self.send(Transit::StateToOptimizer(sample));
+                self.send(Transit::OdomToPitch(odom));
+                self.send(Transit::StateToController(sample, odom));
+            }
+        }
+        let said: Vec<_> = self.set.pitch.outbox().drain().collect();
+        for o in said {
+            if let Out::Publish(wl_node_core::pitch::PitchMsg::Imu {
+                stamp, grade_rad, ..
+            }) = o
+            {
+                self.send(Transit::Imu(stamp, grade_rad));
+            }
+        }
+        let said: Vec<_> = self.set.optimizer.outbox().drain().collect();
+        for o in said {
+            match o {
+                Out::Publish(c) => self.send(Transit::OptimizerCommand(c)),
+                Out::Log(l, t) => self.lines.push((Node::Optimizer, l, t)),
+                Out::Diagnostic(_) => {}
+            }
+        }
+        let said: Vec<_> = self.set.controller.outbox().drain().collect();
+        for o in said {
+            match o {
+                Out::Publish(ControllerMsg::Command(c)) => {
+                    let terms = self
+                        .terms
+                        .iter()
+                        .rev()
+                        .find(|t| (t.0 - c.stamp.secs()).abs() < 1e-9)
+                        .map(|t| t.1)
+                        .unwrap_or_default();
+                    self.cmds.push((self.now, c, terms));
+                    self.send(Transit::ControllerCommand(c));
+                }
+                Out::Publish(ControllerMsg::Terms(v)) => {
+                    if let Some(t) = wl_sim::sample_codec::decode_terms(&v) {
+                        self.terms.push(t);
+                    }
+                }
+                Out::Log(l, t) => self.lines.push((Node::Controller, l, t)),
+                Out::Diagnostic(_) => {}
+            }
+        }
+    }
+
+    fn deliver(&mut self, m: Transit) {
+        let rx = Rx::at(self.now);
+        let s = &mut self.set;
+        match m {
+            Transit::StateToOptimizer(x) => s.optimizer.on_state(rx, x),
+            Transit::StateToController(x, odom) => {
+                if s.controller.reads_odom() {
+                    s.controller
+                        .on_odom(rx, odom.stamp, odom.speed_mps, odom.grade_rad);
+                }
+                s.controller.on_state(rx, x);
+            }
+            Transit::OdomToPitch(o) => s.pitch.on_odom(rx, o.stamp, o.speed_mps, o.yaw_rad),
+            Transit::Imu(stamp, g) => s.controller.on_imu(rx, stamp, Ok(g)),
+            Transit::OptimizerCommand(c) => s.controller.on_optimizer_command(rx, Some(c)),
+            Transit::ControllerCommand(c) => s.plant.on_command(rx, Some(c)),
+            Transit::CmdVel(n, tw) => match n {
+                Node::Plant => s.plant.on_cmd_vel(rx, tw, None),
+                Node::Optimizer => s.optimizer.on_cmd_vel(rx, tw, None),
+                Node::Controller => s.controller.on_cmd_vel(rx, tw, None),
+                Node::Pitch => {}
+            },
+        }
+        self.collect();
+    }
+
+    /// Runs on for `d` with the operator's setpoint `operator(t)` (node time).
+    fn run_for(&mut self, d: Duration, operator: &dyn Fn(Duration) -> f64) {
+        let end = self.now + d;
+        while self.now < end {
+            let n = self.now.as_millis() as u64;
+            if n.is_multiple_of(100) {
+                let tw = tw(operator(self.now));
+                for node in [Node::Plant, Node::Optimizer, Node::Controller] {
+                    self.send(Transit::CmdVel(node, tw));
+                }
+            }
+            if self.now.as_nanos().is_multiple_of(self.period.as_nanos()) {
+                self.plant_due += 1;
+                self.set.controller.on_tick(self.now);
+                self.collect();
+            }
+            if self.plant_due > 0 && !(self.plant_late)(self.now) {
+                // A late timer fires the ticks it missed at once.
+                for _ in 0..std::mem::take(&mut self.plant_due) {
+                    self.set.plant.on_tick(self.now);
+                    self.collect();
+                }
+            }
+            loop {
+                self.queue.sort_by_key(|q| (q.0, q.1));
+                match self.queue.first() {
+                    Some(q) if q.0 <= self.now => {
+                        let (_, _, m) = self.queue.remove(0);
+                        self.deliver(m);
+                    }
+                    _ => break,
+                }
+            }
+            self.now += ms(1);
+        }
+    }
+
+    /// The largest change of the stroke command from one state's command
+    /// to the next's, and where (the two commands and their terms).
+    fn largest_stroke_step(&self) -> (f64, String) {
+        let mut by_stamp: Vec<_> = self.cmds.clone();
+        by_stamp.sort_by_key(|c| c.1.stamp.0);
+        by_stamp
+            .windows(2)
+            .map(|w| {
+                let step = (w[1].1.stroke - w[0].1.stroke).abs();
+                (step, format!("{:?}\n -> {:?}", w[0], w[1]))
+            })
+            .fold((0.0, String::new()), |a, b| if b.0 > a.0 { b } else { a })
+    }
+}
+
+/// A small deterministic generator for the schedules (xorshift).
+fn schedule_rng(seed: u64) -> impl FnMut() -> u64 {
+    let mut x = seed.max(1);
+    move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        x
+    }
+}
+
+/// The interop suite's shuttle (+1 m/s for 5 s, then -1 m/s, `/cmd_vel`
+/// at 10 Hz; tuned gains) on a loaded host, in the message orders one
+/// makes: the plant's state reaching the controller 2-5 ms after the
+/// optimiser's answer to it, the plant's timer descheduled for 40 ms and
+/// then firing its missed ticks at once (states bunched), `/cmd_vel` late
+/// (one in five by 150-350 ms), and all together. Each state gets its
+/// command, the machine reverses to -1 m/s, and no consecutive commands
+/// differ by more than 0.01 over the largest step in order. Before, a
+/// command whose state had not come yet was answered at once with the
+/// newest state there: in a bunch, five commands from one old state, and
+/// the next real state brought five periods of speed change into one tick
+/// of the derivative: a step of 0.32 all together (the live runs' 0.33-0.40).
+#[test]
+fn a_direction_change_on_a_loaded_host_moves_the_stroke_no_faster_than_in_order() {
+    let shuttle = |t: Duration| {
+        if t < Duration::from_secs(5) {
+            1.0
+        } else {
+            -1.0
+        }
+    };
+    let mut steps = Vec::new();
+    for case in [
+        "in order",
+        "state after the optimiser's answer",
+        "states bunched",
+        "states bunched and after the answer",
+        "cmd_vel late",
+        "all",
+    ] {
+        let mut b = LoadedBench::new(cmd_vel_run(tuned()));
+        let mut r = schedule_rng(7);
+        let late_state = case.contains("after the answer") || case == "all";
+        let late_cmd_vel = case == "cmd_vel late" || case == "all";
+        b.delay = Box::new(move |link, _, _| match link {
+            Link::StateToController if late_state => ms(2 + r() % 4),
+            Link::CmdVel(_) if late_cmd_vel && r().is_multiple_of(5) => ms(150 + r() % 200),
+            _ => Duration::ZERO,
+        });
+        if case.contains("bunched") || case == "all" {
+            b.plant_late = Box::new(|now| now.as_millis() % 700 < 40);
+        }
+        b.run_for(Duration::from_secs(12), &shuttle);
+        let (step, at) = b.largest_stroke_step();
+        eprintln!("{case}: largest stroke step {step:.3}\n{at}");
+        let states = b.set.plant.world().time_s() / b.period.as_secs_f64();
+        assert!(
+            b.cmds.len() as f64 >= states - 2.0,
+            "{case}: {} commands for {states} states",
+            b.cmds.len()
+        );
+        let v = b.set.plant.world().state().speed_mps;
+        assert!((v + 1.0).abs() < 0.03, "{case}: {v} m/s at the end");
+        let errors: Vec<_> = b.lines.iter().filter(|l| l.1 <= LogLevel::Error).collect();
+        assert!(errors.is_empty(), "{case}: {errors:?}");
+        steps.push((case, step));
+    }
+    let in_order = steps[0].1;
+    for (case, step) in &steps {
+        assert!(
+            *step <= in_order + 0.01,
+            "{case}: a stroke step of {step:.3} (in order {in_order:.3}): {steps:?}"
         );
     }
 }

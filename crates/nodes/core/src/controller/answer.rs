@@ -29,7 +29,8 @@ impl ControllerCore {
             let d = self.diagnostic();
             self.out.diagnostic(d);
         }
-        while let Some(&oc) = self.pending.front() {
+        let wait = Duration::from_secs_f64(super::STATE_WAIT_PERIODS * self.run.period_s());
+        while let Some(&(oc, came)) = self.pending.front() {
             let lockstep = self.run.lockstep;
             let js = self.states.iter().rev().find(|j| j.stamp == oc.stamp);
             let pitch = if lockstep {
@@ -44,8 +45,13 @@ impl ControllerCore {
             let (js, pitch) = match (js, pitch) {
                 (Some(j), Some(p)) => (*j, p),
                 // Lockstep waits for the state and its pitch; on the wall
-                // clock the newest state stands in for a lost one.
+                // clock the state a little while (a loaded host may bring
+                // it after the optimiser's answer to it: answered with an
+                // older state, the controller saw several periods of speed
+                // change in one tick and the derivative kicked the stroke),
+                // then the newest state stands in for a lost one.
                 _ if lockstep => break,
+                (None, _) if now.saturating_sub(came) < wait => break,
                 (None, _) => {
                     self.unmatched += 1;
                     // Not across timelines (a restarted plant's, or one

@@ -30,6 +30,12 @@ use wl_sim::{Command, CruiseHalf, Mode};
 /// a command answers.
 pub const KEEP: usize = 16;
 
+/// On the wall clock an optimiser command whose state has not come yet
+/// waits this many control periods for it (a loaded host delivers the
+/// plant's state to this node after the optimiser's answer to it) before
+/// the newest state stands in for it as lost.
+pub const STATE_WAIT_PERIODS: f64 = 2.0;
+
 /// A watchdog tick this many control periods after the last one means this
 /// node itself was stalled: what arrived meanwhile is read before any state
 /// is taken for lost.
@@ -54,7 +60,8 @@ pub struct ControllerCore {
     states: Recent<StateSample>,
     /// Lockstep: the plant's own pitch of each state (its `/odom`).
     grades: Recent<(Stamp, f64)>,
-    pending: Recent<DriveCommand>,
+    /// The optimiser's commands not answered yet, and when each came.
+    pending: Recent<(DriveCommand, Duration)>,
     state_stamps: StampCheck,
     /// The newest state's time (s): the guards' clock.
     plant_now_s: f64,
@@ -261,7 +268,7 @@ impl ControllerCore {
         }
         match cmd {
             Some(c) => {
-                if self.pending.push(c).is_some() {
+                if self.pending.push((c, rx.now)).is_some() {
                     self.unmatched += 1;
                 }
             }

@@ -15,6 +15,8 @@ impl ControllerCore {
         if self.run.lockstep {
             return;
         }
+        // A command that waited for its state long enough is answered now.
+        self.settle(now);
         let period = self.run.period_s();
         let grace = Duration::from_secs_f64(WATCHDOG_PERIODS * period);
         let prev = self.last_watchdog.replace(now);
