@@ -48,11 +48,34 @@ def now_ns() -> int:
     return time.time_ns()
 
 
+def drive(nodes: "NodeSet", p: "peer.Peer", writer, speed_mps, seconds: float, readers,
+          each=None, until=None) -> int:
+    """An operator's `/cmd_vel` for `seconds` (or until `until()` holds): `linear.x =
+    speed_mps(elapsed_s)` published at CMD_RATE_HZ (as `ros2 topic pub --rate 10` whose
+    value the operator changes), the `readers` polled meanwhile (and `each()` called),
+    failing if a node dies. Returns when it started (time_ns)."""
+    start, start_ns = time.monotonic(), now_ns()
+    next_pub = start
+    while time.monotonic() < start + seconds and not (until is not None and until()):
+        assert nodes.alive(), "a node died; see " + ", ".join(str(x) for x in nodes.logs.values())
+        now = time.monotonic()
+        if now >= next_pub:
+            msg = p.message("geometry_msgs/msg/Twist", linear={"x": speed_mps(now - start)})
+            peer.write_raw(writer, msg)
+            next_pub += 1.0 / CMD_RATE_HZ
+        for r in readers:
+            r.poll(now_ns())
+        if each is not None:
+            each()
+        time.sleep(0.004)
+    return start_ns
+
+
 class NodeSet:
     """The four node executables, each its own process, stopped with SIGINT by PID."""
 
     def __init__(self, extra_args: list[str] | None = None, log_dir: Path | None = None,
-                 domain: int = DOMAIN):
+                 domain: int = DOMAIN, scenario: Path = SCENARIO):
         self.procs: list[subprocess.Popen] = []
         self.logs: dict[str, Path] = {}
         env = dict(os.environ, ROS_DISTRO="jazzy", ROS_DOMAIN_ID=str(domain))
@@ -63,7 +86,7 @@ class NodeSet:
             log = (log_dir or Path("/tmp")) / f"{n}.log"
             self.logs[n] = log
             # Project options, then the ROS arguments in rcl form (extra_args are ROS arguments).
-            args = [str(exe), "--scenario", str(SCENARIO),
+            args = [str(exe), "--scenario", str(scenario),
                     "--ros-args", "--params-file", str(ROOT / "config/iha_machine.yaml")]
             self.procs.append(
                 subprocess.Popen(args + (extra_args or []), cwd=ROOT, env=env,

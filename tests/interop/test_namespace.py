@@ -9,13 +9,10 @@ namespace), about ten seconds of driving.
 
 from __future__ import annotations
 
-import time
-
 from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsPublication
 
 import harness
 import peer
-from harness import now_ns
 
 NS = "/loader1"
 DOMAIN = (harness.DOMAIN + 60) % 230
@@ -34,21 +31,11 @@ def run_namespaced(out):
     odom = p.reader(NS + "/odom", "nav_msgs/msg/Odometry", peer.qos(False, False, depth=1000))
     root_odom = p.reader("/odom", "nav_msgs/msg/Odometry", peer.qos(False, False, depth=1000))
     writer = p.writer(NS + "/cmd_vel", "geometry_msgs/msg/Twist", peer.qos(True, False, depth=10))
-    msg = p.message("geometry_msgs/msg/Twist", linear={"x": SPEED_MPS})
     seen = {}
     nodes = harness.NodeSet(extra_args=["-r", f"__ns:={NS}"], log_dir=out, domain=DOMAIN)
     try:
-        end = time.monotonic() + DRIVE_S
-        next_pub = time.monotonic()
-        while time.monotonic() < end:
-            assert nodes.alive(), "a node died; see " + ", ".join(str(x) for x in nodes.logs.values())
-            if time.monotonic() >= next_pub:
-                peer.write_raw(writer, msg)
-                next_pub += 1.0 / harness.CMD_RATE_HZ
-            harness.discovered_writers(pubs, seen)
-            for r in (odom, root_odom, info):
-                r.poll(now_ns())
-            time.sleep(0.004)
+        harness.drive(nodes, p, writer, lambda _: SPEED_MPS, DRIVE_S, (odom, root_odom, info),
+                      each=lambda: harness.discovered_writers(pubs, seen))
     finally:
         codes = nodes.stop()
     return {

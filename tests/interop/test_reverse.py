@@ -6,18 +6,18 @@ command as `ros2 topic echo` would (REP 103 signs: backwards is negative).
 Its own node set on a domain of its own, with the tuned gains
 (config/tuned/gains.yaml), about 17 s of driving. That the shuttle passes
 through standstill without a stroke jump is tested in the batch simulator
-(tests/scenario_reverse.rs), where it does not depend on the load.
+(tests/scenario_reverse.rs) and, in a loaded host's message orders, on the
+node cores on virtual time (crates/nodes/core/tests/virtual_time.rs), where
+it does not depend on the load.
 The machine starts on the level run-up of tests/interop/slope.yaml and
 backs off its start, where the ground is level too.
 """
 
 from __future__ import annotations
 
-import time
-
 import harness
 import peer
-from harness import ROOT, now_ns
+from harness import ROOT
 
 DOMAIN = (harness.DOMAIN + 80) % 230
 FORWARD_MPS, FORWARD_S = 1.0, 5.0
@@ -35,23 +35,10 @@ def shuttle(out):
     writer = p.writer("/cmd_vel", "geometry_msgs/msg/Twist", peer.qos(True, False, depth=10))
     nodes = harness.NodeSet(extra_args=["--params-file", str(ROOT / "config/tuned/gains.yaml")],
                             log_dir=out, domain=DOMAIN)
-    reversed_at_ns = None
     try:
-        start = time.monotonic()
-        next_pub = start
-        while time.monotonic() < start + FORWARD_S + BACK_S:
-            assert nodes.alive(), "a node died; see " + ", ".join(str(x) for x in nodes.logs.values())
-            now = time.monotonic()
-            back = now >= start + FORWARD_S
-            if back and reversed_at_ns is None:
-                reversed_at_ns = now_ns()
-            if now >= next_pub:
-                speed = BACK_MPS if back else FORWARD_MPS
-                peer.write_raw(writer, p.message("geometry_msgs/msg/Twist", linear={"x": speed}))
-                next_pub += 1.0 / harness.CMD_RATE_HZ
-            for r in (odom, states, cmds):
-                r.poll(now_ns())
-            time.sleep(0.004)
+        started_ns = harness.drive(
+            nodes, p, writer, lambda t: BACK_MPS if t >= FORWARD_S else FORWARD_MPS,
+            FORWARD_S + BACK_S, (odom, states, cmds))
     finally:
         codes = nodes.stop()
     return {
@@ -59,7 +46,7 @@ def shuttle(out):
         "odom": [(s.time_ns, m) for s, m in zip(odom.samples, odom.decoded())],
         "states": states.decoded(),
         "cmds": cmds.decoded(),
-        "reversed_at_ns": reversed_at_ns,
+        "reversed_at_ns": started_ns + int(FORWARD_S * 1e9),
     }
 
 
