@@ -159,6 +159,8 @@ pub struct CruiseHalf {
     reseat: bool,
     /// The last tick's inputs, replayed (stale) by [`CruiseHalf::step_without_state`].
     last_input: Option<(StackInput, OptimizerOutput)>,
+    /// The time of the last state the controller ran on.
+    last_run_s: Option<f64>,
 }
 
 impl CruiseHalf {
@@ -192,6 +194,7 @@ impl CruiseHalf {
             resuming: false,
             reseat: false,
             last_input: None,
+            last_run_s: None,
         }
     }
 
@@ -399,6 +402,19 @@ impl CruiseHalf {
             self.state.integral = i;
             self.state.last_feedback = probe.p + i + probe.d;
         }
+        // After stale ticks (a lost state: the stroke held) the speed has
+        // changed over several periods; the derivative takes it per period,
+        // not all in one tick (it kicked the stroke by Kd times the lost
+        // periods' acceleration).
+        let periods = self
+            .last_run_s
+            .filter(|_| !d.restart)
+            .map_or(1.0, |t| ((u.t_s - t) / self.period_s).round().max(1.0));
+        if periods > 1.0 {
+            let v = u.mean_motor_speed_rad_s() / slip_now * self.cruise.wheel_radius_m;
+            self.state.last_speed_mps = v - (v - self.state.last_speed_mps) / periods;
+        }
+        self.last_run_s = Some(u.t_s);
         let prev_speed_mps = self.state.last_speed_mps;
         let (s, co) = cruise::step(
             &self.cruise,

@@ -1458,7 +1458,20 @@ impl LoadedBench {
                 0
             }
         };
-        let at = self.now + (self.delay)(link, n, self.now);
+        // A link delivers in order, as DDS does from one writer to one
+        // reader: never before the message sent on it before.
+        let after = self
+            .queue
+            .iter()
+            .filter(|q| q.2.link() == link)
+            .map(|q| q.0)
+            .max()
+            .unwrap_or_default();
+        let delay = (self.delay)(link, n, self.now);
+        if delay == Duration::MAX {
+            return; // lost (a best-effort sample, or one a full queue dropped)
+        }
+        let at = (self.now + delay).max(after);
         self.sent += 1;
         self.queue.push((at, self.sent, m));
     }
@@ -1609,13 +1622,14 @@ fn schedule_rng(seed: u64) -> impl FnMut() -> u64 {
 /// makes: the plant's state reaching the controller 2-5 ms after the
 /// optimiser's answer to it, the plant's timer descheduled for 40 ms and
 /// then firing its missed ticks at once (states bunched), `/cmd_vel` late
-/// (one in five by 150-350 ms), and all together. Each state gets its
-/// command, the machine reverses to -1 m/s, and no consecutive commands
-/// differ by more than 0.01 over the largest step in order. Before, a
-/// command whose state had not come yet was answered at once with the
-/// newest state there: in a bunch, five commands from one old state, and
-/// the next real state brought five periods of speed change into one tick
-/// of the derivative: a step of 0.32 all together (the live runs' 0.33-0.40).
+/// (one in five by 150-350 ms), one state in seven lost, and all together.
+/// Each state gets its command, the machine reverses to -1 m/s, and no
+/// consecutive commands differ by more than 0.01 over the largest step in
+/// order. Before, a command whose state had not come yet was answered at
+/// once with the newest state there (in a bunch, five commands from one old
+/// state, and the next real state brought five periods of speed change into
+/// one tick of the derivative: 0.26), and a lost state's stand-in counted
+/// as fresh (0.15); the live runs showed 0.33-0.40 (docs/node-cores.md).
 #[test]
 fn a_direction_change_on_a_loaded_host_moves_the_stroke_no_faster_than_in_order() {
     let shuttle = |t: Duration| {
@@ -1632,13 +1646,16 @@ fn a_direction_change_on_a_loaded_host_moves_the_stroke_no_faster_than_in_order(
         "states bunched",
         "states bunched and after the answer",
         "cmd_vel late",
+        "one state in 7 lost",
         "all",
     ] {
         let mut b = LoadedBench::new(cmd_vel_run(tuned()));
         let mut r = schedule_rng(7);
         let late_state = case.contains("after the answer") || case == "all";
         let late_cmd_vel = case == "cmd_vel late" || case == "all";
-        b.delay = Box::new(move |link, _, _| match link {
+        let lost = case.contains("lost") || case == "all";
+        b.delay = Box::new(move |link, n, _| match link {
+            Link::StateToController if lost && n % 7 == 3 => Duration::MAX,
             Link::StateToController if late_state => ms(2 + r() % 4),
             Link::CmdVel(_) if late_cmd_vel && r().is_multiple_of(5) => ms(150 + r() % 200),
             _ => Duration::ZERO,
@@ -1649,6 +1666,7 @@ fn a_direction_change_on_a_loaded_host_moves_the_stroke_no_faster_than_in_order(
         b.run_for(Duration::from_secs(12), &shuttle);
         let (step, at) = b.largest_stroke_step();
         eprintln!("{case}: largest stroke step {step:.3}\n{at}");
+        // Every state is answered (a lost one with the newest state there).
         let states = b.set.plant.world().time_s() / b.period.as_secs_f64();
         assert!(
             b.cmds.len() as f64 >= states - 2.0,

@@ -42,33 +42,44 @@ impl ControllerCore {
             } else {
                 Some(self.grade_rad)
             };
-            let (js, pitch) = match (js, pitch) {
-                (Some(j), Some(p)) => (*j, p),
+            let (js, pitch, own) = match (js, pitch) {
+                (Some(j), Some(p)) => (*j, p, true),
                 // Lockstep waits for the state and its pitch; on the wall
                 // clock the state a little while (a loaded host may bring
                 // it after the optimiser's answer to it: answered with an
                 // older state, the controller saw several periods of speed
                 // change in one tick and the derivative kicked the stroke),
-                // then the newest state stands in for a lost one.
+                // unless a later state is here (the plant's states come in
+                // order: this one was lost); then the newest state before
+                // it stands in for a lost one (a later one would bring
+                // several periods of speed change into one tick).
                 _ if lockstep => break,
-                (None, _) if now.saturating_sub(came) < wait => break,
+                (None, _)
+                    if now.saturating_sub(came) < wait
+                        && !self.states.iter().any(|j| j.stamp.0 > oc.stamp.0) =>
+                {
+                    break
+                }
                 (None, _) => {
                     self.unmatched += 1;
                     // Not across timelines (a restarted plant's, or one
                     // this node has not taken yet).
                     match self
                         .states
-                        .back()
+                        .iter()
+                        .rev()
+                        .find(|j| j.stamp.0 < oc.stamp.0)
+                        .or(self.states.back())
                         .filter(|j| (j.stamp.secs() - oc.stamp.secs()).abs() <= 1.0)
                     {
-                        Some(j) => (*j, self.grade_rad),
+                        Some(j) => (*j, self.grade_rad, false),
                         None => {
                             self.pending.pop_front();
                             continue;
                         }
                     }
                 }
-                (Some(j), None) => (*j, self.grade_rad),
+                (Some(j), None) => (*j, self.grade_rad, true),
             };
             let operator = self.operator.for_state(&self.run, js.stamp);
             if operator == LockstepSetpoint::Wait {
@@ -82,6 +93,11 @@ impl ControllerCore {
                 continue;
             };
             u.pitch_rad = pitch;
+            // A stand-in is not this command's state: taken as stale, as
+            // the batch runner's lost state, so the stroke is held for the
+            // tick (computed from another state, the derivative saw the
+            // wrong number of periods of speed change).
+            u.state_fresh &= own;
             // The plant's own count of its time (the stamp loses the last bits).
             u.t_s = self.run.state_time_s(js.stamp);
             u.imu_age_s = if lockstep {
