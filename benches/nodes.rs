@@ -13,7 +13,7 @@
 //!   processes here share): state → optimiser's command (its delivery and
 //!   the optimiser's work), → controller's command (the optimiser command's
 //!   delivery and the controller's work); the rest of the plant's latency is
-//!   the controller command's delivery. The reader costs each writer one
+//!   the controller command's delivery. The (best-effort) reader costs each writer one
 //!   more copy per sample;
 //! - CPU share (of one core) and resident memory of each node, from
 //!   `/proc/<pid>/stat` and `/proc/<pid>/status` over the measured span;
@@ -25,7 +25,9 @@
 //! Targets: p99 < 1 ms; each node < 3 % of a core and < 30 MB RSS.
 //!
 //! Run it inside a private network namespace:
-//! `scripts/in-netns cargo bench --bench nodes [-- --cycles N] [--realtime PRIO] [--machines N] [--composed]`.
+//! `scripts/in-netns cargo bench --bench nodes [-- --cycles N] [--realtime PRIO] [--machines N] [--composed]`
+//! (`WL_BENCH_BIN_DIR=DIR`: the node binaries of DIR, e.g. a copy of an
+//! earlier build's, to compare two builds alternately at the same load).
 //!
 //! `--machines N` runs N machines on the domain, each a node set in its own
 //! namespace (`/loader1` … `/loaderN`, as `launch --namespace`; one machine
@@ -107,10 +109,15 @@ fn main() -> anyhow::Result<()> {
         }
     }
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let bin_dir = Path::new(env!("CARGO_BIN_EXE_wheel-loader"))
-        .parent()
-        .ok_or_else(|| anyhow::anyhow!("no binary directory"))?
-        .to_path_buf();
+    // `WL_BENCH_BIN_DIR`: the nodes of another build (a before/after
+    // comparison run alternately at the same load).
+    let bin_dir = match std::env::var_os("WL_BENCH_BIN_DIR") {
+        Some(d) => PathBuf::from(d),
+        None => Path::new(env!("CARGO_BIN_EXE_wheel-loader"))
+            .parent()
+            .ok_or_else(|| anyhow::anyhow!("no binary directory"))?
+            .to_path_buf(),
+    };
     let domain: u16 = 97;
     let namespaces: Vec<String> = if machines == 1 {
         vec!["/".into()]
@@ -348,10 +355,12 @@ struct HopTimes {
 
 impl HopReaders {
     fn new(ros: &mut wl_node::Ros) -> anyhow::Result<Self> {
+        // Best-effort, as the nodes read them: a reliable reader's ACKNACK
+        // per sample would wake each writer once more in the path measured.
         Ok(Self {
-            states: ros.subscription(&topics::JOINT_STATES)?,
-            optimizer: ros.subscription(&topics::OPTIMIZER_COMMAND)?,
-            controller: ros.subscription(&topics::CRUISE_COMMAND)?,
+            states: ros.loop_subscription(&topics::JOINT_STATES)?,
+            optimizer: ros.loop_subscription(&topics::OPTIMIZER_COMMAND)?,
+            controller: ros.loop_subscription(&topics::CRUISE_COMMAND)?,
         })
     }
 

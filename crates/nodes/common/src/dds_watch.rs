@@ -51,6 +51,21 @@ fn threads_named(tasks: &Path, prefix: &str) -> Option<BTreeSet<u32>> {
     )
 }
 
+/// Those of `watched` that still run under a name starting with `prefix`:
+/// one read of each one's `comm`, where listing every thread of the
+/// process and reading all their names cost some 30 system calls every
+/// [`PERIOD`] (docs/measurements.md, "Where the latency goes").
+fn still_named(tasks: &Path, watched: &BTreeSet<u32>, prefix: &str) -> BTreeSet<u32> {
+    watched
+        .iter()
+        .copied()
+        .filter(|tid| {
+            std::fs::read_to_string(tasks.join(tid.to_string()).join("comm"))
+                .is_ok_and(|comm| comm.starts_with(prefix))
+        })
+        .collect()
+}
+
 /// The threads of `watched` that no longer run as RustDDS threads (a
 /// thread id the kernel gave to another thread since counts as ended).
 fn ended(watched: &BTreeSet<u32>, running: &BTreeSet<u32>) -> Vec<u32> {
@@ -102,7 +117,7 @@ impl DdsWatch {
                 if !flag.load(Ordering::Acquire) {
                     return;
                 }
-                let running = threads_named(tasks, prefix).unwrap_or_default();
+                let running = still_named(tasks, &watched, prefix);
                 let gone = ended(&watched, &running);
                 // Checked again after the scan: an orderly drop of the
                 // participant ends its threads too.
@@ -153,6 +168,21 @@ mod tests {
         assert_eq!(ended(&set(&[5, 7]), &set(&[1, 5, 7, 9])), Vec::<u32>::new());
         assert_eq!(ended(&set(&[5, 7]), &set(&[1, 5])), vec![7]);
         assert_eq!(ended(&set(&[5, 7]), &set(&[])), vec![5, 7]);
+    }
+
+    #[test]
+    fn the_watched_threads_are_read_one_by_one() {
+        let tasks = Path::new("/proc/self/task");
+        let (stop_tx, t) = stand_in("wlt-still 1");
+        let mine = named("wlt-still").expect("Linux /proc");
+        assert_eq!(mine.len(), 1);
+        // A thread id no thread has (beyond Linux's pid_max).
+        let watched: BTreeSet<u32> = mine.iter().copied().chain([u32::MAX]).collect();
+        assert_eq!(still_named(tasks, &watched, "wlt-still"), mine);
+        assert!(still_named(tasks, &watched, "wlt-other").is_empty());
+        drop(stop_tx);
+        t.join().expect("join");
+        assert!(still_named(tasks, &watched, "wlt-still").is_empty());
     }
 
     fn named(prefix: &str) -> Option<BTreeSet<u32>> {

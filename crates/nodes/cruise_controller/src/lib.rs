@@ -88,9 +88,9 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let (period_s, lockstep) = (setup.period_s(), setup.node_ros().lockstep);
     let mut ros = Ros::for_setup(&setup)?;
     let pubs = Pubs::new(&mut ros, false)?;
-    let opt_sub = ros.subscription::<JointState>(&topics::OPTIMIZER_COMMAND)?;
-    let js_sub = ros.subscription::<JointState>(&topics::JOINT_STATES)?;
-    let imu_sub = ros.subscription::<Imu>(&topics::IMU)?;
+    let opt_sub = ros.loop_subscription::<JointState>(&topics::OPTIMIZER_COMMAND)?;
+    let js_sub = ros.loop_subscription::<JointState>(&topics::JOINT_STATES)?;
+    let imu_sub = ros.loop_subscription::<Imu>(&topics::IMU)?;
     let vel_sub = ros.subscription::<Twist>(&topics::CMD_VEL)?;
     let path_sub = core
         .predictive()
@@ -98,7 +98,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let path_sub = path_sub.transpose()?;
     let odom_sub = core
         .reads_odom()
-        .then(|| ros.subscription::<Odometry>(&topics::ODOM));
+        .then(|| ros.loop_subscription::<Odometry>(&topics::ODOM));
     let odom_sub = odom_sub.transpose()?;
     let mut diag = clock::Timer::new(&mut ros, 1.0, setup.node_ros().use_sim_time)?;
     let params = ParamServer::new(&mut ros, setup.param_store())?;

@@ -142,7 +142,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let mut core = PlantCore::new(setup.run_config());
     let mut ros = Ros::for_setup(&setup)?;
     let pubs = Pubs::new(&mut ros, setup.node_ros().use_sim_time, false)?;
-    let cmd_sub = ros.subscription::<JointState>(&topics::CRUISE_COMMAND)?;
+    let cmd_sub = ros.loop_subscription::<JointState>(&topics::CRUISE_COMMAND)?;
     let vel_sub = ros.subscription::<Twist>(&topics::CMD_VEL)?;
     let params = ParamServer::new(&mut ros, setup.param_store())?;
     ros.spin()?;

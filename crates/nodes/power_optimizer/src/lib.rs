@@ -30,7 +30,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let mut core = OptimizerCore::new(setup.run_config());
     let mut ros = Ros::for_setup(&setup)?;
     let pubs = Pubs::new(&mut ros)?;
-    let js_sub = ros.subscription::<JointState>(&topics::JOINT_STATES)?;
+    let js_sub = ros.loop_subscription::<JointState>(&topics::JOINT_STATES)?;
     let vel_sub = ros.subscription::<Twist>(&topics::CMD_VEL)?;
     let events_sub = ros.subscription::<ParameterEvent>(&topics::PARAMETER_EVENTS)?;
     let mut follower = GuardFollower::new(&setup)?;

@@ -27,7 +27,7 @@ pub async fn run(args: NodeArgs) -> Result<()> {
     let mut core = PitchCore::new(setup.run_config());
     let mut ros = Ros::for_setup(&setup)?;
     let pubs = Pubs::new(&mut ros)?;
-    let odom_sub = ros.subscription::<Odometry>(&topics::ODOM)?;
+    let odom_sub = ros.loop_subscription::<Odometry>(&topics::ODOM)?;
     let mut slow = wl_node::clock::Timer::new(&mut ros, 1.0, setup.node_ros().use_sim_time)?;
     let params = ParamServer::new(&mut ros, setup.param_store())?;
     ros.spin()?;

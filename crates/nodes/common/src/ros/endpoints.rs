@@ -47,6 +47,32 @@ impl Ros {
         self.subscribe(t, t.qos.reader_profile())
     }
 
+    /// A node's subscription to a topic of the control loop (`/joint_states`,
+    /// `/odom`, `/imu`, the two commands): on the wall clock read
+    /// best-effort (a best-effort reader matches the reliable writer and
+    /// gets the same samples), in lockstep with the table's reader QoS.
+    ///
+    /// A reliable reader answers every sample's piggybacked heartbeat with
+    /// an ACKNACK, which wakes the writer's RustDDS thread once more per
+    /// sample and hop; on two cores those wake-ups queue up in the path
+    /// of the next sample (docs/measurements.md, "Where the latency
+    /// goes"). A repaired sample would come a heartbeat later, when the
+    /// next one has replaced it: the cores treat a missing sample as a
+    /// late one. Lockstep waits for the answer to each state, so there a
+    /// lost sample would stall the run: reliable.
+    pub fn loop_subscription<M: RosType + DeserializeOwned + 'static>(
+        &mut self,
+        t: &Topic,
+    ) -> Result<Subscription<M>> {
+        let qos = t.qos.reader_profile();
+        let qos = if self.lockstep {
+            qos
+        } else {
+            qos.reliability_best_effort()
+        };
+        self.subscribe(t, qos)
+    }
+
     /// A subscription to `t` read reliably whatever the table says, where the
     /// writer is ours (reliable) and every message counts: a replay's pace.
     pub fn reliable_subscription<M: RosType + DeserializeOwned + 'static>(

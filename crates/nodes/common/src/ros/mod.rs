@@ -35,6 +35,8 @@ pub struct Ros {
     namespace: String,
     fq_name: String,
     args: RosArgs,
+    /// The node runs in lockstep ([`Self::loop_subscription`] then reads reliably).
+    lockstep: bool,
 }
 
 impl Ros {
@@ -71,7 +73,9 @@ impl Ros {
     /// `-r __node:=` / `-r __ns:=`, its topic remaps, rosout as the ROS
     /// arguments say, on `ROS_DOMAIN_ID`.
     pub fn for_setup(setup: &crate::NodeSetup) -> Result<Self> {
-        Self::open(&setup.name, &setup.namespace, domain_id()?, &setup.ros)
+        let mut ros = Self::open(&setup.name, &setup.namespace, domain_id()?, &setup.ros)?;
+        ros.lockstep = setup.node_ros().lockstep;
+        Ok(ros)
     }
 
     /// The node `ns/name` on `domain`, its topics remapped by `args`, with
@@ -150,6 +154,7 @@ impl Ros {
             namespace: ns.to_string(),
             fq_name,
             args: args.clone(),
+            lockstep: false,
         })
     }
 

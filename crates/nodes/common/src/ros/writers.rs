@@ -74,8 +74,8 @@ impl<M: Serialize> StampedWriter<M> {
 /// listed under the node in the ROS graph (ros2-client creates it only
 /// through the participant): the topic, its type and its data are the same.
 pub enum Recording<M: Serialize> {
-    /// The node's publisher.
-    Node(Publisher<M>),
+    /// The node's publisher, written while a reader is matched ([`Writer`]).
+    Node(Writer<M>),
     /// A DDS writer with acknowledgements.
     Acked(StampedWriter<M>),
 }
@@ -84,7 +84,7 @@ impl<M: Serialize> Recording<M> {
     /// Publishes `m` on `t`.
     pub async fn publish(&self, m: M, t: &Topic) {
         match self {
-            Self::Node(p) => publish(p, m, t).await,
+            Self::Node(w) => w.publish_with(|| m).await,
             Self::Acked(w) => {
                 let now = ros2_client::dds::rustdds::Timestamp::now();
                 if let Err(e) = w.w.async_write(m, Some(now)).await {
@@ -111,7 +111,7 @@ impl<M: Serialize> Recording<M> {
     /// Readers matched, as the participant's `graph` counts them.
     pub fn subscription_count(&self, graph: &crate::Graph) -> usize {
         match self {
-            Self::Node(p) => graph.subscription_count(p),
+            Self::Node(w) => w.readers(),
             Self::Acked(w) => {
                 use ros2_client::dds::rustdds::RTPSEntity;
                 graph.writer_matches(w.w.guid())
@@ -179,7 +179,7 @@ impl Ros {
             let keep_all = QosPolicyBuilder::new().history(History::KeepAll).build();
             Recording::Acked(self.stamped_writer_with(t, Some(&keep_all))?)
         } else {
-            Recording::Node(self.publisher(t)?)
+            Recording::Node(self.writer(t)?)
         })
     }
 }
