@@ -68,7 +68,7 @@ impl Axis {
 
     /// Index `i` and weight `w` so that `x ≈ points[i]·(1-w) + points[i+1]·w`,
     /// clamped: `w` is 0 below the first point and for NaN, 1 above the last.
-    #[inline]
+    #[inline(always)]
     fn bracket(&self, x: f64) -> (usize, f64) {
         let p = &self.points[..];
         let last = p.len() - 1;
@@ -78,12 +78,16 @@ impl Axis {
         if x >= p[last] {
             return (last - 1, 1.0);
         }
-        // The interval starts at the last point at or below `x` (so a
-        // lookup on a breakpoint returns its value exactly): with rising
-        // points that is the count of inner points at or below it. Tables
-        // here have 4-7 points; counting has no branch to mispredict,
-        // where a scan or binary search stops at a data-dependent place.
-        let i = p[1..last].iter().filter(|&&q| q <= x).count();
+        // Tables here have 4-7 points: a linear scan beats a binary search
+        // (and inlines; counting the points below `x` vectorised into a
+        // call of 50 instructions). A point equal to `x` starts the next
+        // interval (weight 0), so a lookup on a breakpoint returns its
+        // value exactly. `x < p[last]`, so the scan stops at `last - 1`;
+        // the bound only spares the index checks.
+        let mut i = 0;
+        while i + 1 < last && p[i + 1] <= x {
+            i += 1;
+        }
         (i, (x - p[i]) * self.inv_step[i])
     }
 }
@@ -215,7 +219,18 @@ impl Table2 {
     /// Bilinear value at (`row_x`, `col_x`).
     #[inline]
     pub fn eval(&self, row_x: f64, col_x: f64) -> f64 {
-        self.row(row_x).eval(col_x)
+        // The arithmetic of `TableRow::eval`, in one piece: a lookup at
+        // one point pays for no row handle (the plant's maps, the fuel map).
+        let (i, wi) = self.rows.bracket(row_x);
+        let (j, wj) = self.cols.bracket(col_x);
+        let nc = self.cols.len();
+        let (l, u) = (
+            &self.values[i * nc + j..i * nc + j + 2],
+            &self.values[(i + 1) * nc + j..(i + 1) * nc + j + 2],
+        );
+        let a = l[0] * (1.0 - wj) + l[1] * wj;
+        let b = u[0] * (1.0 - wj) + u[1] * wj;
+        a * (1.0 - wi) + b * wi
     }
 
     /// The table at `row_x`, to be read at many columns: a bisection over
@@ -255,7 +270,7 @@ pub struct TableRow<'a> {
 
 impl TableRow<'_> {
     /// Bilinear value at `col_x` (the same arithmetic as [`Table2::eval`]).
-    #[inline]
+    #[inline(always)]
     pub fn eval(&self, col_x: f64) -> f64 {
         let (j, wj) = self.cols.bracket(col_x);
         let (l, u) = (&self.lower[j..j + 2], &self.upper[j..j + 2]);
@@ -370,7 +385,7 @@ mod tests {
     /// The lookups the bisections and the plant make through one row
     /// ([`Table2::row`]) equal the plain bilinear lookup bit for bit, on
     /// breakpoints, between them, outside the table and for NaN; and the
-    /// counted interval equals the one a scan from the first point finds.
+    /// interval found equals the one the first-written scan finds.
     #[test]
     fn a_row_reads_bit_for_bit_as_the_table() {
         let t = table1();

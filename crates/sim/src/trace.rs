@@ -159,7 +159,10 @@ fn row_into(s: &Sample, r: &mut Vec<f64>) {
 pub fn push_value(line: &mut String, v: f64, floats: &mut zmij::Buffer) {
     if v == 0.0 {
         // Many columns rest at zero (brake, resistance, flags).
-        line.push_str(if v.is_sign_negative() { "-0" } else { "0" });
+        if v.is_sign_negative() {
+            line.push('-');
+        }
+        line.push('0');
         return;
     }
     // 2^53: every integer up to it is exact in an f64 and in an i64, so

@@ -27,19 +27,32 @@ pub(super) fn efficiencies<V: Vehicle>(
     };
     let mut mv = [1.0; 4];
     let mut mh = [1.0; 4];
-    // One pressure for every motor: each table's row is found once.
-    let volumetric = p.motor.volumetric_efficiency.row(dp_abs);
-    let hydromechanical = p.motor.hydromechanical_efficiency.row(dp_abs);
-    for i in 0..V::DISTINCT_WHEELS {
-        let n = wheel[i].abs();
+    let m = &p.motor;
+    if V::DISTINCT_WHEELS == 1 {
+        let n = wheel[0].abs();
         if !lumped {
-            mv[i] = volumetric.eval(n);
+            mv[0] = m.volumetric_efficiency.eval(dp_abs, n);
         }
-        mh[i] = if bands {
-            p.motor.hydromechanical_efficiency_bands.eval(n, dp_abs)
+        mh[0] = if bands {
+            m.hydromechanical_efficiency_bands.eval(n, dp_abs)
         } else {
-            hydromechanical.eval(n)
+            m.hydromechanical_efficiency.eval(dp_abs, n)
         };
+    } else {
+        // One pressure for every motor: each table's row is found once.
+        let volumetric = m.volumetric_efficiency.row(dp_abs);
+        let hydromechanical = m.hydromechanical_efficiency.row(dp_abs);
+        for i in 0..V::DISTINCT_WHEELS {
+            let n = wheel[i].abs();
+            if !lumped {
+                mv[i] = volumetric.eval(n);
+            }
+            mh[i] = if bands {
+                m.hydromechanical_efficiency_bands.eval(n, dp_abs)
+            } else {
+                hydromechanical.eval(n)
+            };
+        }
     }
     // The simplified model turns all four wheels alike: copy the one lookup.
     for i in V::DISTINCT_WHEELS..4 {
