@@ -71,6 +71,15 @@ def drive(nodes: "NodeSet", p: "peer.Peer", writer, speed_mps, seconds: float, r
     return start_ns
 
 
+def largest_stroke_step(cmds) -> tuple[float, float] | None:
+    """The largest change of `pump_swash` between consecutive `/cruise_controller/command`s
+    (by stamp) and the stamp it came at; printed by the shuttle tests, not asserted: on the
+    wall clock it depends on the load (crates/nodes/core/tests/virtual_time.rs holds it)."""
+    strokes = sorted((stamp_s(c.header), c.position[c.name.index("pump_swash")]) for c in cmds)
+    steps = [(abs(b - a), t) for (_, a), (t, b) in zip(strokes, strokes[1:])]
+    return max(steps) if steps else None
+
+
 class NodeSet:
     """The four node executables, each its own process, stopped with SIGINT by PID."""
 

@@ -71,9 +71,8 @@ def drive_one_cycle(out):
     finally:
         codes = nodes.stop()
     samples = [(stamp_s(m.header), m.twist.twist.linear.x) for m in odom.decoded()]
-    strokes = sorted((stamp_s(c.header), c.position[c.name.index("pump_swash")])
-                     for c in cmds.decoded())
-    return {"codes": codes, "odom": samples, "plan": plan, "strokes": strokes}
+    return {"codes": codes, "odom": samples, "plan": plan,
+            "step": harness.largest_stroke_step(cmds.decoded())}
 
 
 def test_a_peer_drives_the_loading_cycle_live_and_odom_follows_each_phase(tmp_path):
@@ -90,12 +89,8 @@ def test_a_peer_drives_the_loading_cycle_live_and_odom_follows_each_phase(tmp_pa
         # Sign and magnitude: every sample of the tail goes the phase's way.
         assert all(x * v > 0 for x in tail), f"{name}: /odom against the phase's direction"
         assert abs(mean - v) <= BOUND * abs(v), f"{name}: {mean:.3f} m/s for {v:.3f} m/s"
-    # The stroke steps between consecutive commands (printed, not asserted: on the wall
-    # clock they depend on the load; the virtual-time test of the controller core holds them).
-    steps = [(abs(b - a), t) for (_, a), (t, b) in zip(r["strokes"], r["strokes"][1:])]
-    if steps:
-        step, at = max(steps)
-        print(f"largest stroke step between consecutive commands: {step:.3f} at {at:.2f} s")
+    if r["step"]:
+        print("largest stroke step between consecutive commands: {:.3f} at {:.2f} s".format(*r["step"]))
     # Forwards and backwards: the speed changed sign at each of the four turns.
     changes = sum(1 for (_, a), (_, b) in zip(odom, odom[1:]) if a * b < 0)
     assert changes >= 3, f"the speed changed sign {changes} times"

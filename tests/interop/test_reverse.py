@@ -78,3 +78,6 @@ def test_a_negative_twist_from_a_stock_peer_drives_backwards_through_standstill(
     # The controller's command went over centre: a negative stroke at the end.
     strokes = [c.position[c.name.index("pump_swash")] for c in r["cmds"]]
     assert strokes and strokes[-1] < 0, f"stroke at the end {strokes[-1] if strokes else None}"
+    step = harness.largest_stroke_step(r["cmds"])
+    if step:
+        print("largest stroke step between consecutive commands: {:.3f} at {:.2f} s".format(*step))

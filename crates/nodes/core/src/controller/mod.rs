@@ -32,8 +32,9 @@ pub const KEEP: usize = 16;
 
 /// On the wall clock an optimiser command whose state has not come yet
 /// waits this many control periods for it (a loaded host delivers the
-/// plant's state to this node after the optimiser's answer to it) before
-/// the newest state stands in for it as lost.
+/// plant's state to this node after the optimiser's answer to it), unless
+/// a later state is here, before the newest state before it stands in (as
+/// stale: the stroke is held for the tick) for a lost one.
 pub const STATE_WAIT_PERIODS: f64 = 2.0;
 
 /// A watchdog tick this many control periods after the last one means this
