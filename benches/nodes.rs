@@ -283,11 +283,12 @@ fn main() -> anyhow::Result<()> {
         quantile(&lat, 1.0),
     );
     println!(
-        "latency state -> stroke command over {} cycles of {} machine(s){}{}: p50 {p50} us, p99 {p99} us, max {max} us (target p99 < 1000 us: {})",
+        "latency state -> stroke command over {} cycles of {} machine(s){}{}: p50 {p50} us, p99 {p99} us, max {max} us (targets p50 < 500 us: {}, p99 < 1000 us: {})",
         lat.len(),
         namespaces.len(),
         if composed { ", composed" } else { "" },
         realtime.map_or(String::new(), |p| format!(" (SCHED_FIFO {p})")),
+        if p50 < 500 { "met" } else { "missed" },
         if p99 < 1000 { "met" } else { "missed" }
     );
     seen.report(p50);
@@ -326,12 +327,13 @@ fn main() -> anyhow::Result<()> {
             *hwm as f64 / 1024.0
         );
     }
-    let cpu_ok = usage.iter().all(|u| u.0 < 0.03);
+    // Issue 19's bound for each node at 100 Hz.
+    let cpu_ok = usage.iter().all(|u| u.0 < 0.025);
     let rss_ok = usage
         .iter()
         .all(|u| (u.2 as f64) < 30.0 * 1000.0 * 1000.0 / 1024.0);
     println!(
-        "targets: CPU < 3 % each: {}; RSS < 30 MB each: {}",
+        "targets: CPU < 2.5 % each: {}; RSS < 30 MB each: {}",
         if cpu_ok { "met" } else { "missed" },
         if rss_ok { "met" } else { "missed" }
     );
