@@ -124,6 +124,16 @@ fn ok(o: &std::process::Output) {
     );
 }
 
+/// `runs.csv` of a sweep of `spec` into `out` (which must succeed).
+fn swept(spec: &Path, out: &Path) -> String {
+    ok(&sweep(&[
+        spec.to_str().expect("utf-8"),
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]));
+    String::from_utf8(read(&out.join("runs.csv"))).expect("utf-8")
+}
+
 fn read(p: &Path) -> Vec<u8> {
     std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
@@ -257,12 +267,7 @@ fn batch_sweep_a_failed_run_is_a_row_with_its_error() {
          fields:\n  - {name: terrain.segments.ramp.length_m, values: [40, 0]}",
     );
     let out = d.join("out");
-    ok(&sweep(&[
-        spec.to_str().expect("utf-8"),
-        "--out",
-        out.to_str().expect("utf-8"),
-    ]));
-    let text = String::from_utf8(read(&out.join("runs.csv"))).expect("utf-8");
+    let text = swept(&spec, &out);
     let rows: Vec<&str> = text.lines().skip(1).collect();
     assert_eq!(rows.len(), 4);
     assert!(rows[0].contains(",ok,"), "{}", rows[0]);
@@ -357,13 +362,7 @@ fn batch_sweep_varies_a_node_parameter_the_shipped_files_set() {
     let axes = "parameters:\n  - {name: machine.vehicle.mass_kg, values: [4000]}\n  \
                 - {node: cruise_controller, name: feedback_authority, values: [0.02, 0.4]}";
     let spec = spec(&d, "grid", axes);
-    let out = d.join("out");
-    ok(&sweep(&[
-        spec.to_str().expect("utf-8"),
-        "--out",
-        out.to_str().expect("utf-8"),
-    ]));
-    let text = String::from_utf8(read(&out.join("runs.csv"))).expect("utf-8");
+    let text = swept(&spec, &d.join("out"));
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().expect("header").split(',').collect();
     let axis = header

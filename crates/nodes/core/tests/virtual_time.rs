@@ -201,6 +201,19 @@ impl Bench {
         self.lines.iter().filter(|l| l.level <= level).collect()
     }
 
+    /// The plant killed and, `away` later, a new one for `run` (t = 0,
+    /// standstill, its writers' GUIDs `guid`) in its place; the node time
+    /// it came.
+    fn replace_plant(&mut self, away: Duration, run: RunConfig, guid: u8) -> Duration {
+        self.set.paused.push(Node::Plant);
+        self.run_for(away);
+        self.set.plant = wl_node_core::plant::PlantCore::new(run);
+        self.set.plant.on_start(self.now);
+        self.set.sources[Node::Plant as usize] = SourceId(Some([guid; 16]));
+        self.set.paused.clear();
+        self.now
+    }
+
     fn commands_since(&self, t: Duration) -> Vec<(Duration, DriveCommand)> {
         self.cmds.iter().filter(|c| c.0 >= t).copied().collect()
     }
@@ -401,15 +414,9 @@ fn c_swash_rate(b: &Bench) -> f64 {
 fn a_restarted_plant_takes_the_new_timeline_and_the_controller_starts_from_its_state() {
     let c = config();
     let mut b = cruising(c.clone(), 2.0);
-    // The plant dies; a new one (t = 0, standstill) comes 1 s later.
-    b.set.paused.push(Node::Plant);
-    b.run_for(Duration::from_secs(1));
-    b.set.plant = wl_node_core::plant::PlantCore::new(cmd_vel_run(c));
-    b.set.plant.on_start(b.now);
-    // A restarted process's writers have new GUIDs.
-    b.set.sources[Node::Plant as usize] = SourceId(Some([0x51; 16]));
-    b.set.paused.clear();
-    let t_new = b.now;
+    // The plant dies; a new one (t = 0, standstill; a restarted process's
+    // writers have new GUIDs) comes 1 s later.
+    let t_new = b.replace_plant(Duration::from_secs(1), cmd_vel_run(c), 0x51);
     b.run_for(Duration::from_secs(5));
     // Both controllers refused the old-looking stamps for a while, then
     // took the new timeline (logged, rate-limited), and answer it.
@@ -735,13 +742,7 @@ fn a_hung_plant_replaced_by_a_new_one_is_resumed_without_a_jump() {
 /// The first stroke step after the hang, and the largest in the first second.
 fn hung_plant_replaced(c: MachineConfig) -> (f64, f64) {
     let mut b = cruising(c.clone(), 2.5);
-    b.set.paused.push(Node::Plant);
-    b.run_for(Duration::from_millis(2500));
-    b.set.plant = wl_node_core::plant::PlantCore::new(cmd_vel_run(c));
-    b.set.plant.on_start(b.now);
-    b.set.sources[Node::Plant as usize] = SourceId(Some([0x52; 16]));
-    b.set.paused.clear();
-    let t_back = b.now;
+    let t_back = b.replace_plant(Duration::from_millis(2500), cmd_vel_run(c), 0x52);
     b.run_for(Duration::from_secs(4));
     // The watchdog ran on while the new timeline was refused (0.5 s):
     // the stroke in force is its last command.
@@ -1263,13 +1264,7 @@ fn a_restarted_plant_is_not_driven_on_a_setpoint_from_before_it() {
     let c = config();
     let mut b = cruising(c.clone(), 2.0);
     b.operator = None;
-    b.set.paused.push(Node::Plant);
-    b.run_for(Duration::from_secs(1));
-    b.set.plant = wl_node_core::plant::PlantCore::new(cmd_vel_run(c.clone()));
-    b.set.plant.on_start(b.now);
-    b.set.sources[Node::Plant as usize] = SourceId(Some([0x51; 16]));
-    b.set.paused.clear();
-    let t_new = b.now;
+    let t_new = b.replace_plant(Duration::from_secs(1), cmd_vel_run(c.clone()), 0x51);
     b.run_for(Duration::from_secs(5));
     let fastest = b
         .states
