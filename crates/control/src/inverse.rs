@@ -3,7 +3,7 @@
 //! feed-forward uses the difference between the grade and level ground, so
 //! it adds only what the pitch costs.
 
-use wl_model::map::Table2;
+use wl_model::map::{Table2, TableRow};
 use wl_model::units::GRAVITY_M_S2;
 use wl_model::PlantParams;
 
@@ -43,6 +43,16 @@ fn stroke_passing(passed: impl Fn(f64) -> f64, ratio: f64) -> f64 {
     0.5 * (a + b)
 }
 
+/// What [`SteadyInverse::steady_stroke`] needs from the speed and the load,
+/// apart from the engine speed: Table 2 at the load, and the pump flows
+/// that hold the speed driving and braking.
+struct Demand<'a> {
+    eta_vp: TableRow<'a>,
+    driving_m3_s: f64,
+    braking_m3_s: f64,
+    w_brake: f64,
+}
+
 /// Steady-state inverse of the drive (Tables 1-3, rolling resistance, grade).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SteadyInverse {
@@ -78,13 +88,17 @@ impl SteadyInverse {
             return self.engine_speed_for(-v_mps, -pitch_rad, stroke_max, reserve);
         }
         let e = &self.plant.engine;
-        let dp = self.load_pressure_pa(v_mps, pitch_rad).max(0.0);
+        // Only the pump's ideal flow depends on the engine speed: the load
+        // and the flows it asks for are found once for the whole bisection.
+        let load = self.load_pressure_pa(v_mps, pitch_rad);
+        let demand = self.demand(v_mps, load);
+        let dp = load.max(0.0);
         let per_stroke = self.plant.pump.displacement_m3_per_rad * dp
             / self.plant.pump.hydromechanical_efficiency;
-        let torque = |w: f64| self.steady_stroke(v_mps, w, pitch_rad) * per_stroke;
+        let torque = |w: f64| self.stroke_for(&demand, w) * per_stroke;
         let ok = |w: f64| {
             // One inverse for both limits (the torque is the stroke's).
-            let stroke = self.steady_stroke(v_mps, w, pitch_rad);
+            let stroke = self.stroke_for(&demand, w);
             stroke <= stroke_max && stroke * per_stroke <= reserve * e.torque_curve_nm.eval(w)
         };
         let (lo, hi) = (e.speed_min_rad_s, e.speed_max_rad_s);
@@ -172,29 +186,48 @@ impl SteadyInverse {
         if v_mps < 0.0 {
             return -self.steady_stroke(-v_mps, engine_rad_s, -pitch_rad);
         }
+        let load = self.load_pressure_pa(v_mps, pitch_rad);
+        self.stroke_for(&self.demand(v_mps, load), engine_rad_s)
+    }
+
+    /// The flows the motors ask for at `v_mps` (not negative) against
+    /// `load_pa`, which do not depend on the engine speed
+    /// ([`Self::engine_speed_for`] tries many engine speeds at one load).
+    fn demand(&self, v_mps: f64, load_pa: f64) -> Demand<'_> {
         let p = &self.plant;
         let r = p.vehicle.wheel_radius_m;
         let w = if v_mps.is_finite() { v_mps } else { 0.0 } / r;
-        let load = self.load_pressure_pa(v_mps, pitch_rad);
-        let dp = load.abs();
+        let dp = load_pa.abs();
         let eta_m = p.motor.volumetric_efficiency.eval(dp, w);
-        let ideal_per_stroke = p.pump.displacement_m3_per_rad * engine_rad_s.max(1.0);
-        let q = 4.0 * p.motor.displacement_m3_per_rad * w / eta_m;
-        let driving = stroke_for_flow(&p.pump.volumetric_efficiency, dp, q / ideal_per_stroke);
-        let w_brake = crate::optimizer::braking_weight(load);
-        if w_brake == 0.0 {
+        let d_m = p.motor.displacement_m3_per_rad;
+        Demand {
+            eta_vp: p.pump.volumetric_efficiency.row(dp),
+            driving_m3_s: 4.0 * d_m * w / eta_m,
+            // Braking (a descent): the leakage leaves the line the motors
+            // fill, as the plant has it: the motors deliver
+            // `D_m ω (2 − 1/η_vm)`.
+            braking_m3_s: 4.0 * d_m * w * (2.0 - 1.0 / eta_m),
+            w_brake: crate::optimizer::braking_weight(load_pa),
+        }
+    }
+
+    /// [`Self::steady_stroke`] for a [`Demand`], with the engine at `engine_rad_s`.
+    fn stroke_for(&self, d: &Demand<'_>, engine_rad_s: f64) -> f64 {
+        let ideal_per_stroke = self.plant.pump.displacement_m3_per_rad * engine_rad_s.max(1.0);
+        let driving = stroke_passing(
+            |eps| eps * d.eta_vp.eval(eps),
+            d.driving_m3_s / ideal_per_stroke,
+        );
+        if d.w_brake == 0.0 {
             return driving;
         }
-        // Braking (a descent): the leakage leaves the line the motors fill,
-        // as the plant has it: the motors deliver `D_m ω (2 − 1/η_vm)`, the
-        // pump driven as a motor passes `ε D_p ω_e (2 − η_vp(Δp, ε))`, which
-        // rises with ε: bisection. Blended with the driving stroke over the
-        // first 20 bar, so nothing steps where the load crosses zero.
-        let delivered = 4.0 * p.motor.displacement_m3_per_rad * w * (2.0 - 1.0 / eta_m);
-        let ratio = delivered / ideal_per_stroke;
-        let at_dp = p.pump.volumetric_efficiency.row(dp);
-        let braking = stroke_passing(|e| e * (2.0 - at_dp.eval(e)), ratio);
-        driving + w_brake * (braking - driving)
+        // The pump driven as a motor passes `ε D_p ω_e (2 − η_vp(Δp, ε))`,
+        // which rises with ε: bisection. Blended with the driving stroke
+        // over the first 20 bar, so nothing steps where the load crosses
+        // zero.
+        let ratio = d.braking_m3_s / ideal_per_stroke;
+        let braking = stroke_passing(|e| e * (2.0 - d.eta_vp.eval(e)), ratio);
+        driving + d.w_brake * (braking - driving)
     }
 
     /// Extra stroke the grade needs over level ground at this operating point.
