@@ -50,35 +50,54 @@ fn batch_trace_csv_reads_back_equal_to_the_values_written() {
 
 #[test]
 fn batch_simulate_streams_what_the_in_memory_run_computes() {
-    let out = scratch("stream");
-    let st = wheel_loader()
-        .args([
-            "simulate",
-            "config/scenarios/ramp_10deg.yaml",
-            "--model",
-            "simplified",
-            "--quiet",
-            "--out",
-        ])
-        .arg(&out)
-        .status()
-        .expect("runs");
-    assert!(st.success());
+    // In line and with the outputs on a second thread: the same files.
     let mut c = config();
     c.plant.plant.model = wl_model::VehicleModel::Simplified;
     let scn = scenario("ramp_10deg");
     let trace = run_with(&scn, &c, Mode::FeedbackFf);
-    let file = Table::parse(&std::fs::read_to_string(out.join("trace.csv")).expect("trace"));
-    assert_eq!(differences(&file, &Table::from_trace(&trace)), vec![]);
     let summary = wl_sim::summarize(&scn, &trace, "feedback_ff", "simplified");
-    // The same text the in-memory summary gives (serde_json's float
-    // parsing is not exact, so text is compared, not parsed values).
-    let written = std::fs::read_to_string(out.join("summary.json")).expect("json");
-    assert_eq!(
-        written,
-        serde_json::to_string_pretty(&summary).expect("serialises") + "\n"
+    let mut written = Vec::new();
+    for threads in ["1", "2"] {
+        let out = scratch(&format!("stream-{threads}"));
+        let st = wheel_loader()
+            .args([
+                "simulate",
+                "config/scenarios/ramp_10deg.yaml",
+                "--model",
+                "simplified",
+                "--quiet",
+                "--threads",
+                threads,
+                "--out",
+            ])
+            .arg(&out)
+            .status()
+            .expect("runs");
+        assert!(st.success());
+        let file = Table::parse(&std::fs::read_to_string(out.join("trace.csv")).expect("trace"));
+        assert_eq!(differences(&file, &Table::from_trace(&trace)), vec![]);
+        // The same text the in-memory summary gives (serde_json's float
+        // parsing is not exact, so text is compared, not parsed values).
+        let json = std::fs::read_to_string(out.join("summary.json")).expect("json");
+        assert_eq!(
+            json,
+            serde_json::to_string_pretty(&summary).expect("serialises") + "\n"
+        );
+        let mut files = vec![read(&out.join("trace.csv"))];
+        let mut plots: Vec<_> = std::fs::read_dir(out.join("plots"))
+            .expect("plots")
+            .map(|e| e.expect("entry").path())
+            .collect();
+        plots.sort();
+        assert_eq!(plots.len(), 6, "{plots:?}");
+        files.extend(plots.iter().map(|p| read(p)));
+        written.push(files);
+        let _ = std::fs::remove_dir_all(&out);
+    }
+    assert!(
+        written[0] == written[1],
+        "--threads 1 and 2 wrote different files"
     );
-    let _ = std::fs::remove_dir_all(&out);
 }
 
 fn write(path: &Path, text: &str) {

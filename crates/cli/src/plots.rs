@@ -123,8 +123,9 @@ impl RunPlots {
         }
     }
 
-    /// Writes `out/plots/*.svg`.
-    pub fn write(self, summary: &Summary, out: &Path) -> Result<()> {
+    /// Writes `out/plots/*.svg`, on two threads when `split` (the
+    /// figures take a tenth of a batch run, and they are independent).
+    pub fn write(self, summary: &Summary, out: &Path, split: bool) -> Result<()> {
         let scn = &self.scn;
         let mut faults = self.faults;
         for (i, k) in FaultKind::ALL.into_iter().enumerate() {
@@ -136,12 +137,52 @@ impl RunPlots {
         faults.sort_by_key(|f| FaultKind::ALL.iter().position(|k| *k == f.2));
         let curves: Vec<(Vec<f64>, Vec<f64>)> =
             self.channels.into_iter().map(|d| d.finish()).collect();
-        draw(scn, &curves, summary, &faults, out)?;
+        let mut figs = figures(scn, &curves, summary, &faults);
         if let Some(c) = self.cycle {
-            draw_cycle(scn, c, summary, out)?;
+            figs.push(("cycle.svg", cycle_figure(scn, c, summary)));
+        }
+        let dir = out.join("plots");
+        std::fs::create_dir_all(&dir)
+            .with_context(|| format!("cannot create {}", dir.display()))?;
+        write_figures(&dir, figs, split)
+    }
+}
+
+/// Writes each figure to `dir`; with `split`, half of them (by panels,
+/// the drawing's cost) on a second thread. The files are the same bytes.
+fn write_figures(dir: &Path, figs: Vec<(&'static str, Figure)>, split: bool) -> Result<()> {
+    let write = |figs: Vec<(&'static str, Figure)>| -> Result<()> {
+        for (name, f) in figs {
+            let path = dir.join(name);
+            write_svg(&f, &path).with_context(|| format!("cannot write {}", path.display()))?;
         }
         Ok(())
+    };
+    if !split {
+        return write(figs);
     }
+    // Greedy by panel count, largest first: two loads within one panel.
+    let mut figs = figs;
+    figs.sort_by_key(|(_, f)| std::cmp::Reverse(f.panels.len()));
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    let (mut load_a, mut load_b) = (0, 0);
+    for fig in figs {
+        if load_a <= load_b {
+            load_a += fig.1.panels.len();
+            a.push(fig);
+        } else {
+            load_b += fig.1.panels.len();
+            b.push(fig);
+        }
+    }
+    std::thread::scope(|scope| {
+        let other = scope.spawn(|| write(b));
+        let mine = write(a);
+        let theirs = other
+            .join()
+            .unwrap_or_else(|_| Err(anyhow::anyhow!("the thread drawing the plots panicked")));
+        mine.and(theirs)
+    })
 }
 
 impl SampleSink for RunPlots {
@@ -203,7 +244,7 @@ fn panels(curves: &[(Vec<f64>, Vec<f64>)], controlled: bool) -> [Panel; 4] {
 
 /// `plots/cycle.svg`: one loading cycle, its phases shaded, the overview's
 /// panels and the pile's resistance.
-fn draw_cycle(scn: &Scenario, c: CycleFigure, summary: &Summary, out: &Path) -> Result<()> {
+fn cycle_figure(scn: &Scenario, c: CycleFigure, summary: &Summary) -> Figure {
     let curves: Vec<(Vec<f64>, Vec<f64>)> = c.channels.into_iter().map(|d| d.finish()).collect();
     let mut fig = Figure::new(
         format!(
@@ -230,25 +271,22 @@ fn draw_cycle(scn: &Scenario, c: CycleFigure, summary: &Summary, out: &Path) -> 
             y.clone(),
         )),
     );
-    let path = out.join("plots").join("cycle.svg");
-    write_svg(&fig, &path).with_context(|| format!("cannot write {}", path.display()))
+    fig
 }
 
-fn draw(
+/// The run's figures and their file names.
+fn figures(
     scn: &Scenario,
     curves: &[(Vec<f64>, Vec<f64>)],
     summary: &Summary,
     faults: &[(f64, f64, FaultKind)],
-    out: &Path,
-) -> Result<()> {
+) -> Vec<(&'static str, Figure)> {
     let series = |label: &str, c: Ch| {
         let (x, y) = &curves[c as usize];
         Series::new(label, x.clone(), y.clone())
     };
     let controlled = summary.mode != "fixed";
     let [speed, pressure, stroke, engine] = panels(curves, controlled);
-    let dir = out.join("plots");
-    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let title = format!(
         "{}: {} ({} model, {})",
         scn.name, scn.description, summary.model, summary.mode
@@ -265,17 +303,13 @@ fn draw(
             Panel::new("Terrain pitch under the machine", "pitch [deg]")
                 .with_series(series("pitch", Ch::PitchDeg)),
         );
-    let singles = [
+    let mut figs = vec![
         ("overview.svg", overview),
         ("speed.svg", fig(&title).with_panel(speed)),
         ("pressure.svg", fig(&title).with_panel(pressure)),
         ("stroke.svg", fig(&title).with_panel(stroke)),
         ("engine.svg", fig(&title).with_panel(engine)),
     ];
-    for (name, f) in singles {
-        write_svg(&f, &dir.join(name))
-            .with_context(|| format!("cannot write {}", dir.join(name).display()))?;
-    }
 
     let mut wheels = Panel::new("Wheel-motor speeds", "motor [rpm]");
     let mut slips = Panel::new("Tire slip ratio", "slip [-]");
@@ -285,8 +319,10 @@ fn draw(
         let (x, y) = &curves[SLIP0 + i];
         slips = slips.with_series(Series::new(*w, x.clone(), y.clone()));
     }
-    let wheel_fig = fig(&title).with_panel(wheels).with_panel(slips);
-    write_svg(&wheel_fig, &dir.join("wheels.svg")).context("cannot write wheels.svg")?;
+    figs.push((
+        "wheels.svg",
+        fig(&title).with_panel(wheels).with_panel(slips),
+    ));
 
     if let Some(cmds) = &scn.commands {
         // Steady speed against the command that was stepped (thesis figs. 36-37).
@@ -317,10 +353,10 @@ fn draw(
                     Series::new("steady speed", xs, ys).with_style(LineStyle::LinePoints),
                 ),
             );
-            write_svg(&f, &dir.join("steady.svg")).context("cannot write steady.svg")?;
+            figs.push(("steady.svg", f));
         }
     }
-    Ok(())
+    figs
 }
 
 fn shaded(

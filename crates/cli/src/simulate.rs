@@ -37,6 +37,11 @@ pub struct Args {
     /// (a fleet's bag, docs/machines.md); `/` reads `/cmd_vel`.
     #[arg(long, value_name = "NS", default_value = "/", requires = "cmd_vel_bag", value_parser = crate::launch::parse_namespace)]
     pub namespace: String,
+    /// Threads for the run: 1 writes trace.csv and the plots in line, 2 on
+    /// a second thread while the run steps on (the same bytes). Default:
+    /// 2 when a second core is idle at the start, else 1.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u8).range(1..=2))]
+    pub threads: Option<u8>,
 }
 
 /// Everything a run needs, resolved from files and overrides.
@@ -162,7 +167,7 @@ pub fn write_outputs(
         sinks.csv.write(x);
         sinks.plots.sample(x);
     }
-    sinks.finish(summary)
+    sinks.finish(summary, spare_core())
 }
 
 /// The files of a run, written while it streams: the CSV row by row and
@@ -187,8 +192,9 @@ impl Outputs {
         })
     }
 
-    /// Closes trace.csv, writes summary.json and the plots.
-    pub fn finish(self, summary: &Summary) -> Result<()> {
+    /// Closes trace.csv, writes summary.json and the plots (with `split`,
+    /// on two threads).
+    pub fn finish(self, summary: &Summary, split: bool) -> Result<()> {
         let csv = self.out.join("trace.csv");
         self.csv
             .finish()
@@ -197,7 +203,7 @@ impl Outputs {
         fs::write(&json, serde_json::to_string_pretty(summary)? + "\n")
             .with_context(|| format!("cannot write {}", json.display()))?;
         // The plots' scenario is the summary's; RunPlots kept the curves.
-        self.plots.write(summary, &self.out)
+        self.plots.write(summary, &self.out, split)
     }
 }
 
@@ -206,6 +212,94 @@ impl SampleSink for Outputs {
         self.csv.write(s);
         self.plots.sample(s);
     }
+}
+
+/// Samples handed to the output thread at a time (2.56 s of a 10 ms trace).
+const OUTPUT_BATCH: usize = 256;
+
+/// [`Outputs`] on a thread of their own: the run hands its samples over in
+/// batches and steps on while the second core formats trace.csv and
+/// decimates the plots' curves (a third of the process's instructions).
+/// The channel holds a few batches, so memory stays bounded for any
+/// length of run; the files are the same bytes as written in line.
+pub struct OutputThread {
+    batch: Vec<wl_sim::Sample>,
+    tx: Option<std::sync::mpsc::SyncSender<Vec<wl_sim::Sample>>>,
+    worker: std::thread::JoinHandle<Outputs>,
+}
+
+impl OutputThread {
+    /// Starts the thread that writes into `outputs`.
+    pub fn start(mut outputs: Outputs) -> Result<Self> {
+        // 16 batches (about 2 MB): the writer is the faster of the two, so
+        // the run does not wait on it unless the machine takes its core.
+        let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<wl_sim::Sample>>(16);
+        let worker = std::thread::Builder::new()
+            .name("outputs".into())
+            .spawn(move || {
+                for batch in rx {
+                    for s in &batch {
+                        outputs.sample(s);
+                    }
+                }
+                outputs
+            })
+            .context("cannot start the thread writing trace.csv")?;
+        Ok(Self {
+            batch: Vec::with_capacity(OUTPUT_BATCH),
+            tx: Some(tx),
+            worker,
+        })
+    }
+
+    fn send(&mut self) {
+        if self.batch.is_empty() {
+            return;
+        }
+        let full = std::mem::replace(&mut self.batch, Vec::with_capacity(OUTPUT_BATCH));
+        // A send fails only when the thread has gone (panicked): `finish`
+        // reports it, and no later sample is handed over.
+        if self.tx.as_ref().is_some_and(|tx| tx.send(full).is_err()) {
+            self.tx = None;
+        }
+    }
+
+    /// Hands over what is left and waits for the thread: the outputs, with
+    /// every sample in them.
+    pub fn finish(mut self) -> Result<Outputs> {
+        self.send();
+        drop(self.tx.take());
+        self.worker
+            .join()
+            .map_err(|_| anyhow::anyhow!("the thread writing trace.csv and the plots panicked"))
+    }
+}
+
+impl SampleSink for OutputThread {
+    fn sample(&mut self, s: &wl_sim::Sample) {
+        self.batch.push(s.clone());
+        if self.batch.len() >= OUTPUT_BATCH {
+            self.send();
+        }
+    }
+}
+
+/// Whether a second core is idle now: the kernel's count of runnable
+/// threads (`procs_running` in /proc/stat, this one included) is below
+/// the CPUs this process may use. On a busy machine a second thread only
+/// queues behind other work (measured slower there: docs/measurements.md),
+/// so the outputs stay in line.
+pub fn spare_core() -> bool {
+    let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if cpus < 2 {
+        return false;
+    }
+    let running = fs::read_to_string("/proc/stat").ok().and_then(|s| {
+        s.lines()
+            .find_map(|l| l.strip_prefix("procs_running "))
+            .and_then(|v| v.trim().parse::<usize>().ok())
+    });
+    running.is_none_or(|n| n < cpus)
 }
 
 /// The model's name as summaries give it.
@@ -277,17 +371,27 @@ pub fn run(a: &Args) -> Result<()> {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
     let duration = s.scenario.duration_s;
-    let mut outputs = Outputs::create(&s.scenario, &a.out)?;
-    let (b, info) = execute_into(&s, &mut outputs, &mut |f| {
+    let two = a.threads.map_or_else(spare_core, |n| n >= 2);
+    let outputs = Outputs::create(&s.scenario, &a.out)?;
+    let mut progress = |f: f64| {
         // Only show the bar once a run has taken over a second.
         if started.elapsed().as_secs_f64() > 1.0 {
             bar.set_position((f * 1000.0) as u64);
             bar.set_message(format!("{:.0}/{duration:.0} s", f * duration));
         }
-    })?;
+    };
+    let (b, info, outputs) = if two {
+        let mut thread = OutputThread::start(outputs)?;
+        let (b, info) = execute_into(&s, &mut thread, &mut progress)?;
+        (b, info, thread.finish()?)
+    } else {
+        let mut outputs = outputs;
+        let (b, info) = execute_into(&s, &mut outputs, &mut progress)?;
+        (b, info, outputs)
+    };
     bar.finish_and_clear();
     let summary = finish_summary(&s, &b, &info);
-    outputs.finish(&summary)?;
+    outputs.finish(&summary, two)?;
     eprintln!(
         "{}: {} s simulated ({}, {}) in {:.2} s; outputs in {} (trace.csv, summary.json, plots/*.svg)",
         s.scenario.name,
