@@ -22,12 +22,17 @@ pub struct Segment {
 }
 
 /// The terrain: contiguous segments from 0 m, flat beyond the last one.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// Built only by [`Terrain::new`], which derives the elevations and sines
+/// from the segments (so it is serialized, not deserialized).
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Terrain {
-    /// Segments in path order.
-    pub segments: Vec<Segment>,
+    segments: Vec<Segment>,
     /// Elevation at each segment start (one more entry: the end of the last).
     elevation_m: Vec<f64>,
+    /// Sine of each segment's grade: the plant asks for the elevation twice
+    /// a step, and a sine costs more than the rest of the lookup.
+    #[serde(skip)]
+    sines: Vec<f64>,
     /// Length along the path over which the grade changes at each joint
     /// (centred on it); 0 is a sharp joint.
     #[serde(default)]
@@ -52,9 +57,11 @@ impl Terrain {
             z += length_m * slope_rad.sin();
             elevation_m.push(z);
         }
+        let sines = segments.iter().map(|g| g.slope_rad.sin()).collect();
         Self {
             segments,
             elevation_m,
+            sines,
             transition_m: 0.0,
         }
     }
@@ -67,6 +74,11 @@ impl Terrain {
     pub fn with_transition(mut self, transition_m: f64) -> Self {
         self.transition_m = transition_m.max(0.0);
         self
+    }
+
+    /// Segments in path order.
+    pub fn segments(&self) -> &[Segment] {
+        &self.segments
     }
 
     /// The grade transition length.
@@ -92,12 +104,8 @@ impl Terrain {
 
     /// The sines of the grade before and after joint `i`.
     fn joint_sines(&self, i: usize) -> (f64, f64) {
-        let before = if i == 0 {
-            0.0
-        } else {
-            self.segments[i - 1].slope_rad.sin()
-        };
-        let after = self.segments.get(i).map_or(0.0, |g| g.slope_rad.sin());
+        let before = if i == 0 { 0.0 } else { self.sines[i - 1] };
+        let after = self.sines.get(i).copied().unwrap_or(0.0);
         (before, after)
     }
 
@@ -146,7 +154,7 @@ impl Terrain {
         }
         for (i, seg) in self.segments.iter().enumerate() {
             if s_m <= seg.start_m + seg.length_m {
-                return self.elevation_m[i] + (s_m - seg.start_m) * seg.slope_rad.sin();
+                return self.elevation_m[i] + (s_m - seg.start_m) * self.sines[i];
             }
         }
         self.elevation_m[self.segments.len()]
@@ -156,9 +164,7 @@ impl Terrain {
     /// grade transition the curve's there).
     pub fn slope_at(&self, s_m: f64) -> f64 {
         let l = self.transition_m;
-        let mut sine = self
-            .segment_index(s_m)
-            .map_or(0.0, |i| self.segments[i].slope_rad.sin());
+        let mut sine = self.segment_index(s_m).map_or(0.0, |i| self.sines[i]);
         if l > 0.0 {
             for (u, before, after) in self.curves_at(s_m) {
                 sine = before + (after - before) * u / l;

@@ -72,7 +72,7 @@ pub fn metric_names(scn: &Scenario) -> Vec<String> {
     ]
     .map(String::from)
     .to_vec();
-    for seg in &scn.terrain.segments {
+    for seg in scn.terrain.segments() {
         for f in [
             "traverse_s",
             "min_speed_kmh",

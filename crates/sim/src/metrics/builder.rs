@@ -197,7 +197,7 @@ impl SummaryBuilder {
             .collect();
         let segments = scn
             .terrain
-            .segments
+            .segments()
             .iter()
             .map(|seg| SegmentAcc {
                 name: seg.name.clone(),

@@ -324,7 +324,7 @@ mod tests {
         assert_eq!(s.mode, Mode::FeedbackFf);
         assert!((s.setpoint_mps.at(1.0) - 2.5).abs() < 1e-12);
         assert!((s.setpoint_mps.at(6.0) - 12.0 / 3.6).abs() < 1e-12);
-        assert_eq!(s.terrain.segments[1].name, "ramp");
+        assert_eq!(s.terrain.segments()[1].name, "ramp");
         assert_eq!(s.setpoint_mps.change_times().collect::<Vec<_>>(), vec![5.0]);
     }
 
