@@ -225,6 +225,10 @@ const OUTPUT_BATCH: usize = 256;
 pub struct OutputThread {
     batch: Vec<wl_sim::Sample>,
     tx: Option<std::sync::mpsc::SyncSender<Vec<wl_sim::Sample>>>,
+    /// Batches the thread has written, emptied, to be filled again: a new
+    /// 128 kB batch each time would be a fresh mapping, page faults and
+    /// all, from the allocator.
+    spent: std::sync::mpsc::Receiver<Vec<wl_sim::Sample>>,
     worker: std::thread::JoinHandle<Outputs>,
 }
 
@@ -234,13 +238,17 @@ impl OutputThread {
         // 16 batches (about 2 MB): the writer is the faster of the two, so
         // the run does not wait on it unless the machine takes its core.
         let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<wl_sim::Sample>>(16);
+        let (spent_tx, spent) = std::sync::mpsc::channel();
         let worker = std::thread::Builder::new()
             .name("outputs".into())
             .spawn(move || {
-                for batch in rx {
+                for mut batch in rx {
                     for s in &batch {
                         outputs.sample(s);
                     }
+                    batch.clear();
+                    // The run may have finished and gone: nothing to return.
+                    let _ = spent_tx.send(batch);
                 }
                 outputs
             })
@@ -248,6 +256,7 @@ impl OutputThread {
         Ok(Self {
             batch: Vec::with_capacity(OUTPUT_BATCH),
             tx: Some(tx),
+            spent,
             worker,
         })
     }
@@ -256,7 +265,11 @@ impl OutputThread {
         if self.batch.is_empty() {
             return;
         }
-        let full = std::mem::replace(&mut self.batch, Vec::with_capacity(OUTPUT_BATCH));
+        let next = self
+            .spent
+            .try_recv()
+            .unwrap_or_else(|_| Vec::with_capacity(OUTPUT_BATCH));
+        let full = std::mem::replace(&mut self.batch, next);
         // A send fails only when the thread has gone (panicked): `finish`
         // reports it, and no later sample is handed over.
         if self.tx.as_ref().is_some_and(|tx| tx.send(full).is_err()) {
