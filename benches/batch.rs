@@ -6,7 +6,8 @@
 //! callgrind` on the same command counts instructions repeatably).
 //!
 //! `cargo bench --bench batch` (`-- --quick` for fewer repeats,
-//! `-- --no-sweep` to skip the sweep).
+//! `-- --no-sweep` to skip the sweep). The runs write to the temporary
+//! directory: put TMPDIR on a tmpfs to leave the disk out of the figures.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -22,7 +23,7 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn run(args: &[&str]) -> f64 {
+fn run<S: AsRef<std::ffi::OsStr> + std::fmt::Debug>(args: &[S]) -> f64 {
     let t = Instant::now();
     let st = Command::new(env!("CARGO_BIN_EXE_wheel-loader"))
         .current_dir(root())
@@ -45,28 +46,43 @@ fn main() {
         std::thread::available_parallelism().map_or(0, |n| n.get()),
         load()
     );
-    for model in ["simplified", "elaborated"] {
-        let argv = [
-            "simulate",
-            "config/scenarios/ramp_10deg.yaml",
-            "--model",
-            model,
-            "--quiet",
-            "--out",
-            &out_s,
-        ];
-        run(&argv); // warm the page cache
-        let mut w: Vec<f64> = (0..repeats).map(|_| run(&argv)).collect();
-        w.sort_by(f64::total_cmp);
-        let median = w[w.len() / 2];
-        println!(
-            "simulate ramp_10deg (60 s) --model {model}: wall min {:.1} ms, median {:.1} ms ({:.0}x / {:.0}x real time), {repeats} runs, load {}",
-            w[0] * 1e3,
-            median * 1e3,
-            60.0 / w[0],
-            60.0 / median,
-            load()
-        );
+    for (model, target_ms) in [("simplified", 20.0), ("elaborated", 50.0)] {
+        // In line and with the outputs on a second thread, alternately, so
+        // a change of load meets both alike.
+        let argv = |threads: &'static str| {
+            [
+                "simulate",
+                "config/scenarios/ramp_10deg.yaml",
+                "--model",
+                model,
+                "--quiet",
+                "--threads",
+                threads,
+                "--out",
+                &out_s,
+            ]
+            .map(String::from)
+        };
+        let (one, two) = (argv("1"), argv("2"));
+        run(&one); // warm the page cache
+        let (mut w1, mut w2) = (Vec::new(), Vec::new());
+        for _ in 0..repeats {
+            w1.push(run(&one));
+            w2.push(run(&two));
+        }
+        for (threads, mut w) in [(1, w1), (2, w2)] {
+            w.sort_by(f64::total_cmp);
+            let median = w[w.len() / 2];
+            println!(
+                "simulate ramp_10deg (60 s) --model {model} --threads {threads}: wall min {:.1} ms, median {:.1} ms ({:.0}x / {:.0}x real time; target < {target_ms} ms: {}), {repeats} runs, load {}",
+                w[0] * 1e3,
+                median * 1e3,
+                60.0 / w[0],
+                60.0 / median,
+                if median * 1e3 < target_ms { "met" } else { "missed" },
+                load()
+            );
+        }
     }
     if sweep {
         let s = out.join("sweep");
