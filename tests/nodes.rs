@@ -331,7 +331,7 @@ fn ramp_through_the_node_set_matches_the_batch(scenario: &str) {
         (min_n - ramp_b.min_speed_kmh.unwrap()).abs() < 0.3,
         "{min_n}"
     );
-    let start = scn.terrain.segments[1].start_m;
+    let start = scn.terrain.segments()[1].start_m;
     let entry_b = trace_b
         .samples
         .iter()
