@@ -23,19 +23,17 @@ pub struct Segment {
 
 /// The terrain: contiguous segments from 0 m, flat beyond the last one.
 /// Built only by [`Terrain::new`], which derives the elevations and sines
-/// from the segments (so it is serialized, not deserialized).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// from the segments.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Terrain {
     segments: Vec<Segment>,
     /// Elevation at each segment start (one more entry: the end of the last).
     elevation_m: Vec<f64>,
     /// Sine of each segment's grade: the plant asks for the elevation twice
     /// a step, and a sine costs more than the rest of the lookup.
-    #[serde(skip)]
     sines: Vec<f64>,
     /// Length along the path over which the grade changes at each joint
     /// (centred on it); 0 is a sharp joint.
-    #[serde(default)]
     transition_m: f64,
 }
 
