@@ -9,38 +9,106 @@ use wl_model::PlantParams;
 
 /// The stroke ε at which the pump delivers `ratio` of its ideal full-stroke
 /// flow against `dp_pa`: ε·η_vp(Δp, ε) = ratio, from Table 2 (`eta_vp`,
-/// pressure × stroke); 1 when even full stroke falls short.
+/// pressure × stroke); 0 for no flow, 1 when even full stroke falls short.
 ///
-/// Both factors rise with ε, so bisection on [0, 1] (20 halvings: 1e-6). A
-/// fixed-point iteration converges with a factor of about −0.6 at high
-/// pressure (η_vp rises steeply with stroke) and is still 0.02 off after
-/// six passes.
+/// Solved exactly on the table's pieces ([`stroke_passing`]). A fixed-point
+/// iteration converges with a factor of about −0.6 at high pressure (η_vp
+/// rises steeply with stroke) and is still 0.02 off after six passes; the
+/// bisection this replaced took 21 lookups for 1e-6.
 pub fn stroke_for_flow(eta_vp: &Table2, dp_pa: f64, ratio: f64) -> f64 {
-    // One pressure throughout: the table's row is found once.
-    let at_dp = eta_vp.row(dp_pa.abs());
-    stroke_passing(|eps| eps * at_dp.eval(eps), ratio)
+    stroke_passing(eta_vp.row(dp_pa.abs()), Pass::Driving, ratio)
 }
 
-/// The stroke in [0, 1] at which `passed` (rising with the stroke) reaches
-/// `ratio`: 0 for no flow, 1 when even full stroke falls short, else by
-/// bisection (20 halvings: 1e-6).
-fn stroke_passing(passed: impl Fn(f64) -> f64, ratio: f64) -> f64 {
+/// Which way the flow passes the pump, for [`stroke_passing`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Pass {
+    /// Driving: the pump delivers ε·η_vp of its ideal flow.
+    Driving,
+    /// Braking, the pump driven as a motor: it passes ε·(2 − η_vp).
+    Braking,
+}
+
+impl Pass {
+    /// The factor on ε in the flow passed: η_vp or 2 − η_vp.
+    #[inline(always)]
+    fn share(self, eta_vp: f64) -> f64 {
+        match self {
+            Pass::Driving => eta_vp,
+            Pass::Braking => 2.0 - eta_vp,
+        }
+    }
+}
+
+/// The smallest stroke in [0, 1] at which the pump passes `ratio` of its
+/// ideal full-stroke flow, `f(ε) = ε·share(η_vp(ε))` at one row of Table 2:
+/// 0 for no flow (and NaN), 1 when even full stroke falls short
+/// (`f(1) ≤ ratio`).
+///
+/// Exact, not iterated: at one pressure η_vp is linear in ε between the
+/// table's stroke breakpoints (constant beyond them), so on each piece f
+/// is a quadratic. The pieces are walked from ε = 0 up; the first that
+/// reaches `ratio` at its end, or rises above it inside (a hump: only a
+/// table whose efficiency falls with stroke has one), holds the answer,
+/// the quadratic's root. Table 2 as shipped makes f rise with ε both
+/// ways, so that is the one crossing there is; for a table that does not,
+/// it is the first one.
+fn stroke_passing(row: TableRow<'_>, pass: Pass, ratio: f64) -> f64 {
     if ratio.is_nan() || ratio <= 0.0 {
         return 0.0;
     }
-    if passed(1.0) <= ratio {
+    let s_full = pass.share(row.eval(1.0));
+    if s_full <= ratio {
         return 1.0;
     }
-    let (mut a, mut b) = (0.0, 1.0);
-    for _ in 0..20 {
-        let mid = 0.5 * (a + b);
-        if passed(mid) < ratio {
-            a = mid;
-        } else {
-            b = mid;
+    let (mut x0, mut s0) = (0.0, pass.share(row.eval(0.0)));
+    for &x1 in row.cols() {
+        if x1 <= 0.0 {
+            continue;
         }
+        if x1 >= 1.0 {
+            break;
+        }
+        let s1 = pass.share(row.eval(x1));
+        if let Some(eps) = piece_crossing(x0, s0, x1, s1, ratio) {
+            return eps;
+        }
+        (x0, s0) = (x1, s1);
     }
-    0.5 * (a + b)
+    // f(1) > ratio: the last piece reaches it.
+    piece_crossing(x0, s0, 1.0, s_full, ratio).unwrap_or(1.0)
+}
+
+/// The smallest ε in [x0, x1] with `ε·s(ε) = r`, `s` linear from `s0` at
+/// `x0` to `s1` at `x1`, given `x0·s0 < r`; `None` when the product stays
+/// below `r` on the piece.
+#[inline(always)]
+fn piece_crossing(x0: f64, s0: f64, x1: f64, s1: f64, r: f64) -> Option<f64> {
+    let len = x1 - x0;
+    let k = (s1 - s0) / len;
+    // From the piece's start: f(x0 + t) = f(x0) + b t + k t², b = f'(x0).
+    let b = s0 + k * x0;
+    let d = r - x0 * s0;
+    let disc = b * b + 4.0 * k * d;
+    if x1 * s1 < r {
+        // Below r at both ends: above it in between only over a hump (k < 0
+        // and f falling at x1), at its smaller root.
+        if k >= 0.0 || b + 2.0 * k * len >= 0.0 || b <= 0.0 || disc < 0.0 {
+            return None;
+        }
+        let t = 2.0 * d / (b + disc.sqrt());
+        return (t <= len).then_some(x0 + t);
+    }
+    // k t² + b t − d = 0, d > 0: its smallest positive root, in the form
+    // that does not cancel (k → 0 gives d / b). The root is in the piece;
+    // rounding may put it a hair outside, or (f flat at a tangency) lose it.
+    let t = if b > 0.0 {
+        2.0 * d / (b + disc.max(0.0).sqrt())
+    } else if k > 0.0 {
+        (disc.sqrt() - b) / (2.0 * k)
+    } else {
+        len
+    };
+    Some((x0 + t).clamp(x0, x1))
 }
 
 /// What [`SteadyInverse::steady_stroke`] needs from the speed and the load,
@@ -214,19 +282,15 @@ impl SteadyInverse {
     /// [`Self::steady_stroke`] for a [`Demand`], with the engine at `engine_rad_s`.
     fn stroke_for(&self, d: &Demand<'_>, engine_rad_s: f64) -> f64 {
         let ideal_per_stroke = self.plant.pump.displacement_m3_per_rad * engine_rad_s.max(1.0);
-        let driving = stroke_passing(
-            |eps| eps * d.eta_vp.eval(eps),
-            d.driving_m3_s / ideal_per_stroke,
-        );
+        let driving = stroke_passing(d.eta_vp, Pass::Driving, d.driving_m3_s / ideal_per_stroke);
         if d.w_brake == 0.0 {
             return driving;
         }
-        // The pump driven as a motor passes `ε D_p ω_e (2 − η_vp(Δp, ε))`,
-        // which rises with ε: bisection. Blended with the driving stroke
-        // over the first 20 bar, so nothing steps where the load crosses
-        // zero.
+        // The pump driven as a motor passes `ε D_p ω_e (2 − η_vp(Δp, ε))`.
+        // Blended with the driving stroke over the first 20 bar, so nothing
+        // steps where the load crosses zero.
         let ratio = d.braking_m3_s / ideal_per_stroke;
-        let braking = stroke_passing(|e| e * (2.0 - d.eta_vp.eval(e)), ratio);
+        let braking = stroke_passing(d.eta_vp, Pass::Braking, ratio);
         driving + d.w_brake * (braking - driving)
     }
 
@@ -237,5 +301,220 @@ impl SteadyInverse {
         }
         self.steady_stroke(v_mps, engine_rad_s, pitch_rad)
             - self.steady_stroke(v_mps, engine_rad_s, 0.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const BAR: f64 = 1e5;
+
+    /// Thesis Table 2 as config/iha_machine.yaml ships it, in the units the
+    /// parameter loader makes of it (Pa; stroke percent × 0.01).
+    fn table2() -> Table2 {
+        Table2::new(
+            [20.0, 100.0, 200.0, 300.0, 400.0].map(|p| p * BAR).to_vec(),
+            [0.0, 30.0, 60.0, 100.0].map(|s| s * 0.01).to_vec(),
+            vec![
+                vec![0.40, 0.9000, 0.9500, 0.9700],
+                vec![0.30, 0.5868, 0.7581, 0.8661],
+                vec![0.20, 0.3658, 0.6422, 0.8007],
+                vec![0.10, 0.1689, 0.5001, 0.7304],
+                vec![0.05, 0.0901, 0.4500, 0.6401],
+            ],
+        )
+        .unwrap()
+    }
+
+    /// A table whose two rows are both `values` over `cols`.
+    fn one_row(cols: &[f64], values: &[f64]) -> Table2 {
+        Table2::new(
+            vec![0.0, 400.0 * BAR],
+            cols.to_vec(),
+            vec![values.to_vec(), values.to_vec()],
+        )
+        .unwrap()
+    }
+
+    /// The flow passed at `eps`, read from the table as the plant reads it.
+    fn passed(row: TableRow<'_>, pass: Pass, eps: f64) -> f64 {
+        eps * pass.share(row.eval(eps))
+    }
+
+    /// The first stroke at which [`passed`] reaches `ratio`, the slow way:
+    /// a scan in 4000 steps for the first step that reaches it, then 50
+    /// halvings of that step (the same edge cases as [`stroke_passing`]).
+    fn reference(row: TableRow<'_>, pass: Pass, ratio: f64) -> f64 {
+        if ratio.is_nan() || ratio <= 0.0 {
+            return 0.0;
+        }
+        if passed(row, pass, 1.0) <= ratio {
+            return 1.0;
+        }
+        let n = 4_000;
+        let k = (1..=n)
+            .find(|&k| passed(row, pass, f64::from(k) / f64::from(n)) >= ratio)
+            .expect("f(1) > ratio");
+        let (mut a, mut b) = (f64::from(k - 1) / f64::from(n), f64::from(k) / f64::from(n));
+        for _ in 0..50 {
+            let mid = 0.5 * (a + b);
+            if passed(row, pass, mid) < ratio {
+                a = mid;
+            } else {
+                b = mid;
+            }
+        }
+        0.5 * (a + b)
+    }
+
+    /// The ratios worth asking at one row: none, tiny, each breakpoint's
+    /// flow exactly and a hair either side, a grid, near and at full
+    /// stroke's flow, and above it.
+    fn ratios(row: TableRow<'_>, pass: Pass) -> Vec<f64> {
+        let full = passed(row, pass, 1.0);
+        let mut r = vec![0.0, -0.1, f64::NAN, f64::NEG_INFINITY, 1e-300, 1e-12, 1e-6];
+        for &c in row.cols().iter().filter(|&&c| c > 0.0 && c < 1.0) {
+            let at = passed(row, pass, c);
+            r.extend([at, at.next_down(), at.next_up(), at * (1.0 - 1e-9)]);
+        }
+        r.extend((1..200).map(|k| full * f64::from(k) / 200.0));
+        r.extend([full * (1.0 - 1e-12), full.next_down(), full, full.next_up()]);
+        r.extend([1.0, 2.0, 3.0, f64::INFINITY]);
+        r
+    }
+
+    /// Pressures below the first row, on and between rows, above the last,
+    /// zero, negative (its magnitude is used) and NaN (the first row).
+    fn pressures() -> Vec<f64> {
+        let mut p: Vec<f64> = [0.0, 5.0, 20.0, 55.0, 100.0, 150.0, 200.0, 250.0, 299.9]
+            .into_iter()
+            .chain([300.0, 350.0, 400.0, 450.0, 1000.0, -150.0, -400.0, -1e4])
+            .map(|b| b * BAR)
+            .collect();
+        p.push(f64::NAN);
+        p
+    }
+
+    fn assert_agrees(t: &Table2, dp: f64, pass: Pass, ratio: f64) {
+        let row = t.row(dp.abs());
+        // Driving through the public entry, which takes |Δp| itself.
+        let exact = match pass {
+            Pass::Driving => stroke_for_flow(t, dp, ratio),
+            Pass::Braking => stroke_passing(row, pass, ratio),
+        };
+        let slow = reference(row, pass, ratio);
+        assert!(
+            (exact - slow).abs() <= 1e-9,
+            "{pass:?} at {dp} Pa, ratio {ratio}: {exact} vs {slow}"
+        );
+    }
+
+    /// Table 2 as shipped: the exact inverse equals the dense reference
+    /// driving and braking, over pressures and ratios (the edges too).
+    #[test]
+    fn exact_inverse_agrees_with_a_dense_reference_on_table_2() {
+        let t = table2();
+        for dp in pressures() {
+            for pass in [Pass::Driving, Pass::Braking] {
+                for ratio in ratios(t.row(dp.abs()), pass) {
+                    assert_agrees(&t, dp, pass, ratio);
+                }
+            }
+        }
+    }
+
+    /// Stroke → flow → stroke comes back, on the breakpoints and between,
+    /// both ways (full stroke's own flow is "full stroke falls short": 1).
+    #[test]
+    fn stroke_to_flow_and_back() {
+        let t = table2();
+        let mut strokes: Vec<f64> = (0..=1000).map(|k| f64::from(k) / 1000.0).collect();
+        strokes.extend([1e-9, 0.3 - 1e-12, 0.3 + 1e-12, 0.6 - 1e-12, 1.0 - 1e-9]);
+        for dp in pressures() {
+            let row = t.row(dp.abs());
+            for pass in [Pass::Driving, Pass::Braking] {
+                for &eps in &strokes {
+                    let back = stroke_passing(row, pass, passed(row, pass, eps));
+                    assert!(
+                        (back - eps).abs() <= 1e-9,
+                        "{pass:?} at {dp} Pa: {eps} -> {back}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// The edge behaviour the callers rely on.
+    #[test]
+    fn no_flow_is_zero_stroke_and_too_much_is_full() {
+        let t = table2();
+        for pass in [Pass::Driving, Pass::Braking] {
+            let row = t.row(250.0 * BAR);
+            for r in [0.0, -1.0, f64::NAN, f64::NEG_INFINITY] {
+                assert_eq!(stroke_passing(row, pass, r), 0.0, "{pass:?} {r}");
+            }
+            let full = passed(row, pass, 1.0);
+            for r in [full, full + 1e-3, f64::INFINITY] {
+                assert_eq!(stroke_passing(row, pass, r), 1.0, "{pass:?} {r}");
+            }
+            assert!(stroke_passing(row, pass, full.next_down()) < 1.0);
+        }
+    }
+
+    /// The assumption under "the one crossing there is": on Table 2 as
+    /// shipped the flow passed rises with stroke at every pressure, both
+    /// ways (so the first crossing is the bisection's).
+    #[test]
+    fn table_2_passes_more_with_more_stroke() {
+        let t = table2();
+        for dp in (0..=45).map(|k| f64::from(k) * 10.0 * BAR) {
+            let row = t.row(dp);
+            for pass in [Pass::Driving, Pass::Braking] {
+                let f: Vec<f64> = (0..=1000)
+                    .map(|k| passed(row, pass, f64::from(k) / 1000.0))
+                    .collect();
+                assert!(f.windows(2).all(|w| w[1] > w[0]), "{pass:?} at {dp} Pa");
+            }
+        }
+    }
+
+    /// Tables a user could write: efficiency falling with stroke (the flow
+    /// passed has a hump inside a piece, both ways), breakpoints that do
+    /// not start at 0 or end at 1, a flat stretch of no flow, a negative
+    /// entry, two columns only. The answer is the first stroke that passes
+    /// the flow (a bisection over [0, 1] would find a later crossing over
+    /// the first two humps), and the reference agrees everywhere.
+    #[test]
+    fn odd_tables_give_the_first_crossing() {
+        let tables = [
+            // Driving: f rises to 0.4 at 0.4, a hump to 0.4011 in (0.4, 0.8),
+            // down to 0.08, up to 1 at full stroke.
+            one_row(&[0.0, 0.4, 0.8, 1.0], &[1.0, 1.0, 0.1, 1.0]),
+            // Braking: 2 − η falls from 2 to 0.1 over [0, 0.5]: a hump to
+            // 0.263, then it rises to 2.
+            one_row(&[0.0, 0.5, 1.0], &[0.0, 1.9, 0.0]),
+            one_row(&[0.2, 0.5, 1.5], &[0.5, 0.7, 0.9]),
+            one_row(&[-0.5, 0.25, 2.0], &[0.9, 0.3, 1.2]),
+            one_row(&[0.0, 0.3, 0.6, 1.0], &[0.0, 0.0, 0.5, 0.8]),
+            one_row(&[0.0, 1.0], &[-0.5, 1.0]),
+            one_row(&[0.0, 1.0], &[0.9, 0.9]),
+        ];
+        for t in &tables {
+            for pass in [Pass::Driving, Pass::Braking] {
+                for ratio in ratios(t.row(0.0), pass) {
+                    assert_agrees(t, 0.0, pass, ratio);
+                }
+            }
+        }
+        // The humps themselves, where a bisection goes wrong.
+        let row = tables[0].row(0.0);
+        let eps = stroke_passing(row, Pass::Driving, 0.4005);
+        assert!(eps > 0.4 && eps < 0.43, "{eps}");
+        assert!((passed(row, Pass::Driving, eps) - 0.4005).abs() < 1e-12);
+        let row = tables[1].row(0.0);
+        let eps = stroke_passing(row, Pass::Braking, 0.2);
+        // 3.8 ε² − 2 ε + 0.2 = 0, the smaller root.
+        assert!((eps - (2.0 - 0.96f64.sqrt()) / 7.6).abs() < 1e-12, "{eps}");
     }
 }

@@ -233,7 +233,7 @@ impl Table2 {
         a * (1.0 - wi) + b * wi
     }
 
-    /// The table at `row_x`, to be read at many columns: a bisection over
+    /// The table at `row_x`, to be read at many columns: an inverse over
     /// the column input at one row input finds the row interval once.
     /// `t.row(r).eval(c)` is `t.eval(r, c)`, bit for bit.
     #[inline]
@@ -277,6 +277,16 @@ impl TableRow<'_> {
         let a = l[0] * (1.0 - wj) + l[1] * wj;
         let b = u[0] * (1.0 - wj) + u[1] * wj;
         a * (1.0 - self.wi) + b * self.wi
+    }
+
+    /// The column breakpoints. Between two of them, and beyond the ends
+    /// where it clamps, the row is linear in the column input: a caller
+    /// can invert a function of it piece by piece instead of bisecting
+    /// (the controller's steady-state stroke). [`Self::eval`] on a
+    /// breakpoint returns its value exactly.
+    #[inline]
+    pub fn cols(&self) -> &[f64] {
+        &self.cols.points
     }
 }
 
@@ -382,7 +392,7 @@ mod tests {
         assert_eq!(t.eval(f64::NAN, 0.0), 0.90);
     }
 
-    /// The lookups the bisections and the plant make through one row
+    /// The lookups the inverse and the plant make through one row
     /// ([`Table2::row`]) equal the plain bilinear lookup bit for bit, on
     /// breakpoints, between them, outside the table and for NaN; and the
     /// interval found equals the one the first-written scan finds.
@@ -424,6 +434,7 @@ mod tests {
                 let (j, _) = t.cols.bracket(c);
                 assert_eq!((i, j), (plain.0, plain.1), "interval at ({r}, {c})");
                 assert_eq!(row.eval(c).to_bits(), t.eval(r, c).to_bits(), "({r}, {c})");
+                assert_eq!(row.cols(), &[0.0, 25.0, 50.0, 100.0]);
                 assert_eq!(t.eval(r, c).to_bits(), plain.2.to_bits(), "({r}, {c})");
             }
         }
