@@ -11,10 +11,13 @@ use wl_model::PlantParams;
 /// flow against `dp_pa`: ε·η_vp(Δp, ε) = ratio, from Table 2 (`eta_vp`,
 /// pressure × stroke); 0 for no flow, 1 when even full stroke falls short.
 ///
-/// Solved exactly on the table's pieces ([`stroke_passing`]). A fixed-point
-/// iteration converges with a factor of about −0.6 at high pressure (η_vp
-/// rises steeply with stroke) and is still 0.02 off after six passes; the
-/// bisection this replaced took 21 lookups for 1e-6.
+/// Solved exactly: at one pressure η_vp is linear in ε between the table's
+/// stroke breakpoints, so ε·η_vp is a quadratic on each piece. Where a
+/// table's efficiency falls with stroke fast enough to give more than one
+/// such ε, the smallest (Table 2 as shipped gives one at every pressure).
+/// A fixed-point iteration converges with a factor of about −0.6 at high
+/// pressure (η_vp rises steeply with stroke) and is still 0.02 off after
+/// six passes; the bisection this replaced took 21 lookups for 1e-6.
 pub fn stroke_for_flow(eta_vp: &Table2, dp_pa: f64, ratio: f64) -> f64 {
     stroke_passing(eta_vp.row(dp_pa.abs()), Pass::Driving, ratio)
 }
