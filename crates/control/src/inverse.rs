@@ -64,14 +64,14 @@ fn stroke_passing(row: TableRow<'_>, pass: Pass, ratio: f64) -> f64 {
         return 1.0;
     }
     let (mut x0, mut s0) = (0.0, pass.share(row.eval(0.0)));
-    for &x1 in row.cols() {
+    for (k, &x1) in row.cols().iter().enumerate() {
         if x1 <= 0.0 {
             continue;
         }
         if x1 >= 1.0 {
             break;
         }
-        let s1 = pass.share(row.eval(x1));
+        let s1 = pass.share(row.at_col(k));
         if let Some(eps) = piece_crossing(x0, s0, x1, s1, ratio) {
             return eps;
         }

@@ -288,6 +288,14 @@ impl TableRow<'_> {
     pub fn cols(&self) -> &[f64] {
         &self.cols.points
     }
+
+    /// The row's value at column breakpoint `k` of [`Self::cols`]: what
+    /// [`Self::eval`] gives there, without finding the interval again (a
+    /// piecewise inverse reads every breakpoint).
+    #[inline]
+    pub fn at_col(&self, k: usize) -> f64 {
+        self.lower[k] * (1.0 - self.wi) + self.upper[k] * self.wi
+    }
 }
 
 /// A piecewise-constant map over bands of two inputs (thesis Appendix B).
@@ -435,6 +443,9 @@ mod tests {
                 assert_eq!((i, j), (plain.0, plain.1), "interval at ({r}, {c})");
                 assert_eq!(row.eval(c).to_bits(), t.eval(r, c).to_bits(), "({r}, {c})");
                 assert_eq!(row.cols(), &[0.0, 25.0, 50.0, 100.0]);
+                for (k, &x) in row.cols().iter().enumerate() {
+                    assert_eq!(row.at_col(k), row.eval(x), "({r}, col {k})");
+                }
                 assert_eq!(t.eval(r, c).to_bits(), plain.2.to_bits(), "({r}, {c})");
             }
         }
