@@ -15,7 +15,7 @@ cargo clippy --test dds --locked -- -D warnings
 echo "== doc"; RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --locked
 
 echo "== core crates depend on no DDS, async runtime, clock or I/O crate"
-for core in wl-model wl-control wl-sim wl-node-core; do
+for core in wl-attitude wl-model wl-control wl-sim wl-node-core; do
   bad=$(cargo tree -p "$core" -e normal --prefix none --locked | grep -E '^(ros2-client|rustdds|tokio|futures|log|mio|rand) ' || true)
   if [ -n "$bad" ]; then echo "$core depends on: $bad" >&2; exit 1; fi
 done

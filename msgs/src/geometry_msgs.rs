@@ -11,6 +11,7 @@ use serde_big_array::BigArray;
 
 use crate::ros_type;
 use crate::std_msgs::Header;
+use wl_attitude::Rotation;
 
 /// A row-major 6x6 covariance, as in `PoseWithCovariance.covariance`.
 pub type Covariance6 = [f64; 36];
@@ -87,26 +88,17 @@ impl Quaternion {
 
     /// From roll (about x), pitch (about y) and yaw (about z) in radians,
     /// applied in the ROS/tf2 convention: `q = yaw(z) * pitch(y) * roll(x)`,
-    /// the same as `tf2::Quaternion::setRPY`.
+    /// the same as `tf2::Quaternion::setRPY` ([`Rotation::from_rpy`]: the
+    /// batch simulator computes through the same formulas).
     pub fn from_rpy(roll: f64, pitch: f64, yaw: f64) -> Self {
-        let (sr, cr) = (roll * 0.5).sin_cos();
-        let (sp, cp) = (pitch * 0.5).sin_cos();
-        let (sy, cy) = (yaw * 0.5).sin_cos();
-        Self {
-            x: sr * cp * cy - cr * sp * sy,
-            y: cr * sp * cy + sr * cp * sy,
-            z: cr * cp * sy - sr * sp * cy,
-            w: cr * cp * cy + sr * sp * sy,
-        }
+        Rotation::from_rpy(roll, pitch, yaw).into()
     }
 
     /// Roll, pitch and yaw in radians (inverse of [`Self::from_rpy`]; pitch
-    /// in `[-pi/2, pi/2]`). Works on non-unit quaternions too.
+    /// in `[-pi/2, pi/2]`). Works on non-unit quaternions too
+    /// ([`Rotation::to_rpy`]).
     pub fn to_rpy(&self) -> (f64, f64, f64) {
-        let Self { x, y, z, w } = *self;
-        let roll = (2.0 * (w * x + y * z)).atan2(w * w - x * x - y * y + z * z);
-        let yaw = (2.0 * (w * z + x * y)).atan2(w * w + x * x - y * y - z * z);
-        (roll, self.pitch(), yaw)
+        Rotation::from(*self).to_rpy()
     }
 
     /// Pitch (right-handed rotation about y) in radians, in `[-pi/2, pi/2]`.
@@ -116,14 +108,24 @@ impl Quaternion {
     ///
     /// Divides by the squared norm, so a slightly non-unit quaternion (as
     /// from a filter) still gives the right angle, and clamps so rounding
-    /// near +-90 degrees cannot produce NaN. A zero quaternion gives 0.
+    /// near +-90 degrees cannot produce NaN. A zero quaternion gives 0
+    /// ([`Rotation::pitch`]).
     pub fn pitch(&self) -> f64 {
-        let Self { x, y, z, w } = *self;
-        let norm2 = w * w + x * x + y * y + z * z;
-        if norm2 == 0.0 {
-            return 0.0;
-        }
-        (2.0 * (w * y - z * x) / norm2).clamp(-1.0, 1.0).asin()
+        Rotation::from(*self).pitch()
+    }
+}
+
+impl From<Rotation> for Quaternion {
+    fn from(r: Rotation) -> Self {
+        let Rotation { x, y, z, w } = r;
+        Self { x, y, z, w }
+    }
+}
+
+impl From<Quaternion> for Rotation {
+    fn from(q: Quaternion) -> Self {
+        let Quaternion { x, y, z, w } = q;
+        Self { x, y, z, w }
     }
 }
 

@@ -21,8 +21,11 @@
 //! Nothing of the machine: not the model, the controller, the simulator nor
 //! the parameters. It is the wire contract between nodes (and with ROS tools
 //! such as `ros2 topic echo` or rosbag), so it depends only on `serde`,
-//! `serde-big-array` and `ros2-client` (for the [`ros2_client::Message`]
-//! trait and `MessageTypeName`). It opens no DDS participant and does no I/O.
+//! `serde-big-array`, `ros2-client` (for the [`ros2_client::Message`]
+//! trait and `MessageTypeName`) and `wl-attitude` (tf2's quaternion
+//! formulas, `std` only, which the simulator shares so that it reads a grade
+//! with the bits a node decodes from a quaternion). It opens no DDS
+//! participant and does no I/O.
 //!
 //! # Example
 //!

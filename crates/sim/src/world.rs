@@ -248,7 +248,11 @@ impl World {
             .unwrap_or_else(|| self.scn.setpoint_mps.at(t_s))
     }
 
-    /// What the driver's sensors see now.
+    /// What the driver's sensors see now. The pitch is the grade as the
+    /// cruise controller node reads it from the plant's `/odom` orientation
+    /// (grade and heading through the quaternion, [`wl_attitude::grade_read`]):
+    /// its last bits reach the controller's steady-state inverse, so the
+    /// batch run and the node set in lockstep agree bit for bit.
     pub fn observation(&self) -> Observation {
         let t = self.time_s();
         Observation {
@@ -260,7 +264,7 @@ impl World {
             motor_speed_rad_s: self.x.wheel_speed_rad_s,
             engine_speed_rad_s: self.x.engine_speed_rad_s,
             dp_pa: self.out.dp_pa,
-            pitch_rad: self.pitch_rad(),
+            pitch_rad: wl_attitude::grade_read(self.pitch_rad(), self.x.yaw_rad),
             distance_m: self.x.distance_m,
             stroke: self.x.stroke,
             imu_age_s: 0.0,

@@ -6,7 +6,8 @@
 //! Pitch: the cores use the *grade*, nose-up positive. ROS (REP 103, x
 //! forward, z up) rotates nose-up by a *negative* angle about y, so the
 //! orientation published for grade θ is `from_rpy(0, −θ, yaw)` and the grade
-//! read back is `−q.pitch()`.
+//! read back is `−q.pitch()` ([`wl_attitude`], whose [`wl_attitude::grade_read`]
+//! gives the batch simulator and the node container the same bits).
 
 use wl_msgs::builtin_interfaces::Time;
 use wl_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
@@ -99,14 +100,15 @@ impl Frames {
     }
 }
 
-/// The orientation of a machine on grade `grade_rad` heading `yaw_rad` (REP 103).
+/// The orientation of a machine on grade `grade_rad` heading `yaw_rad`
+/// (REP 103, [`wl_attitude::orientation`]).
 pub fn orientation(grade_rad: f64, yaw_rad: f64) -> Quaternion {
-    Quaternion::from_rpy(0.0, -grade_rad, yaw_rad)
+    wl_attitude::orientation(grade_rad, yaw_rad).into()
 }
 
-/// The grade (nose-up positive) of an orientation.
+/// The grade (nose-up positive) of an orientation ([`wl_attitude::grade`]).
 pub fn grade(q: &Quaternion) -> f64 {
-    -q.pitch()
+    wl_attitude::grade(&(*q).into())
 }
 
 /// A quaternion further than this from unit length is refused.
@@ -397,6 +399,30 @@ mod tests {
         let mut h = Header::new(stamp(1.0), "imu_link");
         Frames::for_namespace("/loader2").header(&mut h);
         assert_eq!(h.frame_id, "loader2/imu_link");
+    }
+
+    #[test]
+    fn what_the_nodes_decode_is_what_the_batch_and_the_container_read() {
+        // A grade and heading encoded into /odom or /imu (CDR copies the
+        // doubles' bytes) and read back by the controller (grade) and
+        // terrain_pitch (heading): bit for bit wl_attitude's round trips,
+        // which the in-memory runs take.
+        for deg in [-22.0, -10.0, -0.3, 0.0, 0.3, 6.0, 10.0, 22.0] {
+            let g = f64::to_radians(deg) * 1.000_000_1;
+            for yaw in [0.0, 0.3, -1.0, 3.0] {
+                let q = orientation(g, yaw);
+                assert_eq!(
+                    grade(&q).to_bits(),
+                    wl_attitude::grade_read(g, yaw).to_bits()
+                );
+                assert_eq!(
+                    q.to_rpy().2.to_bits(),
+                    wl_attitude::heading_read(g, yaw).to_bits()
+                );
+                let m = imu(stamp(1.0), g, yaw, 0.0);
+                assert_eq!(grade_checked(&m.orientation), Ok(grade(&q)));
+            }
+        }
     }
 
     #[test]

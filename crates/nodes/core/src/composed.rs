@@ -5,8 +5,11 @@
 //! Every message a core says is also handed out ([`NodeSet::drain`]) for
 //! the shell to publish on DDS (tools see the same graph) and for the tests
 //! to inspect. The plant's state reaches the controllers as the values
-//! themselves (the pitch too, not an `/odom` quaternion), so lockstep in
-//! memory is the batch simulator's run bit for bit.
+//! themselves; the grade and the heading as the nodes read them from their
+//! orientation quaternions ([`wl_attitude::grade_read`],
+//! [`wl_attitude::heading_read`]), which the batch simulator reads too, so
+//! lockstep in memory is the batch simulator's run bit for bit, and so are
+//! the four processes over DDS.
 
 use crate::controller::{ControllerCore, ControllerMsg};
 use crate::optimizer::OptimizerCore;
@@ -193,13 +196,17 @@ impl NodeSet {
                     if self.up(Node::Optimizer) {
                         self.optimizer.on_state(rx_plant, *sample);
                     }
+                    // As the nodes read /odom: grade and heading through
+                    // its orientation quaternion.
                     if self.up(Node::Pitch) {
+                        let yaw = wl_attitude::heading_read(odom.grade_rad, odom.yaw_rad);
                         self.pitch
-                            .on_odom(rx_plant, odom.stamp, odom.speed_mps, odom.yaw_rad);
+                            .on_odom(rx_plant, odom.stamp, odom.speed_mps, yaw);
                     }
                     if self.up(Node::Controller) {
                         if self.controller.reads_odom() {
-                            let (s, v, g) = (odom.stamp, odom.speed_mps, odom.grade_rad);
+                            let g = wl_attitude::grade_read(odom.grade_rad, odom.yaw_rad);
+                            let (s, v) = (odom.stamp, odom.speed_mps);
                             self.controller.on_odom(rx_plant, s, v, g);
                         }
                         self.controller.on_state(rx_plant, *sample);
@@ -212,12 +219,17 @@ impl NodeSet {
                 quiet = false;
                 if let (
                     Out::Publish(PitchMsg::Imu {
-                        stamp, grade_rad, ..
+                        stamp,
+                        grade_rad,
+                        yaw_rad,
+                        ..
                     }),
                     true,
                 ) = (&o, self.up(Node::Controller))
                 {
-                    self.controller.on_imu(rx_pitch, *stamp, Ok(*grade_rad));
+                    // As the controller reads /imu's orientation.
+                    let g = wl_attitude::grade_read(*grade_rad, *yaw_rad);
+                    self.controller.on_imu(rx_pitch, *stamp, Ok(g));
                 }
                 self.said.push(Said::Pitch(o));
             }

@@ -1484,10 +1484,15 @@ impl LoadedBench {
         let said: Vec<_> = self.set.pitch.outbox().drain().collect();
         for o in said {
             if let Out::Publish(wl_node_core::pitch::PitchMsg::Imu {
-                stamp, grade_rad, ..
+                stamp,
+                grade_rad,
+                yaw_rad,
+                ..
             }) = o
             {
-                self.send(Transit::Imu(stamp, grade_rad));
+                // /imu's orientation, as the controller reads it.
+                let g = wl_attitude::grade_read(grade_rad, yaw_rad);
+                self.send(Transit::Imu(stamp, g));
             }
         }
         let said: Vec<_> = self.set.optimizer.outbox().drain().collect();
@@ -1529,13 +1534,17 @@ impl LoadedBench {
         match m {
             Transit::StateToOptimizer(x) => s.optimizer.on_state(rx, x),
             Transit::StateToController(x, odom) => {
+                // /odom's orientation, as the nodes read it.
                 if s.controller.reads_odom() {
-                    s.controller
-                        .on_odom(rx, odom.stamp, odom.speed_mps, odom.grade_rad);
+                    let g = wl_attitude::grade_read(odom.grade_rad, odom.yaw_rad);
+                    s.controller.on_odom(rx, odom.stamp, odom.speed_mps, g);
                 }
                 s.controller.on_state(rx, x);
             }
-            Transit::OdomToPitch(o) => s.pitch.on_odom(rx, o.stamp, o.speed_mps, o.yaw_rad),
+            Transit::OdomToPitch(o) => {
+                let yaw = wl_attitude::heading_read(o.grade_rad, o.yaw_rad);
+                s.pitch.on_odom(rx, o.stamp, o.speed_mps, yaw)
+            }
             Transit::Imu(stamp, g) => s.controller.on_imu(rx, stamp, Ok(g)),
             Transit::OptimizerCommand(c) => s.controller.on_optimizer_command(rx, Some(c)),
             Transit::ControllerCommand(c) => s.plant.on_command(rx, Some(c)),
