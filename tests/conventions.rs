@@ -7,10 +7,10 @@
 #![allow(clippy::unwrap_used)]
 
 use crate::util::lockstep::{
-    assert_within_the_pitchs_last_bits, batch_trace, differences, fresh_domain, launch_lockstep,
+    assert_bit_for_bit, batch_trace, differences, fresh_domain, launch_lockstep,
     launch_lockstep_with, wheel_loader, wheel_loader_bin, Logged, Table,
 };
-use crate::util::{config, root, scenario};
+use crate::util::{config, root, run_with, scenario};
 use futures::StreamExt;
 use std::io::Read;
 use std::process::{Child, Command, Stdio};
@@ -503,9 +503,9 @@ fn lockstep_trace(name: &str, out: &std::path::Path) -> Table {
 }
 
 /// Scenario `name` through the four nodes in lockstep, held to the batch
-/// run: every column bit for bit but the feed-forward term and the stroke
-/// command, within 1e-12 (the pitch travels as an /odom quaternion).
-fn lockstep_equals_batch_but_the_pitchs_last_bits(name: &str, out: &std::path::Path) -> Table {
+/// run bit for bit, every column (the pitch travels as an /odom
+/// quaternion, and the batch run reads it through the same round trip).
+fn lockstep_equals_batch_bit_for_bit(name: &str, out: &std::path::Path) -> Table {
     let started = Instant::now();
     let ls = lockstep_trace(name, out);
     eprintln!(
@@ -515,19 +515,17 @@ fn lockstep_equals_batch_but_the_pitchs_last_bits(name: &str, out: &std::path::P
     let batch = batch_trace(name);
     let diff = differences(&ls, &batch);
     eprintln!("{name}: lockstep vs batch differs in {diff:?}");
-    assert_within_the_pitchs_last_bits(name, &diff, &batch);
+    assert_bit_for_bit(name, &diff);
     ls
 }
 
-/// Lockstep reproduces the batch simulator: every column but for the last
-/// bits the pitch's /odom quaternion leaves in the feed-forward and carries
-/// on to the stroke (within 1e-12 of each column's scale); twice the same
-/// run gives the same trace exactly.
+/// Lockstep reproduces the batch simulator bit for bit, every column; twice
+/// the same run gives the same trace exactly.
 #[test]
 fn conventions_lockstep_through_the_four_nodes_reproduces_the_batch_simulator() {
     let base = std::env::temp_dir().join(format!("wl-conv-lockstep-{}", std::process::id()));
     for name in ["ramp_10deg", "flat_steps"] {
-        lockstep_equals_batch_but_the_pitchs_last_bits(name, &base.join(name));
+        lockstep_equals_batch_bit_for_bit(name, &base.join(name));
     }
     let again = lockstep_trace("ramp_10deg", &base.join("again"));
     let first = Table::parse(&std::fs::read_to_string(base.join("ramp_10deg/trace.csv")).unwrap());
@@ -543,13 +541,12 @@ fn conventions_lockstep_through_the_four_nodes_reproduces_the_batch_simulator() 
 /// held by hydrostatic braking, the 22° one by the service brake, whose
 /// torque travels as the `service_brake` joint's effort in
 /// `/cruise_controller/command` to plant_sim and back in `/joint_states`.
-/// Each reproduces the batch run as the ramp does: every column but for the
-/// pitch's last bits (its /odom quaternion), within 1e-12 of its scale.
+/// Each reproduces the batch run bit for bit, as the ramp does.
 #[test]
 fn conventions_descents_in_lockstep_through_the_four_nodes_equal_the_batch_run() {
     let base = std::env::temp_dir().join(format!("wl-conv-descent-{}", std::process::id()));
     for name in ["descent_10deg", "descent_22deg"] {
-        let ls = lockstep_equals_batch_but_the_pitchs_last_bits(name, &base.join(name));
+        let ls = lockstep_equals_batch_bit_for_bit(name, &base.join(name));
         let heat = ls.rows.last().map_or(0.0, |r| r[ls.col("brake_energy_j")]);
         if name == "descent_22deg" {
             assert!(heat > 1e5, "{name}: the service brake took {heat} J");
@@ -563,12 +560,11 @@ fn conventions_descents_in_lockstep_through_the_four_nodes_equal_the_batch_run()
 /// The loading cycle through the four nodes in lockstep (issue 14): three
 /// V-cycles, forwards into the pile (its resistance computed by plant_sim
 /// from the scenario), reverse out, to the truck, reverse back; the batch
-/// run as the ramp's, every column bit for bit but the last bits of the
-/// feed-forward and the stroke command.
+/// run bit for bit, as the ramp's.
 #[test]
 fn conventions_the_loading_cycle_in_lockstep_through_the_four_nodes_equals_the_batch_run() {
     let base = std::env::temp_dir().join(format!("wl-conv-cycle-{}", std::process::id()));
-    let ls = lockstep_equals_batch_but_the_pitchs_last_bits("loading_cycle", &base);
+    let ls = lockstep_equals_batch_bit_for_bit("loading_cycle", &base);
     let column = |c: &str| -> Vec<f64> {
         let i = ls.col(c);
         ls.rows.iter().map(|r| r[i]).collect()
@@ -582,11 +578,65 @@ fn conventions_the_loading_cycle_in_lockstep_through_the_four_nodes_equals_the_b
     let _ = std::fs::remove_dir_all(&base);
 }
 
+/// The shipped controlled scenarios all drive straight (heading 0): this
+/// one climbs the ramp in a 12° left turn, so the heading the plant puts in
+/// `/odom`'s orientation changes the bits of the grade the controller reads
+/// back (in about half of all grade and heading pairs). Through the four
+/// nodes and composed, lockstep equals the batch run bit for bit, which
+/// reads the grade with the heading too (with a heading of 0 it differed
+/// by 1.2e-5 Pa in the pressure and 3.3e-12 rad/s in the engine speed
+/// command, measured).
+#[test]
+fn conventions_a_ramp_in_a_turn_in_lockstep_equals_the_batch_run_bit_for_bit() {
+    const TURN_RAMP: &str = "\
+name: turn_ramp
+duration_s: 40
+mode: feedback_ff
+articulation_deg: [{t_s: 0, value: 12}]
+terrain:
+  friction: 0.8
+  segments:
+    - {length_m: 40, slope_deg: 0}
+    - {length_m: 60, slope_deg: 10}
+    - {length_m: 150, slope_deg: 0}
+setpoint:
+  - {t_s: 0, speed_kmh: 13}
+";
+    let base = std::env::temp_dir().join(format!("wl-conv-turn-{}", std::process::id()));
+    std::fs::create_dir_all(&base).unwrap();
+    let path = base.join("turn_ramp.yaml");
+    std::fs::write(&path, TURN_RAMP).unwrap();
+    let scn = wl_sim::Scenario::parse(TURN_RAMP, "turn_ramp.yaml").unwrap();
+    let batch = Table::from_trace(&run_with(&scn, &config(), scn.mode));
+    let (yaw, pitch) = (batch.col("yaw_rad"), batch.col("pitch_rad"));
+    let turned = batch.rows.iter().map(|r| r[yaw]).fold(0.0, f64::max);
+    let climbed = batch.rows.iter().map(|r| r[pitch]).fold(0.0, f64::max);
+    assert!(
+        turned > 3.0 && climbed > 0.17,
+        "heading up to {turned} rad, grade up to {climbed} rad"
+    );
+    for (how, extra) in [
+        ("four processes", &[][..]),
+        ("composed", &["--composed"][..]),
+    ] {
+        let started = Instant::now();
+        let out = base.join(how.replace(' ', "_"));
+        let text = launch_lockstep_with(&wheel_loader_bin(), &path, &out, extra);
+        let diff = differences(&Table::parse(&text), &batch);
+        eprintln!(
+            "turn_ramp, {how}: lockstep run {:.1} s, differs from the batch in {diff:?}",
+            started.elapsed().as_secs_f64()
+        );
+        assert_bit_for_bit(&format!("turn_ramp, {how}"), &diff);
+    }
+    let _ = std::fs::remove_dir_all(&base);
+}
+
 /// The topic table names the terms' layout as the codec defines it.
 /// `launch --composed --lockstep`: the four cores in one process, their
-/// messages in memory (the pitch too, not an `/odom` quaternion), recorded
-/// from DDS by the launcher as with four processes: the batch simulator's
-/// trace in every column, bit for bit.
+/// messages in memory (the grade read as from the `/odom` quaternion, as
+/// the batch run reads it), recorded from DDS by the launcher as with four
+/// processes: the batch simulator's trace in every column, bit for bit.
 #[test]
 fn conventions_lockstep_composed_in_one_process_is_the_batch_simulator_bit_for_bit() {
     let base = std::env::temp_dir().join(format!("wl-conv-composed-{}", std::process::id()));
@@ -678,8 +728,8 @@ fn cmd_vel_bag(dir: &std::path::Path, cmd_vel_topic: &str, steps: &[(f64, f64)],
 /// `ros2 bag play` into the node set, in lockstep: `launch --lockstep
 /// --cmd-vel-bag` publishes the bag's /cmd_vel one per control period and
 /// the nodes pair the k-th with the k-th state, so the run equals
-/// `simulate --cmd-vel-bag` of the same bag (as the scenario's lockstep
-/// equals its batch run: ff_term and stroke_cmd to 1e-12, all else exact),
+/// `simulate --cmd-vel-bag` of the same bag bit for bit (as the scenario's
+/// lockstep equals its batch run),
 /// an invalid recorded setpoint included, and the setpoint column is the
 /// bag's. The bag is a fleet's: its `/loader1/cmd_vel` is replayed into a
 /// machine in `/loader1` (`--namespace`); without it the batch run refuses
@@ -740,8 +790,8 @@ fn conventions_a_recorded_cmd_vel_replayed_in_lockstep_reproduces_the_batch_repl
         "the NaN was not refused:\n{log}"
     );
     let diff = differences(&ls, &batch);
-    assert_within_the_pitchs_last_bits("replay", &diff, &batch);
     eprintln!("replay: lockstep vs batch differs in {diff:?}");
+    assert_bit_for_bit("replay", &diff);
     // The operator was the bag, not the scenario's 20 km/h: the setpoint
     // column follows the recorded steps (from the tick after the message).
     let (t, sp, v) = (

@@ -16,8 +16,7 @@
 #![allow(clippy::unwrap_used)]
 
 use crate::util::lockstep::{
-    assert_within_the_pitchs_last_bits, batch_trace, differences, fresh_domain, wheel_loader_bin,
-    Table,
+    assert_bit_for_bit, batch_trace, differences, fresh_domain, wheel_loader_bin, Table,
 };
 use crate::util::root;
 use std::io::Read;
@@ -120,9 +119,8 @@ impl Drop for Procs {
 }
 
 /// Lockstep across the two hosts reproduces the batch simulator as it does
-/// on one host (every column bit for bit but the feed-forward term and the
-/// stroke command, ≤ 1e-12: the pitch travels as an /odom quaternion), so
-/// the machine follows its setpoint exactly as on one computer. Prints the
+/// on one host (every column bit for bit), so the machine follows its
+/// setpoint exactly as on one computer. Prints the
 /// run's wall time per control period, each of which crosses the link
 /// twice (state to host B, commands back).
 #[test]
@@ -210,7 +208,7 @@ fn split_across_hosts(multicast: bool) {
     let ls = Table::parse(&std::fs::read_to_string(out.join("trace.csv")).unwrap());
     let batch = batch_trace(name);
     let diff = differences(&ls, &batch);
-    assert_within_the_pitchs_last_bits(&format!("{name} across hosts"), &diff, &batch);
+    assert_bit_for_bit(&format!("{name} across hosts"), &diff);
     let periods = ls.rows.len() as f64;
     eprintln!(
         "{err}\n{name} across two hosts (multicast {multicast}): lockstep run {wall_s:.1} s, {:.2} ms per control period \

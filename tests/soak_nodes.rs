@@ -2,13 +2,14 @@
 //! --lockstep`), held to the batch soak.
 
 use crate::util::config;
-use crate::util::lockstep::{differences, launch_lockstep, wheel_loader_bin, Table};
+use crate::util::lockstep::{
+    assert_bit_for_bit, differences, launch_lockstep, wheel_loader_bin, Table,
+};
 use crate::util::soak::{env_or, run_logged, soak_checks, soak_scenario};
 
 /// The same soak through the four nodes in lockstep (`launch --lockstep`):
 /// the same checks on its `trace.csv`, and the batch run's trace to the
-/// bit (but the feed-forward and stroke command's last bits, as in
-/// `conventions_lockstep_*`; here every column within 1e-9, see below). CI runs 120 simulated seconds;
+/// bit, every column, as in `conventions_lockstep_*`. CI runs 120 simulated seconds;
 /// `WL_SOAK_NODES_S` sets the length, `WL_SOAK_BIN` another `wheel-loader`
 /// (e.g. `target/release/wheel-loader`, its nodes beside it).
 #[test]
@@ -28,32 +29,18 @@ fn safety_soak_through_the_node_set_in_lockstep_equals_the_batch_soak() {
     let report = soak_checks(&scn, &nodes, &c.cruise.params.guard, c.cruise.period_s);
     let batch = Table::from_trace(&run_logged(&scn, &c, scn.mode).0);
     let diff = differences(&nodes, &batch);
-    // The pitch travels as an /odom quaternion, so the feed-forward and the
-    // stroke command differ from the batch run in their last bits (the
-    // conventions lockstep runs, without faults, stay exact but for ff_term
-    // and stroke_cmd within 1e-12). In this soak those bits reach the plant
-    // since 8c636d2 (braking on descents: the engine's drag curve and the
-    // braking-aware inverse): the exact comparison passes at 8c636d2^ and
-    // fails at 8c636d2 with 4.6e-12 on the stroke command (9.8e-13 on the
-    // stroke, 4.7e-5 Pa on the pressure, measured later). It is not the
-    // resume's re-seeding (e136f72): with it switched off the same 4.6e-12.
-    // Which term of 8c636d2 carries the bits on is not established. So here
-    // every column is held to 1e-9 of its scale (its largest value; Pa
-    // columns are 1e7); a real mismatch (a sample paired with the wrong
-    // state) is 1e-6 or more of the column's scale.
-    for (col, d) in &diff {
-        let i = batch.col(col);
-        let scale = batch.rows.iter().fold(1.0f64, |m, r| m.max(r[i].abs()));
-        assert!(
-            *d <= 1e-9 * scale,
-            "{col} differs from the batch run by {d} (scale {scale})"
-        );
-    }
+    // Bit for bit, every column: the pitch travels as an /odom quaternion
+    // and the batch run reads it through the same round trip
+    // (wl_attitude::grade_read). Before it did, the quaternion's last bits
+    // reached the plant here since 8c636d2 (braking on descents): 4.6e-12
+    // on the stroke command, 4.7e-5 Pa on the pressure, so this soak was
+    // held to 1e-9 of each column's scale.
     eprintln!(
         "soak through the node set, seed {seed}: {duration_s} s simulated in {wall_s:.1} s wall ({}); {}; vs batch {diff:?}",
         bin.display(),
         report.line(&scn)
     );
+    assert_bit_for_bit("the soak through the node set", &diff);
     assert!(
         report.counts.len() == 4,
         "every kind injected: {:?}",

@@ -145,27 +145,23 @@ impl Table {
     }
 }
 
-/// Columns that differ between two tables (bit for bit, as the CSV text
-/// would), with the largest difference.
-/// Holds a lockstep run through DDS to the batch run `batch` it differs
-/// from by `diff` ([`differences`]): the pitch travels to the controller as
-/// an `/odom` quaternion, so the feed-forward differs in its last bits, and
-/// from there (through the integrator, since a bumpless transfer may hold
-/// it beyond the authority) the stroke command and the plant's stroke,
-/// pressure and torques by an ulp or two. Every column is held to 1e-12 of
-/// its scale (its largest value, at least 1); a real mismatch (a sample
-/// paired with the wrong state) is 1e-6 of the scale or more.
-pub fn assert_within_the_pitchs_last_bits(what: &str, diff: &[(String, f64)], batch: &Table) {
-    for (col, d) in diff {
-        let i = batch.col(col);
-        let scale = batch.rows.iter().fold(1.0f64, |m, r| m.max(r[i].abs()));
-        assert!(
-            *d <= 1e-12 * scale,
-            "{what}: {col} differs from the batch run by {d} (scale {scale})"
-        );
-    }
+/// Holds a lockstep run through DDS to the batch run it differs from by
+/// `diff` ([`differences`]): bit for bit, in every column. The pitch
+/// travels to the controller as an `/odom` quaternion, and the batch run
+/// reads it through the same round trip (`wl_attitude::grade_read`, with
+/// the machine's heading), so no last bits are left to tolerate: any
+/// difference is a real one (a sample paired with the wrong state, a round
+/// trip skipped; before the batch took the round trip, the exact inverse
+/// carried the quaternion's bits on to 1e-12..3e-12 of a column's scale).
+pub fn assert_bit_for_bit(what: &str, diff: &[(String, f64)]) {
+    assert!(
+        diff.is_empty(),
+        "{what}: differs from the batch run in {diff:?} (column, largest difference); bit for bit expected"
+    );
 }
 
+/// Columns that differ between two tables (bit for bit, as the CSV text
+/// would), with the largest difference.
 pub fn differences(a: &Table, b: &Table) -> Vec<(String, f64)> {
     assert_eq!(a.rows.len(), b.rows.len(), "row counts");
     assert_eq!(a.cols, b.cols, "columns");
