@@ -85,14 +85,16 @@ def test_ros2_bag_play_of_the_recorded_cmd_vel_in_lockstep_is_the_batch_replay_a
     head_b, batch = trace(out / "batch" / "trace.csv")
     assert head == head_b and len(ls) == len(batch) == round(duration / 0.01)
 
-    # The node set in lockstep = the batch simulator, as for a scenario.
+    # The node set in lockstep = the batch simulator, bit for bit, as for a
+    # scenario (the batch run reads the pitch through /odom's quaternion, as
+    # the controller node does).
     worst = {}
     for a, b in zip(ls, batch):
         for col, x, y in zip(head, a, b):
             if x != y:
                 worst[col] = max(worst.get(col, 0.0), abs(float(x) - float(y)))
     print(f"lockstep replay vs batch replay: {len(ls)} rows, differing columns {worst}")
-    assert set(worst) <= {"ff_term", "stroke_cmd"} and all(d <= 1e-12 for d in worst.values()), worst
+    assert not worst, worst
 
     # And the replay drives as the recorded run did. Not from the same
     # instant: the bag holds what the recorder got, the recorded run did what
