@@ -22,7 +22,8 @@
 //!   measured span, in the same network namespace, so the ratio is read in
 //!   one run.
 //!
-//! Targets: p99 < 1 ms; each node < 3 % of a core and < 30 MB RSS.
+//! Targets (issue 19): p50 < 0.5 ms and p99 < 1 ms for the three hops;
+//! each node < 2.5 % of a core and < 30 MB RSS.
 //!
 //! Run it inside a private network namespace:
 //! `scripts/in-netns cargo bench --bench nodes [-- --cycles N] [--realtime PRIO] [--machines N] [--composed]`
@@ -327,13 +328,25 @@ fn main() -> anyhow::Result<()> {
             *hwm as f64 / 1024.0
         );
     }
-    // Issue 19's bound for each node at 100 Hz.
-    let cpu_ok = usage.iter().all(|u| u.0 < 0.025);
+    // Issue 19's bound for each node at 100 Hz; a composed process holds
+    // all four nodes, so its share of each bound is four nodes'.
+    let nodes_per_process = if composed { nodes::ALL.len() } else { 1 };
+    let n = nodes_per_process as f64;
+    let cpu_ok = usage.iter().all(|u| u.0 < 0.025 * n);
     let rss_ok = usage
         .iter()
-        .all(|u| (u.2 as f64) < 30.0 * 1000.0 * 1000.0 / 1024.0);
+        .all(|u| (u.2 as f64) < n * 30.0 * 1000.0 * 1000.0 / 1024.0);
     println!(
-        "targets: CPU < 2.5 % each: {}; RSS < 30 MB each: {}",
+        "targets: CPU < 2.5 % each node{}: {}; RSS < 30 MB each node: {}",
+        if composed {
+            format!(
+                " ({nodes_per_process} nodes a process: < {:.0} %, < {:.0} MB)",
+                2.5 * n,
+                30.0 * n
+            )
+        } else {
+            String::new()
+        },
         if cpu_ok { "met" } else { "missed" },
         if rss_ok { "met" } else { "missed" }
     );
