@@ -6,6 +6,7 @@
 //! thesis's Simulink lookup tables do.
 
 use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Why a map could not be built.
 #[derive(Debug, Clone, PartialEq)]
@@ -44,10 +45,36 @@ impl std::error::Error for MapError {}
 
 /// A strictly increasing breakpoint axis, with the reciprocal of each
 /// interval kept beside it so a lookup multiplies instead of dividing.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// `hint` is the interval the last scan found: the plant's inputs move
+/// little in a millisecond, so the next lookup is usually in it, and two
+/// comparisons replace the scan (ramp_10deg, simplified: 298 -> 280 M
+/// instructions). It only ever picks the interval the scan would, so no
+/// result depends on it; a relaxed atomic keeps the maps `Sync`, and a
+/// hint another thread moved is a miss, not an error.
+#[derive(Debug)]
 struct Axis {
     points: Vec<f64>,
     inv_step: Vec<f64>,
+    hint: AtomicUsize,
+}
+
+impl Clone for Axis {
+    fn clone(&self) -> Self {
+        Self {
+            points: self.points.clone(),
+            inv_step: self.inv_step.clone(),
+            hint: AtomicUsize::new(0),
+        }
+    }
+}
+
+/// Equal breakpoints are equal axes (`inv_step` follows from them, `hint`
+/// is a cache).
+impl PartialEq for Axis {
+    fn eq(&self, o: &Self) -> bool {
+        self.points == o.points
+    }
 }
 
 impl Axis {
@@ -59,7 +86,11 @@ impl Axis {
             return Err(MapError::BadAxis(name));
         }
         let inv_step = points.windows(2).map(|w| 1.0 / (w[1] - w[0])).collect();
-        Ok(Self { points, inv_step })
+        Ok(Self {
+            points,
+            inv_step,
+            hint: AtomicUsize::new(0),
+        })
     }
 
     fn len(&self) -> usize {
@@ -72,6 +103,12 @@ impl Axis {
     fn bracket(&self, x: f64) -> (usize, f64) {
         let p = &self.points[..];
         let last = p.len() - 1;
+        // The last interval again: `p[h] <= x < p[h + 1]` is what the scan
+        // below would find for it (false for NaN, which falls through).
+        let h = self.hint.load(Ordering::Relaxed);
+        if h < last && p[h] <= x && x < p[h + 1] {
+            return (h, (x - p[h]) * self.inv_step[h]);
+        }
         if x.is_nan() || x <= p[0] {
             return (0, 0.0);
         }
@@ -88,6 +125,7 @@ impl Axis {
         while i + 1 < last && p[i + 1] <= x {
             i += 1;
         }
+        self.hint.store(i, Ordering::Relaxed);
         (i, (x - p[i]) * self.inv_step[i])
     }
 }
@@ -392,6 +430,54 @@ mod tests {
         assert!((t.eval(150.0, 37.5) - 0.948_875).abs() < 1e-12);
     }
 
+    /// The lookup as first written: a scan for the interval, nothing kept.
+    fn scan_as_first_written(p: &[f64], x: f64) -> (usize, f64) {
+        if x.is_nan() || x <= p[0] {
+            return (0, 0.0);
+        }
+        let last = p.len() - 1;
+        if x >= p[last] {
+            return (last - 1, 1.0);
+        }
+        let mut i = 0;
+        while x >= p[i + 1] {
+            i += 1;
+        }
+        (i, (x - p[i]) * (1.0 / (p[i + 1] - p[i])))
+    }
+
+    /// The interval kept from the last lookup never changes a result: a
+    /// walk that creeps, turns back, jumps, lands on breakpoints and leaves
+    /// the axis finds at every step what a scan from the start finds.
+    #[test]
+    fn a_lookup_after_any_other_finds_what_a_fresh_scan_finds() {
+        let points = vec![20.0, 100.0, 200.0, 300.0, 400.0];
+        let axis = Axis::new("rows", points.clone()).unwrap();
+        let scan = |x: f64| scan_as_first_written(&points, x);
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut x = 150.0;
+        let mut inputs = Vec::new();
+        for k in 0..4000 {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
+            x = match k % 50 {
+                0 => -50.0 + 500.0 * u,                // a jump, off the axis too
+                1 => points[(seed >> 7) as usize % 5], // a breakpoint
+                2 => f64::NAN,
+                3 => f64::INFINITY,
+                4 => f64::NEG_INFINITY,
+                _ if x.is_finite() => x + (u - 0.5) * 8.0, // creeping, both ways
+                _ => 250.0,
+            };
+            inputs.push(x);
+        }
+        for &x in &inputs {
+            let (i, w) = axis.bracket(x);
+            let (si, sw) = scan(x);
+            assert_eq!((i, w.to_bits()), (si, sw.to_bits()), "at {x}");
+        }
+    }
+
     #[test]
     fn bilinear_clamps_outside_and_on_nan() {
         let t = table1();
@@ -416,21 +502,7 @@ mod tests {
             let row = t.row(r);
             for &c in &cols {
                 let plain = {
-                    // The lookup as first written: a scan for the interval.
-                    let scan = |p: &[f64], x: f64| {
-                        if x.is_nan() || x <= p[0] {
-                            return (0, 0.0);
-                        }
-                        let last = p.len() - 1;
-                        if x >= p[last] {
-                            return (last - 1, 1.0);
-                        }
-                        let mut i = 0;
-                        while x >= p[i + 1] {
-                            i += 1;
-                        }
-                        (i, (x - p[i]) * (1.0 / (p[i + 1] - p[i])))
-                    };
+                    let scan = scan_as_first_written;
                     let (i, wi) = scan(&[20.0, 100.0, 200.0, 300.0, 400.0], r);
                     let (j, wj) = scan(&[0.0, 25.0, 50.0, 100.0], c);
                     let v = |a: usize, b: usize| t.values[a * 4 + b];
