@@ -959,6 +959,57 @@ fn forged_joint_states_and_imu_from_a_second_writer_are_refused_and_named() {
     );
 }
 
+/// A grade that is not a number from the pitch source itself (as the node
+/// container hands it over in memory, where no quaternion check runs) is
+/// refused at the edge, as the DDS shell refuses an orientation that gives
+/// no pitch, and said: on the ramp every command is then the clean run's
+/// (the last good grade stands and ages); taken, it was fresh, and the
+/// control step read it as level ground, unsaid.
+#[test]
+fn a_grade_that_is_not_a_number_is_refused_wherever_it_comes_from() {
+    let scn = scenario("ramp_10deg");
+    let bench = || {
+        let mut b = Bench::new(scripted_run(&config(), &scn, false));
+        b.operator = Some(scn.setpoint_mps.at(0.0));
+        // On the 10° ramp (the machine is on it from about 23 s to 48 s).
+        b.run_for(Duration::from_secs(30));
+        b
+    };
+    // terrain_pitch hung in both runs, so the bad grades are the only ones
+    // that come (the real ones would overwrite them before each command).
+    let mut clean = bench();
+    let t0 = clean.now;
+    clean.set.paused.push(Node::Pitch);
+    clean.run_for(Duration::from_secs(5));
+    let mut b = bench();
+    b.set.paused.push(Node::Pitch);
+    b.run_attacked(Duration::from_secs(5), |set: &mut NodeSet, now| {
+        let s = forged_state(set, |_| {});
+        let g = if now.as_millis() % 2 == 0 {
+            f64::NAN
+        } else {
+            f64::INFINITY
+        };
+        set.controller.on_imu(Rx::at(now), s.stamp, Ok(g));
+    });
+    let commands = commands_since(&b, t0);
+    assert!(commands.len() > 400, "{} commands in 5 s", commands.len());
+    let clean = commands_since(&clean, t0);
+    let first = commands.iter().zip(&clean).find(|(a, c)| a != c);
+    assert!(
+        first.is_none(),
+        "the bad grades changed a command: {first:?}"
+    );
+    assert_eq!(commands.len(), clean.len());
+    let said = b.logged(Node::Controller, LogLevel::Warn, "/imu refused: grade");
+    assert!(!said.is_empty(), "not said: {:?}", b.lines);
+    assert!(
+        said.len() <= 6,
+        "{} lines in 5 s, not rate limited",
+        said.len()
+    );
+}
+
 /// A second writer of `/power_optimizer/command` answering every state
 /// with full stroke at 2000 rpm (before: a rogue optimiser command took the
 /// machine to 5.3 m/s): the controller refuses it, every command is the

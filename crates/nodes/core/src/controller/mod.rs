@@ -186,7 +186,12 @@ impl ControllerCore {
         }
         let t = stamp.secs();
         let checked = grade.and_then(|q| {
-            if self.ticks > 0 && (t - self.plant_now_s).abs() > 1.0 {
+            // The DDS shell refuses a quaternion that gives no pitch; a
+            // grade handed over in memory (the container) is held to the
+            // same here.
+            if !q.is_finite() {
+                Err(format!("grade {q} is not finite"))
+            } else if self.ticks > 0 && (t - self.plant_now_s).abs() > 1.0 {
                 Err(format!(
                     "stamp {t:.3} s is {:.3} s off the state's",
                     t - self.plant_now_s
